@@ -14,6 +14,7 @@ spam_test(test_engine)
 spam_test(test_potentials)
 spam_test(test_thermostats)
 spam_test(test_stops)
+spam_test(test_checkpoint)
 spam_test(test_bad_input)
 spam_test(test_harmonic_chain)
 spam_test(test_chain_scenes)
@@ -40,3 +41,9 @@ endif()
 add_test(NAME spam_run_interrupt
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh $<TARGET_FILE:spam-run> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/interrupt)
+
+# Checkpoints: SIGKILL or SIGINT mid-run, --restart, and bitwise-identical outputs; damaged
+# checkpoints are refused.
+add_test(NAME spam_run_restart
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/restart_test.sh $<TARGET_FILE:spam-run> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/restart)

@@ -318,6 +318,11 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     l->finish();
   }
 
+  if (const auto c = root.optional_table("checkpoint")) {
+    sim.checkpoint_every = std::uint64_t(c->integer("interval_steps", Range::at_least(1)));
+    c->finish();
+  }
+
   if (const auto f = root.optional_table("fields")) {
     typename Simulation<D>::FieldOutput out;
     const std::vector<double> c = f->numbers("cells", D, Range::between(1, 1e5));

@@ -12,11 +12,18 @@
 
 #include "spam/app/case_loader.hpp"
 #include "spam/app/run_case.hpp"
+#include "spam/core/archive.hpp"
 
 namespace {
 // Set by SIGINT or SIGTERM: the run finishes its step, writes its outputs and stops.
 volatile std::sig_atomic_t interrupt_requested = 0;
 extern "C" void request_interrupt(int) { interrupt_requested = 1; }
+// The exit status for a run's exit reason: 0 if it completed, 1 if it stopped.
+int finish(const std::string& exit) {
+  if (exit == "completed") return 0;
+  fmt::print(stderr, "spam-run: stopped: {} (see run.json for the hint)\n", exit);
+  return 1;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -29,7 +36,11 @@ int main(int argc, char** argv) {
   int threads = 0;
   bool check = false;
   bool quiet = false;
-  cli.add_option("case", case_path, "case directory (holding case.toml) or a .toml file")->required();
+  std::string restart;
+  auto* case_option = cli.add_option("case", case_path, "case directory (holding case.toml) or a .toml file");
+  auto* restart_option = cli.add_option("--restart", restart, "go on with the run in this output directory from its checkpoint")
+                             ->type_name("OUT");
+  restart_option->excludes(case_option);
   cli.add_option("-o,--out", out, "output directory (default out/<case name>)");
   cli.add_option("--set", sets, "override a case key: dotted.key=value (repeatable)")->type_name("KEY=VALUE");
   cli.add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")->check(CLI::PositiveNumber);
@@ -40,7 +51,21 @@ int main(int argc, char** argv) {
   CLI11_PARSE(cli, argc, argv);
 
   if (threads > 0) omp_set_num_threads(threads);
+  if (restart.empty() && case_path.empty()) {
+    fmt::print(stderr, "spam-run: give a case to run, or --restart OUT\n{}", cli.help());
+    return 2;
+  }
+  if (!restart.empty() && (!out.empty() || !sets.empty() || check || force)) {
+    fmt::print(stderr, "spam-run: --restart goes on with the case and overrides kept in the checkpoint; it takes no -o, --set, --check or --force\n");
+    return 2;
+  }
+  spam::app::RunOptions options;
+  options.progress = !quiet && ::isatty(STDERR_FILENO);
+  options.quiet = quiet;
+  options.force = force;
+  options.interrupt = &interrupt_requested;
   try {
+    if (!restart.empty()) return finish(spam::app::restart_case(restart, options));
     const auto file = spam::app::case_file(case_path);
     const spam::CaseDocument doc = spam::app::load_case(file, sets);
     if (check) {
@@ -49,18 +74,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     const auto info = spam::app::read_case_info(doc.root());
-    spam::app::RunOptions options;
     options.out = out.empty() ? std::filesystem::path("out") / info.name : std::filesystem::path(out);
-    options.progress = !quiet && ::isatty(STDERR_FILENO);
-    options.quiet = quiet;
-    options.force = force;
-    options.interrupt = &interrupt_requested;
-    const std::string exit = spam::app::run_case(doc, options);
-    if (exit != "completed") {
-      fmt::print(stderr, "spam-run: stopped: {} (see run.json for the hint)\n", exit);
-      return 1;
-    }
-    return 0;
+    return finish(spam::app::run_case(doc, options));
+  } catch (const spam::CheckpointError& e) {
+    fmt::print(stderr, "spam-run: {}\n", e.what());
+    return 2;
   } catch (const spam::ConfigError& e) {
     fmt::print(stderr, "spam-run: {}\n", e.what());
     return 2;

@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include "spam/core/archive.hpp"
+
 #include <vtkCellArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkImageData.h>
@@ -166,26 +168,46 @@ FrameSeries::FrameSeries(fs::path out_dir, std::string stem, std::string extensi
   fs::create_directories(dir_ / "frames");
 }
 
-std::string FrameSeries::next_name() const { return fmt::format("frames/{}_{:06d}.{}", stem_, entries_.size(), extension_); }
+std::string FrameSeries::name(std::size_t index) const { return fmt::format("frames/{}_{:06d}.{}", stem_, index, extension_); }
 
 void FrameSeries::write(const Frame& frame) {
-  const std::string name = next_name();
-  write_vtp(dir_ / name, frame);
-  add(frame.time, name);
+  const std::string file = name(entries_.size());
+  write_vtp(dir_ / file, frame);
+  add(frame.time, file);
 }
 
 void FrameSeries::write(const ImageFrame& frame) {
-  const std::string name = next_name();
-  write_vti(dir_ / name, frame);
-  add(frame.time, name);
+  const std::string file = name(entries_.size());
+  write_vti(dir_ / file, frame);
+  add(frame.time, file);
 }
 
-void FrameSeries::add(double time, const std::string& name) {
-  entries_.emplace_back(time, name);
+void FrameSeries::add(double time, const std::string& file) {
+  entries_.emplace_back(time, file);
+  write_collection();
+}
+
+void FrameSeries::write_collection() const {
   std::string pvd = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n";
   for (const auto& [t, file] : entries_) pvd += fmt::format("    <DataSet timestep=\"{:.17g}\" part=\"0\" file=\"{}\"/>\n", t, file);
   pvd += "  </Collection>\n</VTKFile>\n";
   write_atomically(dir_ / (stem_ + ".pvd"), pvd);
+}
+
+void FrameSeries::restore(std::vector<std::pair<double, std::string>> entries) {
+  for (std::size_t k = 0; k < entries.size(); ++k) {
+    if (entries[k].second != name(k)) throw CheckpointError(fmt::format("frame {} of {}.pvd is named {}, expected {}", k, stem_, entries[k].second, name(k)));
+  }
+  entries_ = std::move(entries);
+  const std::string prefix = stem_ + "_", suffix = "." + extension_;
+  for (const auto& f : fs::directory_iterator(dir_ / "frames")) {
+    const std::string file = f.path().filename().string();
+    if (file.size() <= prefix.size() + suffix.size() || file.rfind(prefix, 0) != 0 || !file.ends_with(suffix)) continue;
+    const std::string digits = file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
+    if (digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (std::stoull(digits) >= entries_.size()) fs::remove(f.path());
+  }
+  write_collection();
 }
 
 ThermoTable::ThermoTable(fs::path file, std::vector<std::string> columns) : file_(std::move(file)), columns_(columns.size()) {
@@ -202,6 +224,13 @@ void ThermoTable::add(const std::vector<double>& row, std::uint64_t step) {
 }
 
 void ThermoTable::flush() const { write_atomically(file_, text_); }
+
+void ThermoTable::restore(std::string text) {
+  if (text.rfind(text_.substr(0, text_.find('\n') + 1), 0) != 0 || (!text.empty() && text.back() != '\n')) {
+    throw CheckpointError(fmt::format("{}: the checkpoint's thermo rows do not have this case's columns", file_.string()));
+  }
+  text_ = std::move(text);
+}
 
 std::string json_escape(const std::string& s) {
   std::string out = "\"";

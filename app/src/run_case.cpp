@@ -10,6 +10,7 @@
 
 #include "spam/app/case_loader.hpp"
 #include "spam/app/output.hpp"
+#include "spam/core/checkpoint.hpp"
 #include "spam/sph/grid.hpp"
 
 namespace spam::app {
@@ -69,27 +70,144 @@ ImageFrame make_fields(const System<D>& s, const State<D>& y, const typename Sim
   return f;
 }
 
-// Writes thermo rows and frames as the run goes, and the progress line.
+constexpr const char* kCheckpointFile = "checkpoint.bin";
+
+using Entries = std::vector<std::pair<double, std::string>>;
+
+void save_row(ArchiveWriter& w, const ThermoRow& r) {
+  w.u64(r.step);
+  for (const double v : {r.time, r.kinetic, r.potential}) w.f64(v);
+  w.array(r.extra);
+}
+ThermoRow load_row(ArchiveReader& r) {
+  ThermoRow row;
+  row.step = r.u64("thermo row step");
+  row.time = r.f64("thermo row time");
+  row.kinetic = r.f64("thermo row kinetic energy");
+  row.potential = r.f64("thermo row potential energy");
+  row.extra = r.array<double>("thermo row columns");
+  return row;
+}
+void save_entries(ArchiveWriter& w, const Entries& e) {
+  w.u64(e.size());
+  for (const auto& [t, name] : e) {
+    w.f64(t);
+    w.str(name);
+  }
+}
+Entries load_entries(ArchiveReader& r) {
+  Entries e(r.count("frame entries", 16));
+  for (auto& [t, name] : e) {
+    t = r.f64("frame time");
+    name = r.str("frame file");
+  }
+  return e;
+}
+
+// What the output writers have done by a checkpoint: the thermo rows, the frame collections and
+// the energy-drift bookkeeping of run.json.
+struct OutputState {
+  std::string thermo;
+  Entries particle_frames, field_frames;
+  ThermoRow first, last;
+  bool have_first = false;
+  double max_drift = 0.0, scale = 0.0;
+
+  void save(ArchiveWriter& w) const {
+    w.section("output");
+    w.str(thermo);
+    save_entries(w, particle_frames);
+    save_entries(w, field_frames);
+    save_row(w, first);
+    save_row(w, last);
+    w.boolean(have_first);
+    w.f64(max_drift);
+    w.f64(scale);
+  }
+  static OutputState load(ArchiveReader& r) {
+    r.section("output");
+    OutputState o;
+    o.thermo = r.str("thermo rows");
+    o.particle_frames = load_entries(r);
+    o.field_frames = load_entries(r);
+    o.first = load_row(r);
+    o.last = load_row(r);
+    o.have_first = r.boolean("first thermo row");
+    o.max_drift = r.f64("energy drift");
+    o.scale = r.f64("energy scale");
+    return o;
+  }
+};
+
+// The head of every checkpoint: the case as it was run (its text and --set overrides), so that
+// --restart rebuilds exactly the same simulation.
+void save_case(ArchiveWriter& w, const CaseDocument& doc, const CaseInfo& info) {
+  w.section("case");
+  w.str(info.name);
+  w.u64(std::uint64_t(info.dimension));
+  w.str(doc.file());
+  w.str(doc.text());
+  w.u64(doc.overrides().size());
+  for (const auto& o : doc.overrides()) w.str(o);
+}
+CaseDocument load_case_section(ArchiveReader& r) {
+  r.section("case");
+  const std::string name = r.str("case name");
+  r.u64("dimension");
+  const std::string file = r.str("case file name");
+  CaseDocument doc = CaseDocument::parse(r.str("case text"), file);
+  const std::size_t n = r.count("overrides", 8);
+  for (std::size_t k = 0; k < n; ++k) doc.set(r.str("override"));
+  return doc;
+}
+
+// Writes thermo rows and frames as the run goes, checkpoints, and the progress line.
 template <int D>
 class OutputObserver final : public Observer<D> {
  public:
-  OutputObserver(const fs::path& out, bool progress, const std::optional<typename Simulation<D>::FieldOutput>& fields,
-                 const volatile std::sig_atomic_t* interrupt)
-      : frames_(out, "particles", "vtp"), out_(out), progress_(progress), interrupt_(interrupt),
-        last_flush_(std::chrono::steady_clock::now()) {
+  OutputObserver(const fs::path& out, const RunOptions& o, const std::optional<typename Simulation<D>::FieldOutput>& fields,
+                 std::string case_head)
+      : frames_(out, "particles", "vtp"), out_(out), progress_(o.progress), interrupt_(o.interrupt),
+        case_head_(std::move(case_head)), last_flush_(std::chrono::steady_clock::now()) {
     if (fields) {
       fields_ = *fields;
       field_frames_.emplace(out, "fields", "vti");
     }
   }
 
+  /// Goes on from a checkpoint's output state (before the run calls columns()).
+  void restore(OutputState s) {
+    frames_.restore(std::move(s.particle_frames));
+    if (field_frames_) field_frames_->restore(std::move(s.field_frames));
+    else if (!s.field_frames.empty()) throw CheckpointError("the checkpoint has grid-field frames, the case has no [fields]");
+    pending_thermo_ = std::move(s.thermo);
+    first_ = s.first;
+    last_ = s.last;
+    have_first_ = s.have_first;
+    max_drift_ = s.max_drift;
+    scale_ = s.scale;
+  }
+
   void columns(const std::vector<std::string>& extra) override {
     std::vector<std::string> c{"time", "kinetic_energy", "potential_energy", "total_energy"};
     c.insert(c.end(), extra.begin(), extra.end());
     thermo_.emplace(out_ / "thermo.csv", c);
+    if (pending_thermo_) thermo_->restore(std::move(*pending_thermo_));
+    pending_thermo_.reset();
     // With a thermostat reservoir, the conserved quantity is total + reservoir energy.
     const auto it = std::find(extra.begin(), extra.end(), "conserved_energy");
     conserved_ = it == extra.end() ? -1 : int(it - extra.begin());
+  }
+
+  // The thermo file goes to disk first, so that it never holds fewer rows than the checkpoint.
+  void checkpoint(const Simulation<D>& sim, const ResumePoint& at) override {
+    thermo_->flush();
+    ArchiveWriter w;
+    save(sim, at, w);
+    OutputState{thermo_->text(), frames_.entries(), field_frames_ ? field_frames_->entries() : Entries{}, first_, last_, have_first_,
+                max_drift_, scale_}
+        .save(w);
+    write_atomically(out_ / kCheckpointFile, frame_checkpoint(case_head_ + w.bytes()));
   }
 
   void thermo(const ThermoRow& r) override {
@@ -148,6 +266,8 @@ class OutputObserver final : public Observer<D> {
   std::optional<ThermoTable> thermo_;
   bool progress_;
   const volatile std::sig_atomic_t* interrupt_;
+  std::string case_head_;                     // the checkpoint's "case" section, written once
+  std::optional<std::string> pending_thermo_;  // thermo rows restored from a checkpoint
   std::chrono::steady_clock::time_point last_flush_, start_ = std::chrono::steady_clock::now();
   ThermoRow first_, last_;
   int conserved_ = -1;  // index of conserved_energy in ThermoRow::extra, or -1
@@ -174,9 +294,21 @@ void write_table(const fs::path& file, const Table& t) {
 }
 
 template <int D>
-std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const RunOptions& o) {
+std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const RunOptions& o, ArchiveReader* checkpoint = nullptr) {
   Simulation<D> sim = build_simulation<D>(doc.root());
-  claim_output(o.out, info.name, o.force);
+  std::optional<ResumePoint> resume;
+  std::optional<OutputState> output;
+  if (checkpoint) {
+    resume = restore(sim, *checkpoint);
+    output = OutputState::load(*checkpoint);
+    checkpoint->expect_end();
+    if (resume->stage + 1 == sim.stages.size() && resume->done == sim.stages.back().steps) {
+      if (!o.quiet) fmt::print("{}: the run in {} completed at step {}; nothing to restart\n", info.name, o.out.string(), sim.step);
+      return "completed";
+    }
+  } else {
+    claim_output(o.out, info.name, o.force);
+  }
   const Stage& first_stage = sim.stages.front();
   JsonObject head;
   head.add("case", info.name)
@@ -186,10 +318,14 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
       .add("particles", std::uint64_t(sim.state.particles()))
       .add("integrator", std::string(sim.integrator->name()))
       .add("dt", first_stage.dt);
+  if (resume) head.add("restarted_at_step", sim.step);
   write_atomically(o.out / "run.json", JsonObject(head).add("exit", "running").str() + "\n");
 
-  OutputObserver<D> observer(o.out, o.progress, sim.fields, o.interrupt);
-  const RunResult r = run(sim, observer);
+  ArchiveWriter case_head;
+  save_case(case_head, doc, info);
+  OutputObserver<D> observer(o.out, o, sim.fields, case_head.bytes());
+  if (output) observer.restore(std::move(*output));
+  const RunResult r = run(sim, observer, resume);
   observer.finish();
 
   const double particle_steps = double(r.steps) * double(sim.state.particles());
@@ -257,6 +393,46 @@ std::string run_case(const CaseDocument& doc, const RunOptions& options) {
     case 1: return run_dimension<1>(doc, info, options);
     case 2: return run_dimension<2>(doc, info, options);
     default: return run_dimension<3>(doc, info, options);
+  }
+}
+
+std::string restart_case(const fs::path& out, const RunOptions& options) {
+  const fs::path file = out / kCheckpointFile;
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) {
+    throw CheckpointError(fmt::format("{}: no checkpoint to restart from (a run writes one on SIGINT or SIGTERM, at the end, and every "
+                                      "[checkpoint] interval_steps)", file.string()));
+  }
+  const std::string bytes = read_text(file);
+  ArchiveReader r(unframe_checkpoint(bytes, file.string()), file.string());
+  const CaseDocument doc = load_case_section(r);
+  const CaseInfo info = read_case_info(doc.root());
+  if (const std::string owner = read_text(out / ".spam-run"); owner != info.name) {
+    throw CheckpointError(fmt::format("{}: the checkpoint is of case \"{}\", but the directory holds the output of \"{}\"", file.string(),
+                                      info.name, owner));
+  }
+  RunOptions o = options;
+  o.out = out;
+  switch (info.dimension) {
+    case 1: return run_dimension<1>(doc, info, o, &r);
+    case 2: return run_dimension<2>(doc, info, o, &r);
+    default: return run_dimension<3>(doc, info, o, &r);
+  }
+}
+
+void check_checkpoint(std::string_view bytes, const std::string& source) {
+  ArchiveReader r(unframe_checkpoint(bytes, source), source);
+  const CaseDocument doc = load_case_section(r);
+  const auto check = [&]<int D>() {
+    Simulation<D> sim = build_simulation<D>(doc.root());
+    restore(sim, r);
+    OutputState::load(r);
+    r.expect_end();
+  };
+  switch (read_case_info(doc.root()).dimension) {
+    case 1: check.template operator()<1>(); break;
+    case 2: check.template operator()<2>(); break;
+    default: check.template operator()<3>(); break;
   }
 }
 

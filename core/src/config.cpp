@@ -296,6 +296,7 @@ CaseDocument CaseDocument::load(const std::string& file) {
 CaseDocument CaseDocument::parse(const std::string& text, const std::string& name) {
   CaseDocument d;
   d.file_ = name;
+  d.text_ = text;
   try {
     d.doc_ = toml::parse(text, name);
   } catch (const toml::parse_error& e) {
@@ -352,6 +353,7 @@ void CaseDocument::set(std::string_view assignment) {
   if (!t) throw ConfigError(fmt::format("{}: the key's parent is not a table", origin));
   // Keep the value's source (the --set option) for messages.
   t->insert_or_assign(parts.back(), std::move(value));
+  overrides_.emplace_back(assignment);
 }
 
 }  // namespace spam

@@ -55,10 +55,17 @@ class FrameSeries {
   void write(const Frame& frame);       ///< .vtp
   void write(const ImageFrame& frame);  ///< .vti
   std::size_t count() const { return entries_.size(); }
+  /// The collection's entries (time, file name relative to the output directory).
+  const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
+  /// Goes on from a checkpoint: takes its entries (each must be the name this series gives that
+  /// position), rewrites the .pvd, and removes this series' frame files past the last entry, so
+  /// that frames written after the checkpoint are neither listed twice nor left behind.
+  void restore(std::vector<std::pair<double, std::string>> entries);
 
  private:
-  std::string next_name() const;
+  std::string name(std::size_t index) const;
   void add(double time, const std::string& name);
+  void write_collection() const;
 
   std::filesystem::path dir_;
   std::string stem_, extension_;
@@ -72,6 +79,10 @@ class ThermoTable {
   ThermoTable(std::filesystem::path file, std::vector<std::string> columns);
   void add(const std::vector<double>& row, std::uint64_t step);
   void flush() const;
+  /// Everything written so far, header included (a checkpoint keeps it).
+  const std::string& text() const { return text_; }
+  /// Goes on from a checkpoint's text, which must start with this table's header row.
+  void restore(std::string text);
 
  private:
   std::filesystem::path file_;

@@ -3,6 +3,7 @@
 #include <csignal>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "spam/core/config.hpp"
 
@@ -25,6 +26,16 @@ void claim_output(const std::filesystem::path& out, const std::string& case_name
 /// Builds and runs the case; returns the exit reason ("completed" or why it stopped).
 /// Throws ConfigError for a bad case.
 std::string run_case(const CaseDocument& doc, const RunOptions& options);
+
+/// Goes on with the run in `out` from its checkpoint (OUT/checkpoint.bin), which holds the case
+/// and its overrides: the outputs continue as if the run had never stopped, and the final state
+/// is bitwise that of an uninterrupted run. Throws CheckpointError for a missing, truncated or
+/// corrupted checkpoint, or one that does not fit.
+std::string restart_case(const std::filesystem::path& out, const RunOptions& options);
+
+/// Reads a checkpoint's bytes as restart_case() would, without running or writing anything (for
+/// the fuzzer and tests). Throws CheckpointError or ConfigError.
+void check_checkpoint(std::string_view bytes, const std::string& source);
 
 /// Builds the case without running it (spam-run --check). Throws ConfigError.
 void check_case(const CaseDocument& doc);

@@ -45,6 +45,20 @@ class PoincareSection final : public Diagnostic<D> {
   }
   std::vector<std::pair<std::string, double>> results() const override { return {{"poincare_points", double(rows_.size())}}; }
 
+  void save(ArchiveWriter& w) const override {
+    w.array(last_);
+    w.u64(rows_.size());
+    for (const auto& row : rows_) w.array(row);
+  }
+  void load(ArchiveReader& r, const State<D>& y) override {
+    index_ = y.global_index(var_);
+    globals_ = y.layout().globals;
+    const std::size_t width = 2 + 2 * D + globals_.size();
+    last_ = r.array<double>("poincare last point", width);
+    rows_.resize(r.count("poincare points", 8));
+    for (auto& row : rows_) row = r.array<double>("poincare point", width - 1);
+  }
+
  private:
   // [var, time, x..., v..., globals...]
   std::vector<double> point(const State<D>& y, double t) const {
@@ -112,6 +126,23 @@ class LyapunovExponent final : public Diagnostic<D> {
   void values(System<D>&, const State<D>&, double, std::vector<double>& out) override { out.push_back(exponent()); }
   std::vector<std::pair<std::string, double>> results() const override { return {{"lyapunov_exponent", exponent()}}; }
   double exponent() const { return elapsed_ > 0.0 ? sum_ / elapsed_ : 0.0; }
+
+  void save(ArchiveWriter& w) const override {
+    w.boolean(started_);
+    for (const double v : {t0_, sum_, elapsed_}) w.f64(v);
+    w.array(z_.data());
+    integrator_->save(w);
+  }
+  void load(ArchiveReader& r, const State<D>& y) override {
+    started_ = r.boolean("lyapunov started");
+    t0_ = r.f64("lyapunov start time");
+    sum_ = r.f64("lyapunov sum");
+    elapsed_ = r.f64("lyapunov elapsed time");
+    z_ = y;
+    const std::vector<double> z = r.array<double>("lyapunov companion state", started_ ? y.data().size() : 0);
+    std::copy(z.begin(), z.end(), z_.data().begin());
+    integrator_->load(r, z_);
+  }
 
  private:
   std::unique_ptr<Integrator<D>> integrator_;

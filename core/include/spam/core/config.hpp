@@ -110,9 +110,14 @@ class CaseDocument {
 
   ConfigTable root() const { return ConfigTable(doc_, "", file_); }
   const std::string& file() const { return file_; }
+  /// The case file's text as parsed, and the overrides applied since, in order: together they
+  /// rebuild this document (a checkpoint keeps them).
+  const std::string& text() const { return text_; }
+  const std::vector<std::string>& overrides() const { return overrides_; }
 
  private:
-  std::string file_;
+  std::string file_, text_;
+  std::vector<std::string> overrides_;
   toml::table doc_;
 };
 

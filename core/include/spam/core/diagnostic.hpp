@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "spam/core/archive.hpp"
 #include "spam/core/system.hpp"
 
 namespace spam {
@@ -35,6 +36,9 @@ class Diagnostic {
   /// Scalars for run.json, at the end.
   virtual std::vector<std::pair<std::string, double>> results() const { return {}; }
   virtual std::vector<Table> tables() const { return {}; }
+  /// Checkpoints: whatever the diagnostic has accumulated (nothing for one that only measures).
+  virtual void save(ArchiveWriter&) const {}
+  virtual void load(ArchiveReader&, const State<D>& /*y*/) {}
 };
 
 }  // namespace spam

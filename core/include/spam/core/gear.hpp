@@ -138,6 +138,22 @@ class Gear5 final : public Integrator<D> {
     for (std::size_t k = 0; k < q_[0].size(); ++k) q_[0][k] = yq[k];
   }
 
+  void save(ArchiveWriter& w) const override {
+    w.f64(dt_);
+    for (const auto* set : {&r_, &q_})
+      for (const auto& v : *set) w.array(v);
+  }
+  void load(ArchiveReader& r, const State<D>& y) override {
+    dt_ = r.f64("gear dt");
+    f_ = y;
+    const std::size_t nx = std::size_t(D) * y.particles(), nq = y.extras().size();
+    const bool started = !(r_[0] = r.array<double>("gear position history")).empty();
+    // Not yet started: every array is empty; started: D N and (fields + globals) values each.
+    if (started && r_[0].size() != nx) r.fail("gear position history: expected " + std::to_string(nx) + " values");
+    for (std::size_t m = 1; m < 5; ++m) r_[m] = r.array<double>("gear position history", started ? nx : 0);
+    for (auto& q : q_) q = r.array<double>("gear variable history", started ? nq : 0);
+  }
+
  private:
   using Nordsieck = std::array<std::vector<double>, 5>;
 

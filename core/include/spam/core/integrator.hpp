@@ -4,6 +4,7 @@
 #include <span>
 #include <string_view>
 
+#include "spam/core/archive.hpp"
 #include "spam/core/system.hpp"
 
 namespace spam {
@@ -26,6 +27,10 @@ class Integrator {
   /// A step operation changed y between steps; `rates_changed` is false when f is known to be
   /// unchanged (e.g. a periodic wrap).
   virtual void sync(System<D>&, const State<D>&, double /*t*/, bool /*rates_changed*/) {}
+  /// Checkpoints: the history a step needs beyond y (none for one-step methods). load() gets the
+  /// restored y and must leave the method exactly as save() found it.
+  virtual void save(ArchiveWriter&) const {}
+  virtual void load(ArchiveReader&, const State<D>& /*y*/) {}
 };
 
 namespace detail {

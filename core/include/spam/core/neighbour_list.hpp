@@ -111,6 +111,14 @@ class NeighbourList {
     return perm;
   }
 
+  /// Checkpoints: the positions of the last build (the list is a function of them and the box)
+  /// and the build count.
+  const Columns<D>& reference_positions() const { return x_at_build_; }
+  void restore(const Box<D>& box, const Columns<D>& x_at_build, std::size_t builds) {
+    if (x_at_build.cols() > 0) build(box, ConstColumnsMap<D>(x_at_build.data(), D, x_at_build.cols()));
+    builds_ = builds;
+  }
+
   /// Neighbours j > i of particle i, ascending, within cutoff + skin at the last build.
   std::span<const std::uint32_t> neighbours(std::size_t i) const {
     return std::span<const std::uint32_t>(index_).subspan(start_[i], start_[i + 1] - start_[i]);

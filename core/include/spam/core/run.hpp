@@ -39,6 +39,19 @@ struct ThermoRow {
   double total() const { return kinetic + potential; }
 };
 
+/// Where a run stands between two steps: enough, beside the simulation's own state, to go on
+/// from there exactly as if it had never stopped (a checkpoint holds one).
+struct ResumePoint {
+  std::size_t stage = 0;        ///< index of the current stage
+  std::uint64_t done = 0;       ///< steps of that stage already taken
+  double stage_start = 0.0;     ///< time at which that stage began
+  double start_total = 0.0;     ///< the first thermo row's total energy (for limits.energy_growth)
+  double start_kinetic = 0.0;   ///< and its kinetic energy
+};
+
+template <int D>
+struct Simulation;
+
 template <int D>
 class Observer {
  public:
@@ -51,6 +64,9 @@ class Observer {
   virtual void progress(double /*fraction*/, double /*steps_per_second*/) {}
   /// Asked after every step: true stops the run cleanly (a signal asked it to).
   virtual bool interrupted() const { return false; }
+  /// Asked to write a checkpoint: every Simulation::checkpoint_every steps, before stopping on a
+  /// signal, and at the end of the run.
+  virtual void checkpoint(const Simulation<D>&, const ResumePoint&) {}
 };
 
 /// Why a run stopped early: the reason, the step, the particle (its id, -1 if none) and a hint.
@@ -101,6 +117,7 @@ struct Simulation {
   };
   std::optional<FieldOutput> fields;
   Limits limits;
+  std::uint64_t checkpoint_every = 0;  ///< steps between checkpoints (over the whole run); 0: none
   double time = 0.0;
   std::uint64_t step = 0;
 
@@ -169,8 +186,11 @@ void enter(Simulation<D>& sim, const Stage& stage) {
 }
 }  // namespace detail
 
+/// Runs every stage to its end, or until a stop. With `resume` (from a checkpoint restored into
+/// sim) it goes on from that point: the first thermo row and frame are not repeated, and the
+/// stage in progress is not restarted.
 template <int D>
-RunResult run(Simulation<D>& sim, Observer<D>& observer) {
+RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<ResumePoint>& resume = std::nullopt) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   auto last_progress = t0;
@@ -179,19 +199,26 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer) {
   const auto seconds = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
 
   sim.integrator->check(sim.system);
-  if (!sim.stages.empty()) detail::enter(sim, sim.stages.front());
-  if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) detail::permute_all(sim, perm);
   observer.columns(sim.thermo_columns());
-  const ThermoRow start = measure(sim);  // once: diagnostics may keep the first row as their origin
-  observer.thermo(start);
-  observer.frame(sim.system, sim.state, sim.step, sim.time);
+  ResumePoint at;
+  if (resume) {
+    at = *resume;
+  } else {
+    if (!sim.stages.empty()) detail::enter(sim, sim.stages.front());
+    if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) detail::permute_all(sim, perm);
+    const ThermoRow start = measure(sim);  // once: diagnostics may keep the first row as their origin
+    observer.thermo(start);
+    observer.frame(sim.system, sim.state, sim.step, sim.time);
+    at.start_total = start.total();
+    at.start_kinetic = start.kinetic;
+  }
 
   State<D> good = sim.state;  // the state before the current step
-  const double energy_scale = std::max(std::abs(start.total()), start.kinetic);
+  const double energy_scale = std::max(std::abs(at.start_total), at.start_kinetic);
   const auto id = [&](long index) { return index < 0 ? std::int64_t(-1) : sim.system.particles().id[std::size_t(index)]; };
-  const auto stop = [&](Stop s, const State<D>& last_good) {
-    // The last good state is written first, then the reason.
-    observer.frame(sim.system, last_good, sim.step, sim.time);
+  const auto stop = [&](Stop s, const State<D>* last_good) {
+    // The last good state is written first (unless it is the frame just written), then the reason.
+    if (last_good) observer.frame(sim.system, *last_good, sim.step, sim.time);
     result.stop = s;
     result.exit = s.reason + " at step " + std::to_string(s.step) + (s.particle >= 0 ? ", particle " + std::to_string(s.particle) : "");
     result.steps = sim.step;
@@ -199,19 +226,25 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer) {
     return result;
   };
 
-  for (const Stage& stage : sim.stages) {
+  for (std::size_t si = at.stage; si < sim.stages.size(); ++si) {
+    const Stage& stage = sim.stages[si];
+    const bool resumed = resume && si == resume->stage;  // the stage in progress at the checkpoint
     detail::enter(sim, stage);
-    if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) detail::permute_all(sim, perm);
-    if (const auto [omega, who] = detail::fastest_mode(sim); omega * stage.dt > sim.limits.max_omega_dt) {
-      return stop({fmt::format("time step too large for the fastest vibration: omega_max dt = {:.4g} > limits.max_omega_dt = {:.4g} in stage {}",
-                               omega * stage.dt, sim.limits.max_omega_dt, stage.name),
-                   sim.step, id(who), fmt::format("use dt <= {:.4g} (omega_max = {:.4g})", sim.limits.max_omega_dt / omega, omega)},
-                  sim.state);
+    at.stage = si;
+    if (!resumed) {
+      at.done = 0;
+      at.stage_start = sim.time;
+      if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) detail::permute_all(sim, perm);
+      if (const auto [omega, who] = detail::fastest_mode(sim); omega * stage.dt > sim.limits.max_omega_dt) {
+        return stop({fmt::format("time step too large for the fastest vibration: omega_max dt = {:.4g} > limits.max_omega_dt = {:.4g} in stage {}",
+                                 omega * stage.dt, sim.limits.max_omega_dt, stage.name),
+                     sim.step, id(who), fmt::format("use dt <= {:.4g} (omega_max = {:.4g})", sim.limits.max_omega_dt / omega, omega)},
+                    &sim.state);
+      }
+      sim.integrator->start(sim.system, sim.state, sim.time, stage.dt);
+      for (auto& d : sim.diagnostics) d->start(sim.system, sim.state, sim.time, stage.dt);
     }
-    sim.integrator->start(sim.system, sim.state, sim.time, stage.dt);
-    for (auto& d : sim.diagnostics) d->start(sim.system, sim.state, sim.time, stage.dt);
-    const double stage_start = sim.time;
-    for (std::uint64_t k = 1; k <= stage.steps; ++k) {
+    for (std::uint64_t k = at.done + 1; k <= stage.steps; ++k) {
       if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) {
         detail::permute_all(sim, perm);
         sim.integrator->sync(sim.system, sim.state, sim.time, false);
@@ -219,9 +252,10 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer) {
       good = sim.state;
       sim.integrator->step(sim.system, sim.state, sim.time, stage.dt);
       ++sim.step;
+      at.done = k;
       // Time from the step count, not by summing dt, so that rows of runs with different dt
       // fall on the same times without accumulated round-off.
-      sim.time = stage_start + double(k) * stage.dt;
+      sim.time = at.stage_start + double(k) * stage.dt;
       bool changed = false, any = false;
       for (auto& o : sim.operations) {
         if (!o.runs_in(stage.name)) continue;
@@ -230,35 +264,41 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer) {
       }
       if (any) sim.integrator->sync(sim.system, sim.state, sim.time, changed);
       if (const long bad = detail::first_non_finite(sim.state); bad >= 0) {
-        return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, good);
+        return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
       }
       if (const auto v = sim.system.violation(sim.time, sim.state)) {
-        return stop({v->second, sim.step, id(long(v->first)), "the particle went through the wall: reduce the time step or stiffen the wall"}, good);
+        return stop({v->second, sim.step, id(long(v->first)), "the particle went through the wall: reduce the time step or stiffen the wall"}, &good);
       }
       for (auto& d : sim.diagnostics) d->after_step(sim.system, sim.state, sim.time, stage.dt);
 
-      if (observer.interrupted()) {
-        return stop({"interrupted", sim.step, -1, "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete"}, sim.state);
-      }
       const bool last = k == stage.steps;
       if (k % stage.thermo_every == 0 || last) {
         const ThermoRow row = measure(sim);
-        if (!std::isfinite(row.total())) return stop({"non-finite energy", sim.step, -1, "reduce the time step"}, good);
-        if (sim.limits.energy_growth > 0.0 && std::abs(row.total() - start.total()) > sim.limits.energy_growth * energy_scale) {
+        if (!std::isfinite(row.total())) return stop({"non-finite energy", sim.step, -1, "reduce the time step"}, &good);
+        if (sim.limits.energy_growth > 0.0 && std::abs(row.total() - at.start_total) > sim.limits.energy_growth * energy_scale) {
           return stop({fmt::format("energy blow-up: |E - E0| = {:.4g} exceeds limits.energy_growth = {:.4g} times {:.4g}",
-                                   std::abs(row.total() - start.total()), sim.limits.energy_growth, energy_scale),
+                                   std::abs(row.total() - at.start_total), sim.limits.energy_growth, energy_scale),
                        sim.step, -1, "reduce the time step, or raise limits.energy_growth if the energy is meant to change"},
-                      good);
+                      &good);
         }
         observer.thermo(row);
       }
-      if ((stage.frame_every && k % stage.frame_every == 0) || last) observer.frame(sim.system, sim.state, sim.step, sim.time);
+      const bool framed = (stage.frame_every && k % stage.frame_every == 0) || last;
+      if (framed) observer.frame(sim.system, sim.state, sim.step, sim.time);
+      if (observer.interrupted()) {
+        observer.checkpoint(sim, at);
+        return stop({"interrupted", sim.step, -1,
+                     "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete, and spam-run --restart OUT goes on"},
+                    framed ? nullptr : &sim.state);
+      }
+      if (sim.checkpoint_every && sim.step % sim.checkpoint_every == 0) observer.checkpoint(sim, at);
       if (const auto now = clock::now(); now - last_progress > std::chrono::milliseconds(500)) {
         last_progress = now;
         observer.progress(double(sim.step) / double(total), double(sim.step) / seconds());
       }
     }
   }
+  observer.checkpoint(sim, at);
   result.steps = sim.step;
   result.wall_seconds = seconds();
   observer.progress(1.0, double(sim.step) / std::max(result.wall_seconds, 1e-9));

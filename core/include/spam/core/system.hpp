@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "spam/core/archive.hpp"
 #include "spam/core/term.hpp"
 
 namespace spam {
@@ -139,13 +140,52 @@ class System {
     for (Eigen::Index i = 0; i < x.cols(); ++i) x.col(i) = box_.wrap(x.col(i));
     std::vector<std::size_t> perm = neighbours_->cell_order(box_, std::as_const(y).x());
     y.permute(perm);
-    particles_.permute(perm);
-    for (Entry& e : terms_) e.term->permute(perm);
+    reorder(perm);
     neighbours_->build(box_, std::as_const(y).x());
     last_displacement_ = 0.0;
     unsorted_rebuild_ = false;
     ++sorts_;
     return perm;
+  }
+
+  /// Reorders the particle bookkeeping and every term's per-particle data (new k = old perm[k]),
+  /// but not a state: begin_step() permutes its y, a checkpoint restore brings its own.
+  void reorder(std::span<const std::size_t> perm) {
+    particles_.permute(perm);
+    for (Entry& e : terms_) e.term->permute(perm);
+  }
+
+  /// Checkpoints: the neighbour list and the counters that decide when it is rebuilt and sorted,
+  /// so that a restored run rebuilds at the same steps, with the same pair order, as the
+  /// original. Call load() after enter_stage() for the checkpoint's stage.
+  void save(ArchiveWriter& w) const {
+    w.section("system");
+    w.u64(evaluations_);
+    w.u64(sorts_);
+    w.f64(last_displacement_);
+    w.boolean(unsorted_rebuild_);
+    w.boolean(bool(neighbours_));
+    if (!neighbours_) return;
+    w.u64(neighbours_->builds());
+    const Columns<D>& ref = neighbours_->reference_positions();
+    w.array(std::span<const double>(ref.data(), std::size_t(ref.size())));
+  }
+  void load(ArchiveReader& r) {
+    r.section("system");
+    evaluations_ = r.u64("rate evaluations");
+    sorts_ = r.u64("sorts");
+    last_displacement_ = r.f64("displacement since the neighbour build");
+    unsorted_rebuild_ = r.boolean("unsorted rebuild");
+    if (r.boolean("neighbour list") != bool(neighbours_)) r.fail("the case and the checkpoint disagree on the neighbour list");
+    if (!neighbours_) return;
+    const std::size_t builds = r.u64("neighbour builds");
+    const std::vector<double> ref = r.array<double>("neighbour reference positions");
+    if (ref.size() != 0 && ref.size() != std::size_t(D) * particles_.size()) r.fail("neighbour reference positions: wrong count");
+    if ((builds == 0) != ref.empty()) r.fail("neighbour reference positions: inconsistent with the build count");
+    if (!std::all_of(ref.begin(), ref.end(), [](double v) { return std::isfinite(v); })) r.fail("neighbour reference positions: not finite");
+    Columns<D> x(D, Eigen::Index(ref.size() / D));
+    std::copy(ref.begin(), ref.end(), x.data());
+    neighbours_->restore(box_, x, builds);
   }
 
   /// The first term that makes dx/dt differ from v, or null.

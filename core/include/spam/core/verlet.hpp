@@ -2,6 +2,7 @@
 // Velocity Verlet (Stoermer-Verlet): symplectic and time-reversible, one rate evaluation per step,
 // global error O(dt^2). Only for Hamiltonian models: accelerations may depend on positions alone
 // and the state may hold nothing but x and v.
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -44,6 +45,13 @@ class VelocityVerlet final : public Integrator<D> {
 
   void sync(System<D>& s, const State<D>& y, double t, bool rates_changed) override {
     if (rates_changed) s.rates(t, y, a_);
+  }
+
+  void save(ArchiveWriter& w) const override { w.array(a_.data()); }
+  void load(ArchiveReader& r, const State<D>& y) override {
+    a_ = y;
+    const std::vector<double> a = r.array<double>("verlet accelerations", y.data().size());
+    std::copy(a.begin(), a.end(), a_.data().begin());
   }
 
  private:

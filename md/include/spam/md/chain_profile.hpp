@@ -85,6 +85,19 @@ class ChainProfile final : public Diagnostic<D> {
     return {{"profile_samples", double(samples_)}, {"heat_flux", q}, {"temperature_gradient", g},
             {"conductivity", g != 0.0 ? -q / g : 0.0}};
   }
+  void save(ArchiveWriter& w) const override {
+    w.u64(step_);
+    w.u64(samples_);
+    for (const auto* v : {&mv2_, &f2_, &lap_, &current_}) w.array(*v);
+  }
+  void load(ArchiveReader& r, const State<D>& y) override {
+    step_ = r.u64("chain profile steps");
+    samples_ = r.u64("chain profile samples");
+    // Empty until the first sample, then one value per particle (per bond for the current).
+    const std::size_t n = samples_ ? y.particles() : 0;
+    for (auto* v : {&mv2_, &f2_, &lap_}) *v = r.array<double>("chain profile sums", n);
+    current_ = r.array<double>("chain profile bond currents", samples_ ? bonds_.bonds().size() : 0);
+  }
   std::vector<Table> tables() const override {
     Table t{file_, {"index", "T_kinetic", "T_configurational"}, {}};
     const std::vector<double> tk = kinetic_profile(), tc = configurational_profile();

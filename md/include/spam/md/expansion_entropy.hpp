@@ -46,6 +46,16 @@ class ExpansionEntropy final : public Diagnostic<D> {
     for (std::size_t k = 0; k < 3; ++k) out.push_back(now[k] - start_[k]);
   }
 
+  void save(ArchiveWriter& w) const override {
+    w.boolean(have_start_);
+    w.array(std::span<const double>(start_));
+  }
+  void load(ArchiveReader& r, const State<D>&) override {
+    have_start_ = r.boolean("entropy origin");
+    const std::vector<double> s = r.array<double>("entropy origin", 3);
+    std::copy(s.begin(), s.end(), start_.begin());
+  }
+
   /// [particle, cell, lab] entropies per particle (not differences).
   std::array<double, 3> entropies(System<D>& s, const State<D>& y) const {
     const std::size_t n = y.particles();

@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# Checkpoints and exact restarts. For each scene a run is stopped mid-way (SIGKILL after a
+# checkpoint has been written, or SIGINT, which writes one), then `spam-run --restart OUT` goes
+# on; its final checkpoint (the whole state, integrator history and diagnostics' sums), thermo.csv,
+# particles.pvd and every frame must be byte-identical to those of an uninterrupted run. Then a
+# corrupted and a truncated checkpoint must be refused (exit 2, a clear message) without touching
+# the outputs. Usage: restart_test.sh SPAM_RUN SOURCE OUT
+set -euo pipefail
+spam_run=$1 source=$2 out=$3
+rm -rf "$out"
+mkdir -p "$out"
+
+fail() { echo "FAIL: $*"; exit 1; }
+
+same_outputs() {  # a b: the outputs of two runs agree byte for byte
+  local a=$1 b=$2
+  # Every output but run.json (which holds wall times): checkpoint, thermo, tables, collections.
+  for f in "$a"/*; do
+    f=$(basename "$f")
+    [ "$f" = run.json ] || [ "$f" = frames ] || cmp -s "$a/$f" "$b/$f" || fail "$b/$f differs from the uninterrupted run's"
+  done
+  [ "$(ls "$a/frames")" = "$(ls "$b/frames")" ] || fail "$b/frames holds other frames than $a/frames"
+  for f in "$a"/frames/*; do cmp -s "$f" "$b/frames/$(basename "$f")" || fail "$b/frames/$(basename "$f") differs"; done
+  grep -q '"restarted_at_step"' "$b/run.json" || fail "$b/run.json does not say it was restarted"
+  grep -q '"exit": "completed"' "$b/run.json" || fail "$b/run.json: the restarted run did not complete"
+}
+
+# name signal case overrides...: run uninterrupted, then stopped by the signal and restarted.
+check_scene() {
+  local name=$1 sig=$2 case=$3
+  shift 3
+  local a="$out/$name-whole" b="$out/$name-$sig"
+  "$spam_run" "$case" -q -o "$a" "$@" || fail "$name: the uninterrupted run failed"
+  "$spam_run" "$case" -q -o "$b" "$@" &
+  local pid=$!
+  # SIGKILL once a checkpoint exists; SIGINT a little after the run has started.
+  local wait_for=$b/checkpoint.bin
+  [ "$sig" = INT ] && wait_for=$b/run.json
+  for _ in $(seq 600); do [ -f "$wait_for" ] && break; sleep 0.02; done
+  [ "$sig" = INT ] && sleep 0.3
+  kill -s "$sig" "$pid"
+  wait "$pid" && fail "$name: the run finished before SIG$sig reached it; lengthen it"
+  grep -q '"exit": "running"\|"exit": "interrupted' "$b/run.json" || fail "$name: SIG$sig did not land mid-run"
+  "$spam_run" --restart "$b" -q || fail "$name: the restart failed"
+  same_outputs "$a" "$b"
+  echo "$name: SIG$sig at step $(grep -o '"restarted_at_step": [0-9]*' "$b/run.json" | grep -o '[0-9]*$'), restart bitwise identical"
+}
+
+# RK4, two stages (x periodic, then released), neighbour list with re-sorting, rescaling.
+check_scene column-md KILL "$source/cases/column-md" --set particles.columns=30 --set particles.rows=30 \
+  --set 'box.hi=[30.0,120.0]' --set stages.0.duration=60 --set stages.1.duration=20 --set checkpoint.interval_steps=1000
+# Gear (Nordsieck history), Nose-Hoover reservoirs, the chain profile's running sums.
+check_scene phi4-gear KILL "$source/cases/phi4-heat-flow" --set particles.count=100 --set integrator.type=gear \
+  --set stages.0.duration=8000 --set stages.0.frame_interval=1000 --set diagnostics.0.start=100 \
+  --set checkpoint.interval_steps=40000
+# Poincare section and Lyapunov exponent (a companion trajectory with its own integrator).
+check_scene nose-hoover INT "$source/cases/nose-hoover-oscillator" --set integrator.type=gear --set stages.0.duration=8000
+# Velocity Verlet (accelerations kept between steps).
+check_scene chain-verlet INT "$source/cases/harmonic-chain" --set integrator.type=verlet --set stages.0.duration=32000 \
+  --set stages.0.frame_interval=3200
+
+# Corrupted and truncated checkpoints are refused, and the outputs are left as they were.
+for damage in corrupt truncate; do
+  d="$out/$damage"
+  cp -r "$out/column-md-KILL" "$d"
+  size=$(stat -c %s "$d/checkpoint.bin")
+  if [ $damage = corrupt ]; then
+    printf '\x5a' | dd of="$d/checkpoint.bin" bs=1 seek=$((size / 2)) conv=notrunc status=none
+    expect="checksum mismatch"
+  else
+    truncate -s $((size - 100)) "$d/checkpoint.bin"
+    expect="truncated"
+  fi
+  rc=0
+  msg=$("$spam_run" --restart "$d" -q 2>&1) || rc=$?
+  [ "$rc" -eq 2 ] || fail "$damage checkpoint: exit status $rc, expected 2 ($msg)"
+  echo "$msg" | grep -q "$expect" || fail "$damage checkpoint: the message does not say \"$expect\": $msg"
+  cmp -s "$d/thermo.csv" "$out/column-md-KILL/thermo.csv" || fail "$damage checkpoint: thermo.csv was touched"
+  echo "$damage checkpoint refused: $msg"
+done
+
+# A completed run has nothing to restart; a directory without a checkpoint is refused.
+"$spam_run" --restart "$out/column-md-whole" -q || fail "restarting a completed run should succeed and do nothing"
+mkdir -p "$out/empty"
+rc=0
+"$spam_run" --restart "$out/empty" -q 2>/dev/null || rc=$?
+[ "$rc" -eq 2 ] || fail "restart without a checkpoint: exit status $rc, expected 2"
+echo "restart test passed"

@@ -1,0 +1,113 @@
+// Checkpoint files: the CRC-32 is the standard one, the archive reads back what it wrote and
+// refuses what it did not, and a real checkpoint is accepted whole but refused, with a
+// CheckpointError and never a crash, after any truncation or any damaged byte. Exact restarts of
+// whole runs are checked end to end by restart_test.sh.
+#define BOOST_TEST_MODULE checkpoint
+#include <boost/test/unit_test.hpp>
+
+#include <filesystem>
+#include <limits>
+
+#include "spam/app/case_loader.hpp"
+#include "spam/app/run_case.hpp"
+#include "spam/core/archive.hpp"
+#include "support.hpp"
+
+using namespace spam;
+namespace fs = std::filesystem;
+
+// The check value of CRC-32/ISO-HDLC (zlib's crc32) for the nine digits "123456789".
+BOOST_AUTO_TEST_CASE(crc32_check_value) {
+  BOOST_TEST(crc32("123456789") == 0xCBF43926u);
+  BOOST_TEST(crc32("") == 0u);
+}
+
+BOOST_AUTO_TEST_CASE(archive_round_trip) {
+  ArchiveWriter w;
+  w.section("head");
+  w.u64(42);
+  w.i64(-7);
+  w.f64(std::numeric_limits<double>::denorm_min());
+  w.boolean(true);
+  w.str("name with spaces");
+  w.array(std::vector<double>{1.5, -0.0, 1e300});
+  ArchiveReader r(w.bytes(), "test");
+  r.section("head");
+  BOOST_TEST(r.u64("a") == 42u);
+  BOOST_TEST(r.i64("b") == -7);
+  BOOST_TEST(r.f64("c") == std::numeric_limits<double>::denorm_min());
+  BOOST_TEST(r.boolean("d"));
+  BOOST_TEST(r.str("e") == "name with spaces");
+  const auto v = r.array<double>("f", 3);
+  BOOST_TEST(v[2] == 1e300);
+  BOOST_TEST(std::signbit(v[1]));
+  r.expect_end();
+}
+
+BOOST_AUTO_TEST_CASE(archive_refuses_what_it_did_not_write) {
+  ArchiveWriter w;
+  w.section("state");
+  w.u64(std::uint64_t(1) << 60);  // a length far beyond the data: refused before allocating
+  ArchiveReader wrong(w.bytes(), "test");
+  BOOST_CHECK_THROW(wrong.section("system"), CheckpointError);
+  ArchiveReader huge(w.bytes(), "test");
+  huge.section("state");
+  BOOST_CHECK_THROW(huge.array<double>("y"), CheckpointError);
+  ArchiveReader count(w.bytes(), "test");
+  count.section("state");
+  BOOST_CHECK_THROW(count.count("items", 8), CheckpointError);
+}
+
+// A checkpoint of a real run (the harmonic chain with Gear, whose history is the largest part).
+BOOST_AUTO_TEST_CASE(damaged_checkpoints_are_refused) {
+  const fs::path out = test::fresh_dir("spam-test-checkpoint") / "run";
+  app::RunOptions o;
+  o.out = out;
+  o.quiet = true;
+  const auto doc = app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/harmonic-chain/case.toml",
+                                  {"integrator.type=gear", "stages.0.duration=12.8"});
+  BOOST_TEST(app::run_case(doc, o) == "completed");
+  const std::string good = test::read_file(out / "checkpoint.bin");
+  BOOST_REQUIRE_NO_THROW(app::check_checkpoint(good, "good"));
+
+  std::size_t refused = 0, tries = 0;
+  for (std::size_t n = 0; n < good.size(); n += 7) {  // truncations
+    ++tries;
+    try {
+      app::check_checkpoint(std::string_view(good).substr(0, n), "truncated");
+    } catch (const CheckpointError&) {
+      ++refused;
+    }
+  }
+  for (std::size_t k = 0; k < good.size(); k += 5) {  // one damaged byte anywhere
+    std::string bad = good;
+    bad[k] = char(bad[k] ^ 0x10);
+    ++tries;
+    try {
+      app::check_checkpoint(bad, "damaged");
+    } catch (const CheckpointError&) {
+      ++refused;
+    }
+  }
+  // A CRC-32 detects every error burst of up to 32 bits, so every one must be refused.
+  BOOST_TEST(refused == tries);
+}
+
+// Every input that ever crashed the checkpoint fuzzer (tests/fuzz/regressions/*.bin) is read as
+// a file and as a framed payload, and must be refused or accepted cleanly.
+BOOST_AUTO_TEST_CASE(fuzz_regressions) {
+  std::size_t n = 0;
+  for (const auto& f : fs::directory_iterator(fs::path(SPAM_SOURCE_DIR) / "tests/fuzz/regressions")) {
+    if (f.path().extension() != ".bin") continue;
+    const std::string bytes = test::read_file(f.path());
+    for (const std::string& input : {bytes, frame_checkpoint(bytes)}) {
+      try {
+        app::check_checkpoint(input, f.path().filename().string());
+      } catch (const CheckpointError&) {
+      } catch (const ConfigError&) {
+      }
+    }
+    ++n;
+  }
+  BOOST_TEST_MESSAGE(n << " checkpoint regression inputs");
+}
