@@ -6,6 +6,7 @@
 // C_2 = 5 / (pi h^2), C_3 = 105 / (16 pi h^3). Used as the SPAM weight and, for MD, as the pair
 // potential of the ideal-gas free expansion (Sec. V).
 #include <numbers>
+#include <string_view>
 
 namespace spam::sph {
 
@@ -20,6 +21,7 @@ class Lucy {
     return 105.0 / (16.0 * std::numbers::pi * h * h * h);
   }
 
+  static constexpr std::string_view name() { return "lucy"; }
   double range() const { return h_; }
 
   /// w(r).
