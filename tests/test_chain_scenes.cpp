@@ -20,7 +20,7 @@ Simulation<1> load(const std::string& file, const std::vector<std::string>& sets
 class Recorder final : public Observer<1> {
  public:
   void thermo(const ThermoRow& r) override { rows.push_back(r); }
-  void frame(const System<1>& s, const State<1>& y, std::uint64_t, double t) override {
+  void frame(System<1>& s, const State<1>& y, std::uint64_t, double t) override {
     // Velocities by particle id, at every frame.
     std::vector<double> v(y.particles());
     for (std::size_t k = 0; k < y.particles(); ++k) v[std::size_t(s.particles().id[k])] = y.v()(0, Eigen::Index(k));

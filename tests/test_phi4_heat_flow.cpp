@@ -35,7 +35,7 @@ Simulation<1> reduced(const std::string& file) {
 }
 
 struct Ends : Observer<1> {
-  void frame(const System<1>&, const State<1>& y, std::uint64_t, double t) override {
+  void frame(System<1>&, const State<1>& y, std::uint64_t, double t) override {
     times.push_back(t);
     globals.emplace_back(y.globals().begin(), y.globals().end());
   }

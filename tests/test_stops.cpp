@@ -33,7 +33,7 @@ class Pump final : public Term<1> {
 };
 
 struct Frames : Observer<1> {
-  void frame(const System<1>&, const State<1>& y, std::uint64_t step, double) override {
+  void frame(System<1>&, const State<1>& y, std::uint64_t step, double) override {
     last_x = y.x();
     last_v = y.v();
     steps.push_back(step);

@@ -15,6 +15,7 @@
 #include "spam/core/integrators.hpp"
 #include "spam/core/lattices.hpp"
 #include "spam/md/register.hpp"
+#include "spam/sph/register.hpp"
 
 namespace spam::app {
 
@@ -144,10 +145,11 @@ void read_box(const std::optional<ConfigTable>& b, Box<D>& box) {
 //   type = "maxwell": Maxwell-Boltzmann velocities at kT = `temperature` for `groups`, from the
 //     random `seed`; with `temperature_last`, kT varies linearly with the particle id from
 //     `temperature` (first) to `temperature_last` (last);
-//   type = "global": a thermostat or other system variable `name` set to `value`.
+//   type = "global": a thermostat or other system variable `name` set to `value`;
+//   type = "field": the per-particle variable `name` (a SPAM energy) set to `value` for `groups`.
 template <int D>
 void apply_initial(const ConfigTable& t, const Scene<D>& scene, State<D>& y) {
-  const std::string type = t.choice("type", {"sine_wave", "velocity", "displacement", "maxwell", "global"});
+  const std::string type = t.choice("type", {"sine_wave", "velocity", "displacement", "maxwell", "global", "field"});
   const Particles& particles = scene.particles;
   if (type == "sine_wave") {
     const bool displacement = t.choice("field", {"displacement", "velocity"}) == "displacement";
@@ -189,14 +191,24 @@ void apply_initial(const ConfigTable& t, const Scene<D>& scene, State<D>& y) {
       }
     }
   } else {
+    const bool global = type == "global";
     const std::string name = t.string("name");
-    const auto& names = y.layout().globals;
+    const auto& names = global ? y.layout().globals : y.layout().fields;
     if (std::find(names.begin(), names.end(), name) == names.end()) {
       std::string list;
       for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-      t.fail("name", fmt::format("no system variable named \"{}\"; the terms of this case carry {}", name, list.empty() ? "none" : list));
+      t.fail("name", fmt::format("no {} variable named \"{}\"; the terms of this case carry {}", global ? "system" : "per-particle", name,
+                                 list.empty() ? "none" : list));
     }
-    y.globals()[y.global_index(name)] = t.number("value");
+    const double value = t.number("value");
+    if (global) {
+      y.globals()[y.global_index(name)] = value;
+    } else {
+      const GroupSelector g = t.has("groups") ? select_groups(t, scene) : GroupSelector{};
+      auto f = y.field(y.field_index(name));
+      for (std::size_t i = 0; i < particles.size(); ++i)
+        if (g(particles.group[i])) f[i] = value;
+    }
   }
   t.finish();
 }
@@ -245,6 +257,7 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   TermRegistry<D> terms;
   md::register_terms<D>(terms);
   boundaries::register_terms<D>(terms);
+  sph::register_terms<D>(terms);
   std::vector<ConfigTable> term_tables;
   if (root.has("terms")) term_tables = root.tables("terms");
   for (const ConfigTable& t : term_tables) {
@@ -283,6 +296,7 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     for (const ConfigTable& t : root.tables("initial")) apply_initial<D>(t, scene, sim.state);
   }
   for (const Term<D>* t : sim.system.terms()) t->initialise(sim.system.particles(), sim.state);
+  sim.system.prepare(sim.state);
 
   const ConfigTable it = root.table("integrator");
   const double dt = it.number("dt", Range::positive());
@@ -315,6 +329,7 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   if (const auto l = root.optional_table("limits")) {
     sim.limits.energy_growth = l->number_or("energy_growth", 0.0, Range::non_negative());
     sim.limits.max_omega_dt = l->number_or("max_omega_dt", sim.limits.max_omega_dt, Range::positive());
+    sim.limits.max_courant = l->number_or("max_courant", sim.limits.max_courant, Range::positive());
     l->finish();
   }
 

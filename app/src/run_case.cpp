@@ -22,7 +22,7 @@ namespace {
 constexpr const char* kVersion = "0.1.0";
 
 template <int D>
-Frame make_frame(const System<D>& s, const State<D>& y, std::uint64_t step, double time) {
+Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) {
   Frame f;
   f.time = time;
   f.step = step;
@@ -42,6 +42,7 @@ Frame make_frame(const System<D>& s, const State<D>& y, std::uint64_t step, doub
     const auto field = y.field(k);
     f.arrays.push_back({y.layout().fields[k], 1, {field.begin(), field.end()}});
   }
+  for (auto& [name, values] : s.particle_arrays(time, y)) f.arrays.push_back({name, 1, std::move(values)});
   f.id = s.particles().id;
   f.group.assign(s.particles().group.begin(), s.particles().group.end());
   return f;
@@ -230,7 +231,7 @@ class OutputObserver final : public Observer<D> {
     }
   }
 
-  void frame(const System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
+  void frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
     frames_.write(make_frame(s, y, step, time));
     if (fields_) field_frames_->write(make_fields(s, y, *fields_, time));
     thermo_->flush();

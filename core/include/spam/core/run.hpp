@@ -59,7 +59,7 @@ class Observer {
   /// Once, before the first row: the names of ThermoRow::extra.
   virtual void columns(const std::vector<std::string>&) {}
   virtual void thermo(const ThermoRow&) {}
-  virtual void frame(const System<D>&, const State<D>&, std::uint64_t /*step*/, double /*time*/) {}
+  virtual void frame(System<D>&, const State<D>&, std::uint64_t /*step*/, double /*time*/) {}
   /// Called about twice a second: fraction of all steps done, steps per second so far.
   virtual void progress(double /*fraction*/, double /*steps_per_second*/) {}
   /// Asked after every step: true stops the run cleanly (a signal asked it to).
@@ -88,6 +88,10 @@ struct RunResult {
 struct Limits {
   double energy_growth = 0.0;  ///< stop when |E - E0| exceeds this times max(|E0|, K0); 0: off
   double max_omega_dt = 2.0;   ///< stop when omega_max dt exceeds this (2 is Verlet's bound)
+  /// Stop when the Courant number dt max_i (c_i + |v_i|) / h exceeds this (SPAM's CFL condition).
+  /// The fastest SPAM mode has omega ~ c pi / a for particle spacing a ~ h / 3 (Lucy's kernel at
+  /// the usual resolution), and omega dt < 2 is Verlet's bound: dt < 0.2 h / c.
+  double max_courant = 0.25;
 };
 
 template <int D>
@@ -175,6 +179,18 @@ std::pair<double, long> fastest_mode(Simulation<D>& sim) {
   return {std::sqrt(std::max(0.0, 2.0 * *it / sim.system.mass())), long(it - lap.begin())};
 }
 
+// The CFL check: a stop if dt times the fastest signal rate of the continuum terms is above
+// limits.max_courant.
+template <int D>
+std::optional<Stop> courant_stop(Simulation<D>& sim, double dt) {
+  const auto [rate, who] = sim.system.signal_rate(sim.time, sim.state);
+  if (rate * dt <= sim.limits.max_courant) return std::nullopt;
+  return Stop{fmt::format("time step too large for the sound speed (CFL): dt (c + |v|) / h = {:.4g} > limits.max_courant = {:.4g}",
+                          rate * dt, sim.limits.max_courant),
+              sim.step, who < 0 ? std::int64_t(-1) : sim.system.particles().id[std::size_t(who)],
+              fmt::format("use dt <= {:.4g}, or a longer kernel range h", sim.limits.max_courant / rate)};
+}
+
 template <int D>
 void enter(Simulation<D>& sim, const Stage& stage) {
   std::optional<std::array<bool, D>> periodic;
@@ -241,6 +257,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
                      sim.step, id(who), fmt::format("use dt <= {:.4g} (omega_max = {:.4g})", sim.limits.max_omega_dt / omega, omega)},
                     &sim.state);
       }
+      if (auto s = detail::courant_stop(sim, stage.dt)) return stop(std::move(*s), &sim.state);
       sim.integrator->start(sim.system, sim.state, sim.time, stage.dt);
       for (auto& d : sim.diagnostics) d->start(sim.system, sim.state, sim.time, stage.dt);
     }
@@ -281,6 +298,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
                        sim.step, -1, "reduce the time step, or raise limits.energy_growth if the energy is meant to change"},
                       &good);
         }
+        if (auto s = detail::courant_stop(sim, stage.dt)) return stop(std::move(*s), &good);
         observer.thermo(row);
       }
       const bool framed = (stage.frame_every && k % stage.frame_every == 0) || last;

@@ -109,6 +109,36 @@ class System {
 
   double kinetic_energy(const State<D>& y) const { return 0.5 * mass_ * y.v().squaredNorm(); }
 
+  /// Lets every term set the variables that follow from the initial configuration (Term::prepare).
+  void prepare(State<D>& y) {
+    refresh_neighbours(y);
+    const Context<D> c = context(0.0);
+    for (const Entry& e : terms_) e.term->prepare(c, y);
+  }
+
+  /// The largest signal rate of any active term (Term::signal_rate) and where it is reached.
+  std::pair<double, long> signal_rate(double t, const State<D>& y) {
+    refresh_neighbours(y);
+    const Context<D> c = context(t);
+    std::pair<double, long> best{0.0, -1};
+    for (const Entry& e : terms_) {
+      if (e.active) best = std::max(best, e.term->signal_rate(c, y));
+    }
+    return best;
+  }
+
+  /// Every active term's per-particle arrays for a frame (Term::particle_arrays).
+  std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(double t, const State<D>& y) {
+    refresh_neighbours(y);
+    const Context<D> c = context(t);
+    std::vector<std::pair<std::string, std::vector<double>>> out;
+    for (const Entry& e : terms_) {
+      if (!e.active) continue;
+      for (auto& a : e.term->particle_arrays(c, y)) out.push_back(std::move(a));
+    }
+    return out;
+  }
+
   /// The first violation any active term reports (a particle through a wall), if any.
   std::optional<std::pair<std::size_t, std::string>> violation(double t, const State<D>& y) const {
     const Context<D> c = context(t);

@@ -53,6 +53,9 @@ class Term {
   virtual void bind(const State<D>&) {}
   /// Imposes the term's conditions on the initial state (e.g. fixed particles at rest).
   virtual void initialise(const Particles&, State<D>&) const {}
+  /// Once before the run, with the neighbour list built for the initial state: sets variables
+  /// that follow from the configuration (a continuity density from the summation density).
+  virtual void prepare(const Context<D>&, State<D>&) const {}
   /// Adds this term's rates to dydt (dx/dt, dv/dt = force / m, field and global rates).
   virtual void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const = 0;
   /// The potential energy this term contributes (0 for kinematic or dissipative terms).
@@ -66,6 +69,13 @@ class Term {
   /// A particle the term finds where it must not be (past a wall, through it): its index and a
   /// description; the run stops on it. Empty when all is well.
   virtual std::optional<std::pair<std::size_t, std::string>> violation(const Context<D>&, const State<D>&) const { return {}; }
+  /// The fastest signal rate the term's physics allows, max_i (c_i + |v_i|) / h for a continuum
+  /// with sound speed c and kernel range h, and the particle where it is reached (-1: none):
+  /// the run refuses a time step with rate dt above limits.max_courant (the CFL condition).
+  virtual std::pair<double, long> signal_rate(const Context<D>&, const State<D>&) const { return {0.0, -1}; }
+  /// Per-particle quantities that are not state variables but worth writing with every frame
+  /// (a summation density, a pressure): name and one value per particle.
+  virtual std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(const Context<D>&, const State<D>&) const { return {}; }
   /// Particles were reordered: new index k is old perm[k]. Update any stored particle indices.
   virtual void permute(std::span<const std::size_t>) {}
 };

@@ -46,6 +46,21 @@ struct LucyPotential {
   }
 };
 
+/// The short-range core of SPAM's collapse (the paper's Eq. 45), which keeps particles of the
+/// rho^3 - rho^2 fluid from forming strings: phi(r < sigma) = A (sigma^2 - r^2)^4, A = 1 and
+/// sigma = 0.6 in the paper. With s = sigma^2 - r^2: -(dphi/dr)/r = 8 A s^3,
+/// phi'' = -8 A s^3 + 48 A r^2 s^2.
+struct CorePotential {
+  double A = 1.0, sigma = 0.6;
+  double cutoff() const { return sigma; }
+  Pair evaluate(double r2) const {
+    const double s = sigma * sigma - r2;
+    if (s <= 0.0) return {};
+    const double s2 = s * s, s3 = s2 * s;
+    return {A * s2 * s2, 8.0 * A * s3, -8.0 * A * s3 + 48.0 * A * r2 * s2};
+  }
+};
+
 /// Lennard-Jones, truncated at rc and shifted to vanish there:
 ///   phi(r < rc) = 4 eps [(sigma/r)^12 - (sigma/r)^6] - phi_LJ(rc).
 struct LennardJones {

@@ -64,8 +64,12 @@ void register_terms(TermRegistry<D>& r) {
     } else if (t.has("groups")) {
       a = b = select_groups(t, s);
     }
-    const std::string p = t.choice("potential", {"hoover", "lucy", "lennard_jones"});
+    const std::string p = t.choice("potential", {"hoover", "lucy", "lennard_jones", "core"});
     if (p == "hoover") return std::make_unique<PairForce<D, HooverPolynomial>>("pair_hoover", HooverPolynomial{}, a, b);
+    if (p == "core") {
+      const CorePotential core{t.number_or("strength", 1.0, Range::positive()), t.number_or("sigma", 0.6, Range::positive())};
+      return std::make_unique<PairForce<D, CorePotential>>("pair_core", core, a, b);
+    }
     if (p == "lucy") {
       return std::make_unique<PairForce<D, LucyPotential<D>>>("pair_lucy", LucyPotential<D>(t.number("h", Range::positive())), a, b);
     }

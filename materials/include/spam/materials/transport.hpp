@@ -1,0 +1,27 @@
+#pragma once
+// Transport laws for SPAM, in reduced units: Newtonian viscosity, Fourier heat conduction
+// (Eq. 15), and Monaghan's artificial viscosity for shocks.
+namespace spam::materials {
+
+/// Newtonian viscous stress, added to the pressure tensor:
+///   P = p I - eta (grad v + grad v^T - (2/D) (div v) I) - zeta (div v) I,
+/// shear viscosity eta, bulk viscosity zeta (constant, as in the paper's Rayleigh-Benard fluid).
+struct Viscosity {
+  double shear = 0.0, bulk = 0.0;
+};
+
+/// Fourier's law Q = -kappa grad T (Eq. 15), constant conductivity kappa.
+struct Conduction {
+  double kappa = 0.0;
+};
+
+/// Monaghan's artificial viscosity (Monaghan & Gingold, J. Comput. Phys. 52, 374 (1983);
+/// Monaghan, Annu. Rev. Astron. Astrophys. 30, 543 (1992)): for approaching pairs,
+///   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij,  mu_ij = h v_ij.r_ij / (r_ij^2 + eps h^2),
+/// with c_ij and rho_ij the pair's mean sound speed and density, added to (P/rho^2)_i +
+/// (P/rho^2)_j in the motion and energy equations.
+struct ArtificialViscosity {
+  double alpha = 1.0, beta = 2.0, epsilon = 0.01;
+};
+
+}  // namespace spam::materials

@@ -1,0 +1,71 @@
+#pragma once
+// spam/ terms, keyed by their case-file names.
+#include <memory>
+#include <string>
+
+#include "spam/core/term_registry.hpp"
+#include "spam/sph/fluid.hpp"
+#include "spam/sph/kernels.hpp"
+
+namespace spam::sph {
+
+namespace detail {
+inline materials::EquationOfState eos(const ConfigTable& t) {
+  const std::string type = t.choice("type", {"polytrope", "polynomial", "tait", "ideal_gas"});
+  materials::EquationOfState::Model m;
+  if (type == "polytrope") {
+    m = materials::Polytrope{t.number_or("K", 0.5, Range::positive()), t.number_or("gamma", 2.0, {1.0, 1e3, true, false})};
+  } else if (type == "polynomial") {
+    m = materials::Polynomial{t.number_or("rho0", 1.0, Range::positive())};
+  } else if (type == "tait") {
+    m = materials::Tait{t.number_or("rho0", 1.0, Range::positive()), t.number("c0", Range::positive()),
+                        t.number_or("gamma", 7.0, {1.0, 1e3, true, false})};
+  } else {
+    m = materials::IdealGas{t.number_or("gamma", 2.0, {1.0, 1e3, true, false})};
+  }
+  t.finish();
+  return m;
+}
+
+inline FluidModel fluid_model(const ConfigTable& t) {
+  FluidModel m;
+  m.eos = eos(t.table("eos"));
+  m.continuity = t.choice_or("density", "summation", {"summation", "continuity"}) == "continuity";
+  if (const auto v = t.optional_table("viscosity")) {
+    m.viscosity = materials::Viscosity{v->number_or("shear", 0.0, Range::non_negative()), v->number_or("bulk", 0.0, Range::non_negative())};
+    v->finish();
+  }
+  if (const auto c = t.optional_table("conduction")) {
+    m.conduction = materials::Conduction{c->number("kappa", Range::non_negative())};
+    c->finish();
+    if (!m.eos.thermal()) t.fail("conduction", "heat conduction needs an equation of state with an energy equation (eos.type = \"ideal_gas\")");
+  }
+  if (const auto a = t.optional_table("artificial_viscosity")) {
+    m.artificial = materials::ArtificialViscosity{a->number_or("alpha", 1.0, Range::non_negative()),
+                                                  a->number_or("beta", 2.0, Range::non_negative()),
+                                                  a->number_or("epsilon", 0.01, Range::positive())};
+    a->finish();
+  }
+  if (const auto x = t.optional_table("xsph")) {
+    m.xsph = Xsph{x->number_or("epsilon", 1.0, Range::positive()), x->choice_or("mean", "arithmetic", {"arithmetic", "geometric"}) == "geometric"};
+    x->finish();
+  }
+  return m;
+}
+}  // namespace detail
+
+template <int D>
+void register_terms(TermRegistry<D>& r) {
+  // The SPAM continuum equations (Eqs. 30-34, 2c) with a kernel, an equation of state and the
+  // transport laws the scene needs.
+  r.add("spam", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Term<D>> {
+    const std::string kernel = t.choice_or("kernel", "lucy", {"lucy", "cubic_spline", "wendland_c2"});
+    const double h = t.number("h", Range::positive());
+    FluidModel model = detail::fluid_model(t);
+    if (kernel == "lucy") return std::make_unique<Fluid<D, Lucy<D>>>(Lucy<D>(h), std::move(model));
+    if (kernel == "cubic_spline") return std::make_unique<Fluid<D, CubicSpline<D>>>(CubicSpline<D>(h), std::move(model));
+    return std::make_unique<Fluid<D, WendlandC2<D>>>(WendlandC2<D>(h), std::move(model));
+  });
+}
+
+}  // namespace spam::sph

@@ -1,0 +1,268 @@
+// The SPAM equations (spam/sph/fluid.hpp) against independent computations:
+// - P = rho^2/2, m = 1, Lucy: the accelerations are MD's with the Lucy pair potential (Eq. 33);
+// - every pair term is antisymmetric: momentum (and, with XSPH, sum dx/dt = sum v, Eq. 35) is
+//   conserved to round-off, and the energy equation balances the kinetic energy exactly;
+// - barotropic equations of state: the forces are minus the gradient of sum m e(rho_i) (Eq. 43);
+// - heat conduction and viscosity: a temperature wave and a shear wave decay at the rates of
+//   the continuum equations, D_T k^2 and nu k^2.
+#define BOOST_TEST_MODULE spam
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "spam/app/case_loader.hpp"
+#include "spam/sph/lucy.hpp"
+
+using namespace spam;
+
+namespace {
+
+template <int D>
+Simulation<D> build(const std::string& text) {
+  return app::build_simulation<D>(CaseDocument::parse(text, "test.toml").root());
+}
+
+// A 2D periodic square lattice of n x n particles at spacing a (density 1/a^2), with `terms`.
+std::string square_case(int n, double a, const std::string& terms, const std::string& extra = "") {
+  return fmt::format(R"(
+[case]
+name = "t"
+dimension = 2
+[particles]
+lattice = "square"
+columns = {0}
+rows = {0}
+spacing = {1}
+[box]
+periodic = [true, true]
+lo = [0.0, 0.0]
+hi = [{2}, {2}]
+{3}
+{4}
+[integrator]
+type = "rk4"
+dt = 0.05
+[[stages]]
+name = "run"
+duration = 1.0
+thermo_interval = 1.0
+)",
+                     n, a, n * a, terms, extra);
+}
+
+// Moves the particles off the lattice and gives them random velocities (and energies), the same
+// for every simulation built from the same seed.
+template <int D>
+void scramble(Simulation<D>& s, double dx, double dv, unsigned seed = 3) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (double& x : s.state.data().first(D * s.state.particles())) x += dx * u(rng);
+  for (double& v : s.state.data().subspan(D * s.state.particles(), D * s.state.particles())) v = dv * u(rng);
+  for (double& e : s.state.extras()) e *= 1.0 + 0.3 * u(rng);
+}
+
+template <int D>
+State<D> rates(Simulation<D>& s) {
+  State<D> f(s.state.particles(), s.state.layout());
+  s.system.rates(0.0, s.state, f);
+  return f;
+}
+
+}  // namespace
+
+// Eq. 33: with P = rho^2/2 and m = 1 the SPAM accelerations are those of MD with phi = w, and
+// the SPAM potential sum_i rho_i / 2 is MD's sum_{i<j} w_ij plus the self terms N w(0) / 2.
+BOOST_AUTO_TEST_CASE(adiabatic_gas_is_lucy_md) {
+  const std::string md = square_case(16, 0.5, "[[terms]]\ntype = \"pair\"\npotential = \"lucy\"\nh = 3.0");
+  const std::string sp = square_case(16, 0.5, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\ntype = \"polytrope\"\nK = 0.5\ngamma = 2.0");
+  Simulation<2> a = build<2>(md), b = build<2>(sp);
+  scramble(a, 0.2, 0.0);
+  scramble(b, 0.2, 0.0);
+  BOOST_REQUIRE(a.state.data().size() == b.state.data().size());
+  const State<2> fa = rates(a), fb = rates(b);
+  const double scale = fa.v().cwiseAbs().maxCoeff();
+  const double diff = (fa.v() - fb.v()).cwiseAbs().maxCoeff();
+  BOOST_TEST_MESSAGE("largest acceleration " << scale << ", largest difference " << diff);
+  // The two sums add the same pair terms in the same order, (1/2 + 1/2) w' against w': they
+  // differ by round-off only.
+  BOOST_TEST(diff < 1e-13 * scale);
+  const double self = 0.5 * double(a.state.particles()) * sph::Lucy<2>(3.0).value(0.0);
+  BOOST_TEST(b.system.potential_energy(0.0, b.state) == a.system.potential_energy(0.0, a.state) + self, boost::test_tools::tolerance(1e-12));
+}
+
+// Every part at once (ideal gas with the energy equation, viscosity, conduction, Monaghan's
+// artificial viscosity, XSPH) on a scrambled configuration: sum m a = 0, sum dx/dt = sum v, and
+// d/dt (K + sum m e) = sum m v.a + sum m de/dt = 0, each to round-off relative to the sizes of
+// the terms summed.
+BOOST_AUTO_TEST_CASE(conservation_to_round_off) {
+  const std::string terms = R"([[terms]]
+type = "spam"
+kernel = "wendland_c2"
+h = 2.0
+[terms.eos]
+type = "ideal_gas"
+gamma = 2.0
+[terms.viscosity]
+shear = 0.3
+bulk = 0.1
+[terms.conduction]
+kappa = 0.7
+[terms.artificial_viscosity]
+alpha = 1.0
+beta = 2.0
+[terms.xsph]
+epsilon = 0.5
+mean = "geometric"
+[[initial]]
+type = "field"
+name = "energy"
+value = 1.0)";
+  Simulation<2> s = build<2>(square_case(12, 0.6, terms));
+  scramble(s, 0.2, 0.5);
+  const State<2> f = rates(s);
+  const double m = s.system.mass();
+  const Vec<2> p = m * f.v().rowwise().sum();
+  BOOST_TEST(p.norm() < 1e-13 * m * f.v().cwiseAbs().sum());
+  const Vec<2> drift = f.x().rowwise().sum() - s.state.v().rowwise().sum();
+  BOOST_TEST(drift.norm() < 1e-13 * f.x().cwiseAbs().sum());
+  BOOST_TEST((f.x() - s.state.v()).norm() > 0.0);  // XSPH did change dx/dt
+  const auto de = f.field(f.field_index("energy"));
+  double power = 0.0, size = 0.0;
+  for (std::size_t i = 0; i < s.state.particles(); ++i) {
+    const double work = m * s.state.v().col(Eigen::Index(i)).dot(f.v().col(Eigen::Index(i)));
+    power += work + m * de[i];
+    size += std::abs(work) + std::abs(m * de[i]);
+  }
+  BOOST_TEST(std::abs(power) < 1e-13 * size);
+}
+
+// Barotropic equations of state with summation density are Hamiltonian: the acceleration is
+// -grad (sum_i m e(rho_i)) / m, checked as a directional derivative along a random direction
+// by central differences (step 1e-6: error ~1e-12 relative, well inside 1e-7).
+BOOST_AUTO_TEST_CASE(barotropic_forces_are_energy_gradients) {
+  for (const std::string eos : {"type = \"polytrope\"\nK = 0.5\ngamma = 2.0", "type = \"polynomial\"\nrho0 = 1.0",
+                                "type = \"tait\"\nrho0 = 1.0\nc0 = 3.0\ngamma = 7.0"}) {
+    for (const std::string kernel : {"lucy", "cubic_spline", "wendland_c2"}) {
+      Simulation<2> s = build<2>(square_case(10, 1.0, fmt::format("[[terms]]\ntype = \"spam\"\nkernel = \"{}\"\nh = 2.5\n[terms.eos]\n{}", kernel, eos)));
+      scramble(s, 0.25, 0.0);
+      const State<2> f = rates(s);
+      std::mt19937_64 rng(11);
+      std::normal_distribution<double> g;
+      Columns<2> dir(2, Eigen::Index(s.state.particles()));
+      for (Eigen::Index k = 0; k < dir.size(); ++k) dir.data()[k] = g(rng);
+      const double eps = 1e-6;
+      State<2> plus = s.state, minus = s.state;
+      plus.x() += eps * dir;
+      minus.x() -= eps * dir;
+      const double dphi = (s.system.potential_energy(0, plus) - s.system.potential_energy(0, minus)) / (2 * eps);
+      const double work = -s.system.mass() * (f.v().array() * dir.array()).sum();
+      BOOST_TEST_CONTEXT(kernel << ", " << eos) { BOOST_TEST(dphi == work, boost::test_tools::tolerance(1e-7)); }
+    }
+  }
+}
+
+// Conduction alone: particles held fixed on a periodic 1D lattice (spacing 1, m = 1), ideal gas
+// gamma = 3, e = e0 + A sin(k x). The continuum energy equation is then dT/dt = (gamma - 1)
+// kappa / rho d2T/dx2: the wave decays at (gamma - 1) kappa k^2. SPAM takes the second derivative
+// as a gradient of a gradient: on the lattice the first pass gives G(k) cos(kx) for the gradient
+// of sin(kx), with G(k) = -2 sum_{s > 0} sin(k s) w'(s) (-> k as k h -> 0), and the second
+// -G(k)^2 sin(kx); with the lattice density rho = sum_s w(s) the SPAM rate is exactly
+// (gamma - 1) kappa G(k)^2 / rho^3. Checked to 0.5% (the amplitude is small, RK4's error
+// negligible); the continuum rate is approached as k h -> 0 (measured 4.6% low at k h = 0.38).
+BOOST_AUTO_TEST_CASE(temperature_wave_decays_at_the_fourier_rate) {
+  const int n = 200;
+  const double wavelength = 50.0, kappa = 0.5, gamma = 3.0;
+  Simulation<1> s = build<1>(fmt::format(R"(
+[case]
+name = "t"
+dimension = 1
+[particles]
+lattice = "chain"
+count = {0}
+[box]
+periodic = [true]
+lo = [0.5]
+hi = [{1}]
+[[terms]]
+type = "spam"
+h = 3.0
+[terms.eos]
+type = "ideal_gas"
+gamma = {2}
+[terms.conduction]
+kappa = {3}
+[[terms]]
+type = "fixed"
+groups = ["all"]
+[[initial]]
+type = "field"
+name = "energy"
+value = 1.0
+[integrator]
+type = "rk4"
+dt = 0.1
+[[stages]]
+name = "run"
+duration = 1.0
+thermo_interval = 1.0
+)",
+                                         n, n + 0.5, gamma, kappa));
+  const double k = 2 * std::numbers::pi / wavelength;
+  auto e = s.state.field(s.state.field_index("energy"));
+  for (std::size_t i = 0; i < e.size(); ++i) e[i] = 1.0 + 0.01 * std::sin(k * s.state.x()(0, Eigen::Index(i)));
+  const auto amplitude = [&] {
+    double a = 0.0;
+    for (std::size_t i = 0; i < e.size(); ++i) a += 2.0 / n * (e[i] - 1.0) * std::sin(k * s.state.x()(0, Eigen::Index(i)));
+    return a;
+  };
+  const double a0 = amplitude(), t = 40.0, dt = 0.1;
+  for (int step = 0; step < int(t / dt); ++step) s.integrator->step(s.system, s.state, step * dt, dt);
+  const double rate = -std::log(amplitude() / a0) / t, continuum = (gamma - 1) * kappa * k * k;
+  const sph::Lucy<1> w(3.0);
+  double G = 0.0, rho = w.value(0.0);
+  for (int j = 1; j < 3; ++j) G += -2.0 * std::sin(k * j) * w.derivative(j), rho += 2.0 * w.value(j);
+  const double lattice = (gamma - 1) * kappa * G * G / (rho * rho * rho);
+  BOOST_TEST_MESSAGE("temperature wave: rate " << rate << ", lattice SPAM " << lattice << ", continuum " << continuum);
+  BOOST_TEST(rate == lattice, boost::test_tools::tolerance(0.005));
+  BOOST_TEST(rate == continuum, boost::test_tools::tolerance(0.06));
+}
+
+// Viscosity: a shear wave v_x = A sin(k y) in a periodic 2D fluid at rest (stiff Tait liquid,
+// rho = 1) decays as exp(-nu k^2 t), nu = eta / rho, with no density change to first order. As
+// for conduction the smoothed second derivative lowers the rate by ~(k h)^2 <q^2>; 3% allowed at
+// wavelength 30 with h = 3 (k h = 0.63).
+BOOST_AUTO_TEST_CASE(shear_wave_decays_at_the_viscous_rate) {
+  const int n = 30;
+  const double eta = 0.4;
+  Simulation<2> s = build<2>(square_case(n, 1.0, fmt::format(R"([[terms]]
+type = "spam"
+h = 3.0
+[terms.eos]
+type = "tait"
+rho0 = 1.0
+c0 = 5.0
+[terms.viscosity]
+shear = {})",
+                                                        eta)));
+  // The lattice's summation density is 1.003 (test_kernels): the Tait liquid starts near rest.
+  const double k = 2 * std::numbers::pi / n;
+  for (std::size_t i = 0; i < s.state.particles(); ++i) s.state.v()(0, Eigen::Index(i)) = 1e-3 * std::sin(k * s.state.x()(1, Eigen::Index(i)));
+  const auto amplitude = [&] {
+    double a = 0.0;
+    for (std::size_t i = 0; i < s.state.particles(); ++i)
+      a += 2.0 / double(s.state.particles()) * s.state.v()(0, Eigen::Index(i)) * std::sin(k * s.state.x()(1, Eigen::Index(i)));
+    return a;
+  };
+  const double a0 = amplitude(), t = 20.0, dt = 0.05;
+  for (int step = 0; step < int(t / dt); ++step) {
+    if (const auto perm = s.system.begin_step(s.state); !perm.empty()) s.integrator->permute(perm);
+    s.integrator->step(s.system, s.state, step * dt, dt);
+  }
+  const double rate = -std::log(amplitude() / a0) / t, exact = eta * k * k;
+  BOOST_TEST_MESSAGE("shear wave: rate " << rate << ", continuum " << exact);
+  BOOST_TEST(rate == exact, boost::test_tools::tolerance(0.03));
+}
