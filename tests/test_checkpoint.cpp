@@ -109,5 +109,6 @@ BOOST_AUTO_TEST_CASE(fuzz_regressions) {
     }
     ++n;
   }
+  BOOST_TEST(n >= 1u);  // the directory holds at least the far-reference input
   BOOST_TEST_MESSAGE(n << " checkpoint regression inputs");
 }

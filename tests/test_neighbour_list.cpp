@@ -152,3 +152,17 @@ BOOST_AUTO_TEST_CASE(cell_order_is_a_sorting_permutation) {
     step += box.minimum_image(x.col(Eigen::Index(perm[k])) - x.col(Eigen::Index(perm[k - 1]))).norm();
   BOOST_TEST(step / double(perm.size() - 1) < 4.0);
 }
+
+// A separation many periods long (a corrupted checkpoint, a particle shot across the box) is
+// reduced at once, to the same image the short loop gives.
+BOOST_AUTO_TEST_CASE(minimum_image_of_far_separations) {
+  Box<2> box;
+  box.lo = Vec<2>(0.0, 0.0);
+  box.hi = Vec<2>(10.0, 10.0);
+  box.periodic = {true, false};
+  const Vec<2> d = box.minimum_image(Vec<2>(1e300, 3.0));
+  BOOST_TEST(std::abs(d[0]) <= 5.0);
+  BOOST_TEST(d[1] == 3.0);
+  BOOST_TEST(box.minimum_image(Vec<2>(123.5, 0.0))[0] == 3.5, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(box.minimum_image(Vec<2>(-46.0, 0.0))[0] == 4.0, boost::test_tools::tolerance(1e-12));
+}

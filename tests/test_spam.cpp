@@ -1,5 +1,5 @@
 // The SPAM equations (spam/sph/fluid.hpp) against independent computations:
-// - P = rho^2/2, m = 1, Lucy: the accelerations are MD's with the Lucy pair potential (Eq. 33);
+// (that with P = rho^2/2, m = 1 and Lucy's kernel it is MD, Eq. 33, is in test_free_expansion_spam)
 // - every pair term is antisymmetric: momentum (and, with XSPH, sum dx/dt = sum v, Eq. 35) is
 //   conserved to round-off, and the energy equation balances the kinetic energy exactly;
 // - barotropic equations of state: the forces are minus the gradient of sum m e(rho_i) (Eq. 43);
@@ -73,26 +73,6 @@ State<D> rates(Simulation<D>& s) {
 }
 
 }  // namespace
-
-// Eq. 33: with P = rho^2/2 and m = 1 the SPAM accelerations are those of MD with phi = w, and
-// the SPAM potential sum_i rho_i / 2 is MD's sum_{i<j} w_ij plus the self terms N w(0) / 2.
-BOOST_AUTO_TEST_CASE(adiabatic_gas_is_lucy_md) {
-  const std::string md = square_case(16, 0.5, "[[terms]]\ntype = \"pair\"\npotential = \"lucy\"\nh = 3.0");
-  const std::string sp = square_case(16, 0.5, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\ntype = \"polytrope\"\nK = 0.5\ngamma = 2.0");
-  Simulation<2> a = build<2>(md), b = build<2>(sp);
-  scramble(a, 0.2, 0.0);
-  scramble(b, 0.2, 0.0);
-  BOOST_REQUIRE(a.state.data().size() == b.state.data().size());
-  const State<2> fa = rates(a), fb = rates(b);
-  const double scale = fa.v().cwiseAbs().maxCoeff();
-  const double diff = (fa.v() - fb.v()).cwiseAbs().maxCoeff();
-  BOOST_TEST_MESSAGE("largest acceleration " << scale << ", largest difference " << diff);
-  // The two sums add the same pair terms in the same order, (1/2 + 1/2) w' against w': they
-  // differ by round-off only.
-  BOOST_TEST(diff < 1e-13 * scale);
-  const double self = 0.5 * double(a.state.particles()) * sph::Lucy<2>(3.0).value(0.0);
-  BOOST_TEST(b.system.potential_energy(0.0, b.state) == a.system.potential_energy(0.0, a.state) + self, boost::test_tools::tolerance(1e-12));
-}
 
 // Every part at once (ideal gas with the energy equation, viscosity, conduction, Monaghan's
 // artificial viscosity, XSPH) on a scrambled configuration: sum m a = 0, sum dx/dt = sum v, and

@@ -22,6 +22,9 @@ struct Box {
     for (int a = 0; a < D; ++a) {
       if (periodic[a]) {
         const double L = hi[a] - lo[a], half = 0.5 * L;
+        // Far off (a corrupted input, a particle shot across many periods): one division first,
+        // so that the loops below never run long.
+        if (std::abs(d[a]) > 4.0 * L) d[a] = std::fmod(d[a], L);  // exact, so |d| < L after it
         while (d[a] > half) d[a] -= L;
         while (d[a] < -half) d[a] += L;
       }

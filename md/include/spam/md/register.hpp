@@ -12,6 +12,7 @@
 #include "spam/md/expansion_entropy.hpp"
 #include "spam/md/gravity.hpp"
 #include "spam/md/harmonic_bonds.hpp"
+#include "spam/md/mixing.hpp"
 #include "spam/md/momentum.hpp"
 #include "spam/md/pair_force.hpp"
 #include "spam/md/temperature.hpp"
@@ -146,6 +147,11 @@ void register_diagnostics(DiagnosticRegistry<D>& r, const System<D>& system) {
     const std::vector<double> c = t.numbers("cells", D, Range::between(1, 1e5));
     for (int a = 0; a < D; ++a) cells[a] = std::size_t(c[std::size_t(a)]);
     return std::make_unique<ExpansionEntropy<D>>(h, cells);
+  });
+  // Mixing of the free-expansion streams (Fig. 10): the fraction of particles nearer to another
+  // periodic image of the source square, centred at `centre`, than to their own.
+  r.add("mixing", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    return std::make_unique<StreamMixing<D>>(Eigen::Map<const Vec<D>>(t.numbers("centre", D).data()));
   });
   // Total momentum and internal (centre-of-mass-free) energy.
   r.add("momentum", [](const ConfigTable&, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> { return std::make_unique<Momentum<D>>(); });

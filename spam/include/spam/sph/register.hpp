@@ -6,6 +6,7 @@
 #include "spam/core/term_registry.hpp"
 #include "spam/sph/fluid.hpp"
 #include "spam/sph/kernels.hpp"
+#include "spam/sph/profile.hpp"
 
 namespace spam::sph {
 
@@ -65,6 +66,26 @@ void register_terms(TermRegistry<D>& r) {
     if (kernel == "lucy") return std::make_unique<Fluid<D, Lucy<D>>>(Lucy<D>(h), std::move(model));
     if (kernel == "cubic_spline") return std::make_unique<Fluid<D, CubicSpline<D>>>(CubicSpline<D>(h), std::move(model));
     return std::make_unique<Fluid<D, WendlandC2<D>>>(WendlandC2<D>(h), std::move(model));
+  });
+}
+
+template <int D>
+void register_diagnostics(DiagnosticRegistry<D>& r, System<D>& system, const State<D>& y) {
+  // A time-averaged profile of a per-particle quantity along an axis, to OUT/<file>.
+  r.add("profile", [&system, &y](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    const std::string quantity = t.string_or("quantity", "density");
+    const auto& fields = y.layout().fields;
+    bool known = std::find(fields.begin(), fields.end(), quantity) != fields.end();
+    for (const auto& a : system.particle_arrays(0.0, y)) known = known || a.first == quantity;
+    if (!known) t.fail("quantity", "no per-particle quantity of that name: the terms of this case carry neither a field nor an array \"" + quantity + "\"");
+    const int axis = int(t.integer_or("axis", D - 1, Range::between(0, D - 1)));
+    const double width = t.number("bin_width", Range::positive());
+    const double lo = t.number_or("from", system.box().lo[axis]), hi = t.number_or("to", system.box().hi[axis]);
+    if (!(hi > lo)) t.fail("to", "expected to > from");
+    const double bins = std::ceil((hi - lo) / width);
+    if (bins > 1e6) t.fail("bin_width", "expected at most a million bins");
+    return std::make_unique<AxisProfile<D>>(quantity, axis, lo, width, std::size_t(bins), t.number_or("start", 0.0, Range::non_negative()),
+                                            std::uint64_t(t.integer_or("every", 10, Range::at_least(1))), t.string_or("file", "profile.csv"));
   });
 }
 

@@ -1,0 +1,73 @@
+#pragma once
+// A time-averaged profile of a per-particle quantity along one axis (the SPAM density of an
+// equilibrated column, Fig. 12): from time `start` on, every `every` steps, the particles are
+// binned by their coordinate along `axis` into bins of width `width` from `origin`, and the
+// bin's mean of the quantity is accumulated. Written as OUT/<file> with columns
+// <axis name>,<quantity>,samples (the particle-samples in the bin). The quantity is a state
+// field or an array a term publishes for frames (Term::particle_arrays: "density", "pressure").
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "spam/core/diagnostic.hpp"
+
+namespace spam::sph {
+
+template <int D>
+class AxisProfile final : public Diagnostic<D> {
+ public:
+  AxisProfile(std::string quantity, int axis, double origin, double width, std::size_t bins, double start, std::uint64_t every,
+              std::string file)
+      : quantity_(std::move(quantity)), axis_(axis), origin_(origin), width_(width), start_(start), every_(every),
+        file_(std::move(file)), sum_(bins, 0.0), count_(bins, 0.0) {}
+  std::string_view name() const override { return "profile"; }
+
+  void after_step(System<D>& s, const State<D>& y, double t, double) override {
+    if (t < start_ || ++step_ % every_ != 0) return;
+    const std::vector<double> q = values(s, y, t);
+    for (std::size_t i = 0; i < y.particles(); ++i) {
+      const double b = std::floor((y.x()(axis_, Eigen::Index(i)) - origin_) / width_);
+      if (b < 0.0 || b >= double(sum_.size())) continue;
+      sum_[std::size_t(b)] += q[i];
+      count_[std::size_t(b)] += 1.0;
+    }
+  }
+  std::vector<Table> tables() const override {
+    Table t{file_, {std::string(1, "xyz"[axis_]), quantity_, "samples"}, {}};
+    for (std::size_t b = 0; b < sum_.size(); ++b) {
+      if (count_[b] > 0.0) t.rows.push_back({origin_ + (double(b) + 0.5) * width_, sum_[b] / count_[b], count_[b]});
+    }
+    return {t};
+  }
+  void save(ArchiveWriter& w) const override {
+    w.u64(step_);
+    w.array(sum_);
+    w.array(count_);
+  }
+  void load(ArchiveReader& r, const State<D>&) override {
+    step_ = r.u64("profile steps");
+    sum_ = r.array<double>("profile sums", sum_.size());
+    count_ = r.array<double>("profile counts", sum_.size());
+  }
+
+ private:
+  std::vector<double> values(System<D>& s, const State<D>& y, double t) const {
+    const auto& fields = y.layout().fields;
+    if (std::find(fields.begin(), fields.end(), quantity_) != fields.end()) {
+      const auto f = y.field(y.field_index(quantity_));
+      return {f.begin(), f.end()};
+    }
+    for (auto& [name, v] : s.particle_arrays(t, y))
+      if (name == quantity_) return std::move(v);
+    throw std::invalid_argument("no per-particle quantity named " + quantity_);
+  }
+
+  std::string quantity_;
+  int axis_;
+  double origin_, width_, start_;
+  std::uint64_t every_, step_ = 0;
+  std::string file_;
+  std::vector<double> sum_, count_;
+};
+
+}  // namespace spam::sph
