@@ -117,3 +117,23 @@ BOOST_AUTO_TEST_CASE(a_time_step_above_the_stability_estimate_stops_the_run) {
   Simulation<1> fine = app::build_simulation<1>(app::load_case(file, {"integrator.dt=0.32"}).root());
   BOOST_TEST(run(fine, f).exit == "completed");
 }
+
+BOOST_AUTO_TEST_CASE(a_time_step_above_the_cfl_estimate_stops_a_spam_run) {
+  // The free-expansion gas at density 4 has c = sqrt(gamma K rho) = 2 (P = rho^2/2), h = 3:
+  // dt = 0.5 gives the Courant number dt c / h = 0.33 > 0.25, refused before the first step;
+  // the case's dt = 0.05 (0.033) runs.
+  const auto file = app::case_file(std::string(SPAM_SOURCE_DIR) + "/cases/free-expansion-spam");
+  const std::vector<std::string> small{"particles.columns=16", "particles.rows=16", "box.hi=[16.0, 16.0]", "stages.0.duration=1"};
+  std::vector<std::string> o = small;
+  o.push_back("integrator.dt=0.5");
+  Simulation<2> sim = app::build_simulation<2>(app::load_case(file, o).root());
+  Observer<2> quiet;
+  const RunResult r = run(sim, quiet);
+  BOOST_REQUIRE(r.stop);
+  BOOST_TEST_MESSAGE(r.exit << "; hint: " << r.stop->hint);
+  BOOST_TEST(r.stop->reason.find("CFL") != std::string::npos);
+  BOOST_TEST(r.stop->reason.find("= 0.3333") != std::string::npos);
+  BOOST_TEST(r.stop->hint.find("dt <= 0.375") != std::string::npos);
+  Simulation<2> fine = app::build_simulation<2>(app::load_case(file, small).root());
+  BOOST_TEST(run(fine, quiet).exit == "completed");
+}
