@@ -60,13 +60,9 @@ BOOST_AUTO_TEST_CASE(archive_refuses_what_it_did_not_write) {
 
 // A checkpoint of a real run (the harmonic chain with Gear, whose history is the largest part).
 BOOST_AUTO_TEST_CASE(damaged_checkpoints_are_refused) {
-  const fs::path out = test::fresh_dir("spam-test-checkpoint") / "run";
-  app::RunOptions o;
-  o.out = out;
-  o.quiet = true;
-  const auto doc = app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/harmonic-chain/case.toml",
-                                  {"integrator.type=gear", "stages.0.duration=12.8"});
-  BOOST_TEST(app::run_case(doc, o) == "completed");
+  const auto [out, exit] = test::run_case("spam-test-checkpoint", "cases/harmonic-chain/case.toml",
+                                          {"integrator.type=gear", "stages.0.duration=12.8"});
+  BOOST_TEST(exit == "completed");
   const std::string good = test::read_file(out / "checkpoint.bin");
   BOOST_REQUIRE_NO_THROW(app::check_checkpoint(good, "good"));
 

@@ -48,14 +48,10 @@ struct Hydrostatic {
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(equilibrium_profile_is_hydrostatic) {
-  const fs::path out = test::fresh_dir("spam-test-column-spam") / "run";
-  app::RunOptions o;
-  o.out = out;
-  o.quiet = true;
   // Shortened from 400 to 300 time units, averaged over the last 60 (the friction time is 10).
-  const auto doc = app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/column-spam-equilibrium/small.toml",
-                                  {"stages.0.duration=300", "diagnostics.0.start=240"});
-  BOOST_REQUIRE(app::run_case(doc, o) == "completed");
+  const auto [out, exit] = test::run_case("spam-test-column-spam", "cases/column-spam-equilibrium/small.toml",
+                                          {"stages.0.duration=300", "diagnostics.0.start=240"});
+  BOOST_REQUIRE(exit == "completed");
   const double g = 0.064, width = 8.0, particles = 500.0, h = 3.0;
   const Hydrostatic exact(g, 100.0);
   const double H = exact.height(particles / width);
