@@ -121,13 +121,17 @@ value = 1.0)";
 }
 
 // Barotropic equations of state with summation density are Hamiltonian: the acceleration is
-// -grad (sum_i m e(rho_i)) / m, checked as a directional derivative along a random direction
+// -grad (sum_i m e(rho_i) + Phi_surface) / m, checked as a directional derivative along a random direction
 // by central differences (step 1e-6: error ~1e-12 relative, well inside 1e-7).
 BOOST_AUTO_TEST_CASE(barotropic_forces_are_energy_gradients) {
   for (const std::string eos : {"type = \"polytrope\"\nK = 0.5\ngamma = 2.0", "type = \"polynomial\"\nrho0 = 1.0",
                                 "type = \"tait\"\nrho0 = 1.0\nc0 = 3.0\ngamma = 7.0"}) {
     for (const std::string kernel : {"lucy", "cubic_spline", "wendland_c2"}) {
-      Simulation<2> s = build<2>(square_case(10, 1.0, fmt::format("[[terms]]\ntype = \"spam\"\nkernel = \"{}\"\nh = 2.5\n[terms.eos]\n{}", kernel, eos)));
+      // With the surface energy of Eq. 44 (c = 1/10), which must be a potential as well.
+      const std::string terms = fmt::format(
+          "[[terms]]\ntype = \"surface_energy\"\nkernel = \"{0}\"\nh = 2.5\n[[terms]]\ntype = \"spam\"\nkernel = \"{0}\"\nh = 2.5\n[terms.eos]\n{1}",
+          kernel, eos);
+      Simulation<2> s = build<2>(square_case(10, 1.0, terms));
       scramble(s, 0.25, 0.0);
       const State<2> f = rates(s);
       std::mt19937_64 rng(11);
@@ -140,7 +144,10 @@ BOOST_AUTO_TEST_CASE(barotropic_forces_are_energy_gradients) {
       minus.x() -= eps * dir;
       const double dphi = (s.system.potential_energy(0, plus) - s.system.potential_energy(0, minus)) / (2 * eps);
       const double work = -s.system.mass() * (f.v().array() * dir.array()).sum();
-      BOOST_TEST_CONTEXT(kernel << ", " << eos) { BOOST_TEST(dphi == work, boost::test_tools::tolerance(1e-7)); }
+      BOOST_TEST_CONTEXT(kernel << ", " << eos) {
+        BOOST_TEST(dphi == work, boost::test_tools::tolerance(1e-7));
+        BOOST_TEST(f.v().rowwise().sum().norm() < 1e-13 * f.v().cwiseAbs().sum());  // momentum
+      }
     }
   }
 }

@@ -7,6 +7,7 @@
 #include "spam/sph/fluid.hpp"
 #include "spam/sph/kernels.hpp"
 #include "spam/sph/profile.hpp"
+#include "spam/sph/surface.hpp"
 
 namespace spam::sph {
 
@@ -53,6 +54,15 @@ inline FluidModel fluid_model(const ConfigTable& t) {
   }
   return m;
 }
+// The kernel named by `kernel` (Lucy by default) with range `h`, handed to `make`.
+template <int D, class Make>
+std::unique_ptr<Term<D>> with_kernel(const ConfigTable& t, Make&& make) {
+  const std::string kernel = t.choice_or("kernel", "lucy", {"lucy", "cubic_spline", "wendland_c2"});
+  const double h = t.number("h", Range::positive());
+  if (kernel == "lucy") return make(Lucy<D>(h));
+  if (kernel == "cubic_spline") return make(CubicSpline<D>(h));
+  return make(WendlandC2<D>(h));
+}
 }  // namespace detail
 
 template <int D>
@@ -60,12 +70,15 @@ void register_terms(TermRegistry<D>& r) {
   // The SPAM continuum equations (Eqs. 30-34, 2c) with a kernel, an equation of state and the
   // transport laws the scene needs.
   r.add("spam", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Term<D>> {
-    const std::string kernel = t.choice_or("kernel", "lucy", {"lucy", "cubic_spline", "wendland_c2"});
-    const double h = t.number("h", Range::positive());
     FluidModel model = detail::fluid_model(t);
-    if (kernel == "lucy") return std::make_unique<Fluid<D, Lucy<D>>>(Lucy<D>(h), std::move(model));
-    if (kernel == "cubic_spline") return std::make_unique<Fluid<D, CubicSpline<D>>>(CubicSpline<D>(h), std::move(model));
-    return std::make_unique<Fluid<D, WendlandC2<D>>>(WendlandC2<D>(h), std::move(model));
+    return detail::with_kernel<D>(t, [&](auto w) -> std::unique_ptr<Term<D>> {
+      return std::make_unique<Fluid<D, decltype(w)>>(w, std::move(model));
+    });
+  });
+  // The surface energy c sum_i |grad_i rho_i|^2 (Eq. 44; the paper's c = 1/10).
+  r.add("surface_energy", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Term<D>> {
+    const double c = t.number_or("coefficient", 0.1, Range::non_negative());
+    return detail::with_kernel<D>(t, [&](auto w) -> std::unique_ptr<Term<D>> { return std::make_unique<SurfaceEnergy<D, decltype(w)>>(w, c); });
   });
 }
 

@@ -1,0 +1,81 @@
+#pragma once
+// The phenomenological surface energy of SPAM (the paper's Eq. 44, coefficient 1/10), which
+// gives a free surface the tension the bare continuum equations lack:
+//   Phi_s = c sum_i |g_i|^2,   g_i = grad_i rho_i = sum_j m grad w(x_i - x_j),
+// the density gradient at each particle. With H(r) = w'' r^ r^T + (w'/r)(I - r^ r^T), the
+// Hessian of w, the force is
+//   F_k = -dPhi_s/dx_k = -2 c m sum_j H(x_k - x_j) (g_k - g_j),
+// antisymmetric pair by pair, so momentum is conserved. Two passes over the neighbour list.
+#include <string_view>
+#include <vector>
+
+#include "spam/core/term.hpp"
+
+namespace spam::sph {
+
+template <int D, class K>
+class SurfaceEnergy final : public Term<D> {
+ public:
+  SurfaceEnergy(K kernel, double coefficient) : w_(kernel), c_(coefficient) {}
+  std::string_view name() const override { return "surface_energy"; }
+  TermTraits traits() const override { return {.conservative = true}; }
+  double cutoff() const override { return w_.range(); }
+
+  void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
+    gradients(c, y, g_);
+    auto a = dydt.v();
+    const double k = -2.0 * c_;  // force per unit mass: -2 c m H (g_k - g_j) / m
+    for_pairs(c, y, [&](std::size_t i, std::size_t j, const Vec<D>& r) {
+      const Vec<D> f = k * hessian(r, g_[i] - g_[j]);
+      a.col(Eigen::Index(i)) += f;
+      a.col(Eigen::Index(j)) -= f;
+    });
+  }
+
+  double potential_energy(const Context<D>& c, const State<D>& y) const override {
+    std::vector<Vec<D>> g;
+    gradients(c, y, g);
+    double u = 0.0;
+    for (const auto& gi : g) u += c_ * gi.squaredNorm();
+    return u;
+  }
+
+ private:
+  // g_i = sum_j m grad w(x_i - x_j), grad w(r) = -minus_derivative_over_r(|r|) r.
+  void gradients(const Context<D>& c, const State<D>& y, std::vector<Vec<D>>& g) const {
+    g.assign(y.particles(), Vec<D>::Zero());
+    for_pairs(c, y, [&](std::size_t i, std::size_t j, const Vec<D>& r) {
+      const Vec<D> d = -c.mass * w_.minus_derivative_over_r(r.norm()) * r;
+      g[i] += d;
+      g[j] -= d;
+    });
+    mass_ = c.mass;
+  }
+  // m H(r) u.
+  Vec<D> hessian(const Vec<D>& r, const Vec<D>& u) const {
+    const double len = r.norm();
+    const Vec<D> n = r / len;
+    const double along = n.dot(u), w2 = w_.second_derivative(len), w1_over_r = -w_.minus_derivative_over_r(len);
+    return mass_ * (w2 * along * n + w1_over_r * (u - along * n));
+  }
+  template <class F>
+  void for_pairs(const Context<D>& c, const State<D>& y, F&& f) const {
+    const auto x = y.x();
+    const double h2 = w_.range() * w_.range();
+    for (std::size_t i = 0; i < y.particles(); ++i) {
+      const Vec<D> xi = x.col(Eigen::Index(i));
+      for (const std::uint32_t j : c.neighbours->neighbours(i)) {
+        const Vec<D> r = c.box.minimum_image(Vec<D>(xi - x.col(j)));
+        const double r2 = r.squaredNorm();
+        if (r2 < h2 && r2 > 0.0) f(i, std::size_t(j), r);
+      }
+    }
+  }
+
+  K w_;
+  double c_;
+  mutable double mass_ = 1.0;
+  mutable std::vector<Vec<D>> g_;
+};
+
+}  // namespace spam::sph
