@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "spam/app/case_loader.hpp"
 #include "spam/app/run_case.hpp"
@@ -87,4 +88,57 @@ BOOST_AUTO_TEST_CASE(equilibrium_profile_is_hydrostatic) {
   BOOST_TEST(std::abs(mean) < 0.015);
   BOOST_TEST(worst < 0.03);
   BOOST_TEST(std::abs(top - H) < h);  // the free surface where the exact column ends
+}
+
+namespace {
+struct Rows : Observer<2> {
+  std::vector<std::string> names;
+  std::vector<ThermoRow> rows;
+  void columns(const std::vector<std::string>& c) override { names = c; }
+  void thermo(const ThermoRow& r) override { rows.push_back(r); }
+  std::size_t column(const std::string& n) const { return std::size_t(std::find(names.begin(), names.end(), n) - names.begin()); }
+};
+
+// The thermo rows of a shortened run (each case file is run once for both tests).
+const Rows& collapse(const std::string& file) {
+  static std::map<std::string, Rows> done;
+  if (const auto it = done.find(file); it != done.end()) return it->second;
+  // Equilibrate 60 (six friction times), collapse 20; close pairs nearer than a quarter spacing.
+  const std::vector<std::string> o{"stages.0.duration=60", "stages.1.duration=20", "diagnostics.2.distance=0.25"};
+  Simulation<2> sim = app::build_simulation<2>(app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/column-spam-collapse" / file, o).root());
+  Rows r;
+  BOOST_REQUIRE(run(sim, r).exit == "completed");
+  return done[file] = std::move(r);
+}
+}  // namespace
+
+// cases/column-spam-collapse (Sec. X, Fig. 13) at its 640 particles: released, the column
+// spreads and rarefaction from its free sides puts much of it in tension, where at rest only the
+// surface layer is; momentum along x stays zero (every pair force is antisymmetric, the floor
+// and gravity act along y). Without the core potential the particles clump into strings.
+BOOST_AUTO_TEST_CASE(collapse_puts_the_column_in_tension) {
+  const Rows& r = collapse("case.toml");
+  const std::size_t tension = r.column("tensile_fraction"), front = r.column("front_position"), px = r.column("momentum_x");
+  double at_rest = 0.0, peak = 0.0, largest_px = 0.0;
+  for (const auto& row : r.rows) {
+    if (row.time <= 60.0) at_rest = row.extra.at(tension);
+    else peak = std::max(peak, row.extra.at(tension));
+    largest_px = std::max(largest_px, std::abs(row.extra.at(px)));
+  }
+  const double spread = r.rows.back().extra.at(front) - r.rows.at(60).extra.at(front);
+  BOOST_TEST_MESSAGE("tensile fraction at rest " << at_rest << ", peak in the collapse " << peak << "; front moved " << spread
+                                                 << "; largest |p_x| " << largest_px);
+  // Measured 0.06 (the surface layer) and 0.82.
+  BOOST_TEST(at_rest < 0.15);
+  BOOST_TEST(peak > 0.4);
+  BOOST_TEST(spread > 3.0);  // the front moves out (about 7 in 20 time units)
+  BOOST_TEST(largest_px < 1e-10);
+}
+
+BOOST_AUTO_TEST_CASE(without_the_core_particles_form_strings) {
+  const auto close = [](const Rows& r) { return r.rows.back().extra.at(r.column("close_fraction")); };
+  const double with = close(collapse("case.toml")), without = close(collapse("no-core.toml"));
+  BOOST_TEST_MESSAGE("particles with a neighbour nearer than a quarter spacing: " << with << " with the core, " << without << " without");
+  // Measured 0.05 with the core and 0.18 without, 20 time units after the release.
+  BOOST_TEST(without > 2.0 * with + 0.02);
 }

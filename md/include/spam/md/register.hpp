@@ -8,6 +8,7 @@
 
 #include "spam/core/term_registry.hpp"
 #include "spam/md/chain_profile.hpp"
+#include "spam/md/close_pairs.hpp"
 #include "spam/md/column.hpp"
 #include "spam/md/expansion_entropy.hpp"
 #include "spam/md/gravity.hpp"
@@ -152,6 +153,12 @@ void register_diagnostics(DiagnosticRegistry<D>& r, const System<D>& system) {
   // periodic image of the source square, centred at `centre`, than to their own.
   r.add("mixing", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
     return std::make_unique<StreamMixing<D>>(Eigen::Map<const Vec<D>>(t.numbers("centre", D).data()));
+  });
+  // The fraction of particles with a neighbour nearer than `distance` (strings, Sec. X).
+  r.add("close_pairs", [&system](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    const double d = t.number("distance", Range::positive());
+    if (!system.neighbours() || system.neighbours()->cutoff() < d) t.fail("distance", "expected a distance within a term's cutoff");
+    return std::make_unique<ClosePairs<D>>(d);
   });
   // Total momentum and internal (centre-of-mass-free) energy.
   r.add("momentum", [](const ConfigTable&, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> { return std::make_unique<Momentum<D>>(); });

@@ -5,13 +5,48 @@
 // bin's mean of the quantity is accumulated. Written as OUT/<file> with columns
 // <axis name>,<quantity>,samples (the particle-samples in the bin). The quantity is a state
 // field or an array a term publishes for frames (Term::particle_arrays: "density", "pressure").
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "spam/core/diagnostic.hpp"
 
 namespace spam::sph {
+
+/// The per-particle values of `quantity`: a state field, or an array a term publishes.
+template <int D>
+std::vector<double> particle_values(System<D>& s, const State<D>& y, double t, const std::string& quantity) {
+  const auto& fields = y.layout().fields;
+  if (std::find(fields.begin(), fields.end(), quantity) != fields.end()) {
+    const auto f = y.field(y.field_index(quantity));
+    return {f.begin(), f.end()};
+  }
+  for (auto& [name, v] : s.particle_arrays(t, y))
+    if (name == quantity) return std::move(v);
+  throw std::invalid_argument("no per-particle quantity named " + quantity);
+}
+
+/// Tension in a SPAM fluid (the regions of Fig. 13): thermo columns tensile_fraction, the
+/// fraction of particles whose pressure is negative (pulled on, in this code's sign; the
+/// paper's figure shades them as "positive pressure"), and min_pressure.
+template <int D>
+class Tension final : public Diagnostic<D> {
+ public:
+  std::string_view name() const override { return "tension"; }
+  std::vector<std::string> columns() const override { return {"tensile_fraction", "min_pressure"}; }
+  void values(System<D>& s, const State<D>& y, double t, std::vector<double>& out) override {
+    const std::vector<double> p = particle_values(s, y, t, "pressure");
+    double tensile = 0.0, low = 0.0;
+    for (const double v : p) {
+      tensile += v < 0.0;
+      low = std::min(low, v);
+    }
+    out.push_back(p.empty() ? 0.0 : tensile / double(p.size()));
+    out.push_back(low);
+  }
+};
 
 template <int D>
 class AxisProfile final : public Diagnostic<D> {
@@ -24,7 +59,7 @@ class AxisProfile final : public Diagnostic<D> {
 
   void after_step(System<D>& s, const State<D>& y, double t, double) override {
     if (t < start_ || ++step_ % every_ != 0) return;
-    const std::vector<double> q = values(s, y, t);
+    const std::vector<double> q = particle_values(s, y, t, quantity_);
     for (std::size_t i = 0; i < y.particles(); ++i) {
       const double b = std::floor((y.x()(axis_, Eigen::Index(i)) - origin_) / width_);
       if (b < 0.0 || b >= double(sum_.size())) continue;
@@ -51,17 +86,6 @@ class AxisProfile final : public Diagnostic<D> {
   }
 
  private:
-  std::vector<double> values(System<D>& s, const State<D>& y, double t) const {
-    const auto& fields = y.layout().fields;
-    if (std::find(fields.begin(), fields.end(), quantity_) != fields.end()) {
-      const auto f = y.field(y.field_index(quantity_));
-      return {f.begin(), f.end()};
-    }
-    for (auto& [name, v] : s.particle_arrays(t, y))
-      if (name == quantity_) return std::move(v);
-    throw std::invalid_argument("no per-particle quantity named " + quantity_);
-  }
-
   std::string quantity_;
   int axis_;
   double origin_, width_, start_;

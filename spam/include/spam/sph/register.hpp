@@ -84,6 +84,13 @@ void register_terms(TermRegistry<D>& r) {
 
 template <int D>
 void register_diagnostics(DiagnosticRegistry<D>& r, System<D>& system, const State<D>& y) {
+  // The tensile fraction and the lowest pressure of a SPAM fluid, as thermo columns.
+  r.add("tension", [&system, &y](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    const auto arrays = system.particle_arrays(0.0, y);
+    if (std::none_of(arrays.begin(), arrays.end(), [](const auto& a) { return a.first == "pressure"; }))
+      t.fail("type", "tension needs a spam term (which publishes the pressure)");
+    return std::make_unique<Tension<D>>();
+  });
   // A time-averaged profile of a per-particle quantity along an axis, to OUT/<file>.
   r.add("profile", [&system, &y](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
     const std::string quantity = t.string_or("quantity", "density");
