@@ -33,6 +33,7 @@
 #include "spam/core/term.hpp"
 #include "spam/materials/eos.hpp"
 #include "spam/materials/transport.hpp"
+#include "spam/sph/pairs.hpp"
 
 namespace spam::sph {
 
@@ -207,15 +208,11 @@ class Fluid final : public Term<D> {
   /// Summation density (Eq. 30a) at every particle, self term included.
   void summation_density(const Context<D>& c, const State<D>& y, std::vector<double>& rho) const {
     rho.assign(y.particles(), c.mass * w_.value(0.0));
-    const auto x = y.x();
-    for (std::size_t i = 0; i < y.particles(); ++i) {
-      const Vec<D> xi = x.col(Eigen::Index(i));
-      for (const std::uint32_t j : c.neighbours->neighbours(i)) {
-        const double wij = c.mass * w_.value(c.box.minimum_image(Vec<D>(xi - x.col(j))).norm());
-        rho[i] += wij;
-        rho[j] += wij;
-      }
-    }
+    for_pairs_within(c, y, w_.range(), [&](std::size_t i, std::size_t j, const Vec<D>&, double r2) {
+      const double wij = c.mass * w_.value(std::sqrt(r2));
+      rho[i] += wij;
+      rho[j] += wij;
+    });
   }
 
  private:
@@ -238,17 +235,9 @@ class Fluid final : public Term<D> {
   // f(i, j, r = x_i - x_j, -(dw/dr)/r) for every listed pair closer than h.
   template <class F>
   void for_pairs(const Context<D>& c, const State<D>& y, F&& f) const {
-    const auto x = y.x();
-    const double h2 = w_.range() * w_.range();
-    for (std::size_t i = 0; i < y.particles(); ++i) {
-      const Vec<D> xi = x.col(Eigen::Index(i));
-      for (const std::uint32_t j : c.neighbours->neighbours(i)) {
-        const Vec<D> r = c.box.minimum_image(Vec<D>(xi - x.col(j)));
-        const double r2 = r.squaredNorm();
-        if (r2 >= h2) continue;
-        f(i, std::size_t(j), r, w_.minus_derivative_over_r(std::sqrt(r2)));
-      }
-    }
+    for_pairs_within(c, y, w_.range(), [&](std::size_t i, std::size_t j, const Vec<D>& r, double r2) {
+      f(i, j, r, w_.minus_derivative_over_r(std::sqrt(r2)));
+    });
   }
 
   K w_;

@@ -9,7 +9,7 @@
 #include <string_view>
 #include <vector>
 
-#include "spam/core/term.hpp"
+#include "spam/sph/pairs.hpp"
 
 namespace spam::sph {
 
@@ -58,18 +58,12 @@ class SurfaceEnergy final : public Term<D> {
     const double along = n.dot(u), w2 = w_.second_derivative(len), w1_over_r = -w_.minus_derivative_over_r(len);
     return mass_ * (w2 * along * n + w1_over_r * (u - along * n));
   }
+  // f(i, j, r = x_i - x_j) for every listed pair closer than h (and not on top of each other).
   template <class F>
   void for_pairs(const Context<D>& c, const State<D>& y, F&& f) const {
-    const auto x = y.x();
-    const double h2 = w_.range() * w_.range();
-    for (std::size_t i = 0; i < y.particles(); ++i) {
-      const Vec<D> xi = x.col(Eigen::Index(i));
-      for (const std::uint32_t j : c.neighbours->neighbours(i)) {
-        const Vec<D> r = c.box.minimum_image(Vec<D>(xi - x.col(j)));
-        const double r2 = r.squaredNorm();
-        if (r2 < h2 && r2 > 0.0) f(i, std::size_t(j), r);
-      }
-    }
+    for_pairs_within(c, y, w_.range(), [&](std::size_t i, std::size_t j, const Vec<D>& r, double r2) {
+      if (r2 > 0.0) f(i, j, r);
+    });
   }
 
   K w_;

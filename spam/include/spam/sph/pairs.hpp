@@ -1,0 +1,23 @@
+#pragma once
+// The pair loop of the smooth-particle terms: every pair of the shared half neighbour list
+// closer than the kernel range, with its minimum-image separation.
+#include "spam/core/term.hpp"
+
+namespace spam::sph {
+
+/// f(i, j, r = x_i - x_j, |r|^2) for every listed pair (j > i) with |r| < range.
+template <int D, class F>
+void for_pairs_within(const Context<D>& c, const State<D>& y, double range, F&& f) {
+  const auto x = y.x();
+  const double range2 = range * range;
+  for (std::size_t i = 0; i < y.particles(); ++i) {
+    const Vec<D> xi = x.col(Eigen::Index(i));
+    for (const std::uint32_t j : c.neighbours->neighbours(i)) {
+      const Vec<D> r = c.box.minimum_image(Vec<D>(xi - x.col(j)));
+      const double r2 = r.squaredNorm();
+      if (r2 < range2) f(i, std::size_t(j), r, r2);
+    }
+  }
+}
+
+}  // namespace spam::sph
