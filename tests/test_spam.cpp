@@ -154,12 +154,11 @@ BOOST_AUTO_TEST_CASE(barotropic_forces_are_energy_gradients) {
 
 // Conduction alone: particles held fixed on a periodic 1D lattice (spacing 1, m = 1), ideal gas
 // gamma = 3, e = e0 + A sin(k x). The continuum energy equation is then dT/dt = (gamma - 1)
-// kappa / rho d2T/dx2: the wave decays at (gamma - 1) kappa k^2. SPAM takes the second derivative
-// as a gradient of a gradient: on the lattice the first pass gives G(k) cos(kx) for the gradient
-// of sin(kx), with G(k) = -2 sum_{s > 0} sin(k s) w'(s) (-> k as k h -> 0), and the second
-// -G(k)^2 sin(kx); with the lattice density rho = sum_s w(s) the SPAM rate is exactly
-// (gamma - 1) kappa G(k)^2 / rho^3. Checked to 0.5% (the amplitude is small, RK4's error
-// negligible); the continuum rate is approached as k h -> 0 (measured 4.6% low at k h = 0.38).
+// kappa / rho d2T/dx2: the wave decays at (gamma - 1) kappa k^2. SPAM's pair form of the heat
+// term, de_i/dt = sum_j 2 kappa m (T_i - T_j) w'(r_ij) / r_ij / (rho_i rho_j), gives on the lattice
+// the rate (gamma - 1) 2 kappa L(k) / rho^2 with L(k) = 2 sum_{s > 0} (1 - cos k s) (-w'(s) / s)
+// (-> rho k^2 / 2 as k h -> 0) and rho = sum_s w(s) the lattice density. Checked to 0.5% (the
+// amplitude is small, RK4's error negligible); the continuum rate is approached as k h -> 0.
 BOOST_AUTO_TEST_CASE(temperature_wave_decays_at_the_fourier_rate) {
   const int n = 200;
   const double wavelength = 50.0, kappa = 0.5, gamma = 3.0;
@@ -210,12 +209,12 @@ thermo_interval = 1.0
   for (int step = 0; step < int(t / dt); ++step) s.integrator->step(s.system, s.state, step * dt, dt);
   const double rate = -std::log(amplitude() / a0) / t, continuum = (gamma - 1) * kappa * k * k;
   const sph::Lucy<1> w(3.0);
-  double G = 0.0, rho = w.value(0.0);
-  for (int j = 1; j < 3; ++j) G += -2.0 * std::sin(k * j) * w.derivative(j), rho += 2.0 * w.value(j);
-  const double lattice = (gamma - 1) * kappa * G * G / (rho * rho * rho);
+  double L = 0.0, rho = w.value(0.0);
+  for (int j = 1; j < 3; ++j) L += 2.0 * (1.0 - std::cos(k * j)) * w.minus_derivative_over_r(j), rho += 2.0 * w.value(j);
+  const double lattice = (gamma - 1) * 2.0 * kappa * L / (rho * rho);
   BOOST_TEST_MESSAGE("temperature wave: rate " << rate << ", lattice SPAM " << lattice << ", continuum " << continuum);
   BOOST_TEST(rate == lattice, boost::test_tools::tolerance(0.005));
-  BOOST_TEST(rate == continuum, boost::test_tools::tolerance(0.06));
+  BOOST_TEST(rate == continuum, boost::test_tools::tolerance(0.03));  // measured 2.2% low at k h = 0.38
 }
 
 // Viscosity: a shear wave v_x = A sin(k y) in a periodic 2D fluid at rest (stiff Tait liquid,
@@ -252,4 +251,70 @@ shear = {})",
   const double rate = -std::log(amplitude() / a0) / t, exact = eta * k * k;
   BOOST_TEST_MESSAGE("shear wave: rate " << rate << ", continuum " << exact);
   BOOST_TEST(rate == exact, boost::test_tools::tolerance(0.03));
+}
+
+namespace {
+// A 2D lattice n x n at spacing 1, periodic in x, between mirror walls at y = 0 and y = n that
+// lie half a spacing beyond the outermost rows, so that the images continue the lattice.
+std::string walled_case(int n, const std::string& eos, const std::string& extra_spam, const std::string& more_terms,
+                        const std::string& bottom = "", const std::string& top = "") {
+  std::string text = square_case(n, 1.0, fmt::format(R"([[terms]]
+type = "spam"
+h = 3.0
+{1}
+[terms.eos]
+{0}
+[[terms.mirrors]]
+normal = [0.0, 1.0]
+offset = 0.0
+{3}
+[[terms.mirrors]]
+normal = [0.0, -1.0]
+offset = -{5}
+{4}
+{2})",
+                                         eos, extra_spam, more_terms, bottom, top, n));
+  const std::string periodic = "periodic = [true, true]";
+  return text.replace(text.find(periodic), periodic.size(), "periodic = [true, false]");
+}
+}  // namespace
+
+// Mirror images continue a lattice across a wall half a spacing beyond its last row: with them
+// every particle's summation density is that of the unbounded (periodic) lattice, and a liquid
+// at rest feels no force at the walls; without them the rows at a wall see half the neighbours.
+BOOST_AUTO_TEST_CASE(mirror_walls_leave_no_surface) {
+  const std::string tait = "type = \"tait\"\nrho0 = 1.0\nc0 = 5.0";
+  Simulation<2> walled = build<2>(walled_case(16, tait, "", ""));
+  Simulation<2> periodic = build<2>(square_case(16, 1.0, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\n" + tait));
+  const auto density = [](Simulation<2>& s) {
+    State<2> f(s.state.particles(), s.state.layout());
+    s.system.rates(0.0, s.state, f);  // builds the neighbour list
+    for (const auto& [name, values] : s.system.particle_arrays(0.0, s.state))
+      if (name == "density") return std::make_pair(values, f);
+    throw std::logic_error("no density");
+  };
+  const auto [rho_w, f_w] = density(walled);
+  const auto [rho_p, f_p] = density(periodic);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < rho_w.size(); ++i) worst = std::max(worst, std::abs(rho_w[i] / rho_p[i] - 1.0));
+  BOOST_TEST(worst < 1e-13);  // the same sums, in another order
+  BOOST_TEST(f_w.v().cwiseAbs().maxCoeff() < 1e-12);
+}
+
+// Conduction between mirror walls at kT = 1 (y = 0) and kT = 2 (y = H = 16), particles held
+// fixed (ideal gas, gamma = 2, kappa = 1, D_T = 1): the images continue a linear profile
+// exactly, so T = 1 + y / H is the steady state, reached from T = 1.5 after t = 400 (the slowest
+// mode, wavelength 2H, decays as exp(-D_T (pi / H)^2 t) = exp(-15)).
+BOOST_AUTO_TEST_CASE(walls_at_two_temperatures_give_the_fourier_profile) {
+  const int n = 16;
+  Simulation<2> s = build<2>(walled_case(n, "type = \"ideal_gas\"\ngamma = 2.0", "[terms.conduction]\nkappa = 1.0",
+                                         "[[terms]]\ntype = \"fixed\"\ngroups = [\"all\"]\n[[initial]]\ntype = \"field\"\nname = \"energy\"\nvalue = 1.5",
+                                         "temperature = 1.0", "temperature = 2.0"));
+  const double dt = 0.1;
+  for (int step = 0; step < 4000; ++step) s.integrator->step(s.system, s.state, step * dt, dt);
+  const auto e = s.state.field(s.state.field_index("energy"));
+  double worst = 0.0;
+  for (std::size_t i = 0; i < e.size(); ++i) worst = std::max(worst, std::abs(e[i] - (1.0 + s.state.x()(1, Eigen::Index(i)) / n)));
+  BOOST_TEST_MESSAGE("largest deviation from the linear profile: " << worst);
+  BOOST_TEST(worst < 1e-5);
 }

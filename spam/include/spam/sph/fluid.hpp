@@ -5,16 +5,19 @@
 //
 //   density     rho_i = sum_j m w_ij, self term included (summation, Eq. 30a), or
 //               drho_i/dt = sum_j m v_ij . grad_i w_ij (continuity, Eq. 31b);
-//   gradients   (grad v)_i = sum_j m (v_j - v_i) grad_i w_ij / rho_i, and the same for T (only
-//               with viscosity or conduction);
-//   stress      P_i = p(rho_i, e_i) I - eta (grad v + grad v^T - (2/D) div v I) - zeta div v I,
-//               Q_i = -kappa grad T_i;
+//   gradients   (grad v)_i = sum_j m (v_j - v_i) grad_i w_ij / rho_i (only with viscosity);
+//   stress      P_i = p(rho_i, e_i) I - eta (grad v + grad v^T - (2/D) div v I) - zeta div v I;
 //   motion      dv_i/dt = -sum_j m [(P/rho^2)_i + (P/rho^2)_j + Pi_ij I] . grad_i w_ij  (Eq. 32b),
 //               Pi_ij Monaghan's artificial viscosity (if set);
 //   energy      de_i/dt = 1/2 sum_j m v_ij . [(P/rho^2)_i + (P/rho^2)_j + Pi_ij I] . grad_i w_ij
-//                         - sum_j m [(Q/rho^2)_i + (Q/rho^2)_j] . grad_i w_ij,
-//               the work and heat of Eq. 2c in the conservative form (summed over particles it
-//               balances the kinetic energy change pair by pair);
+//                         + sum_j m 2 kappa / (rho_i rho_j) (T_i - T_j) w'(r_ij) / r_ij,
+//               the work and heat of Eq. 2c in conservative form (summed over particles the work
+//               balances the kinetic energy change pair by pair, and the heat cancels). The heat
+//               term is Fourier's law (Eq. 15), div(kappa grad T) / rho, as one pair sum
+//               (Brookshaw, Proc. Astron. Soc. Aust. 6, 207 (1985); Cleary & Monaghan,
+//               J. Comput. Phys. 148, 227 (1999)): taking it as the gradient of a gradient instead
+//               leaves the odd-even (checkerboard) temperature mode undamped, which walls at two
+//               temperatures excite;
 //   XSPH        dx_i/dt = v_i + eps sum_j m (v_j - v_i) w_ij / rho_ij (Monaghan; Eq. 34 with
 //               eps = 1), rho_ij the arithmetic or geometric mean density.
 //
@@ -43,6 +46,26 @@ struct Xsph {
   bool geometric = false;  ///< geometric rather than arithmetic mean density
 };
 
+/// A flat wall bounding the fluid, imposed with mirror-image ("ghost") particles (Kum, Hoover &
+/// Hoover, Phys. Rev. E 68, 017701 (2003)): each particle j within h of the wall has an image
+/// x_j' = x_j - 2 (n.x_j - offset) n outside it, with the same density, so that sums over real
+/// and image particles see no surface there, and with a velocity and temperature chosen so that
+/// their averages with the real particles satisfy the wall's condition:
+///   no-slip     v' = 2 u - v (the mean of v and v' is the wall velocity u),
+///   free-slip   v' = v - 2 ((v - u).n) n (the normal component reverses),
+///   temperature T' = 2 T_w - T with a wall temperature T_w; T' = T (no heat flux) without one.
+/// The images carry the mirrored velocity and temperature gradients, and the wall acts on the
+/// real particles only: it takes up momentum, and with T_w exchanges heat. n is the unit normal
+/// pointing into the fluid (any orientation); the fluid is where n.x > offset. Images of images
+/// (corners of two walls) are not made: walls should be more than 2h apart where they meet.
+struct Mirror {
+  std::vector<double> normal;         ///< D components, normalised on construction
+  double offset = 0.0;
+  bool no_slip = true;
+  std::vector<double> velocity;       ///< D components (empty: at rest)
+  std::optional<double> temperature;  ///< kT_w, for the ideal gas with the energy equation
+};
+
 /// What the fluid is made of and which equations it uses: the case lists only what the scene needs.
 struct FluidModel {
   materials::EquationOfState eos{materials::Polytrope{}};
@@ -51,6 +74,7 @@ struct FluidModel {
   std::optional<materials::Conduction> conduction;
   std::optional<materials::ArtificialViscosity> artificial;
   std::optional<Xsph> xsph;
+  std::vector<Mirror> mirrors;
 };
 
 template <int D, class K>
@@ -58,7 +82,21 @@ class Fluid final : public Term<D> {
  public:
   using Tensor = Eigen::Matrix<double, D, D>;
 
-  Fluid(K kernel, FluidModel model) : w_(kernel), m_(std::move(model)) {}
+  Fluid(K kernel, FluidModel model) : w_(kernel), m_(std::move(model)) {
+    for (const Mirror& mirror : m_.mirrors) {
+      Wall wall;
+      for (int a = 0; a < D; ++a) {
+        wall.n[a] = mirror.normal.at(std::size_t(a));
+        wall.u[a] = mirror.velocity.empty() ? 0.0 : mirror.velocity.at(std::size_t(a));
+      }
+      wall.offset = mirror.offset / wall.n.norm();
+      wall.n.normalize();
+      wall.R = Tensor::Identity() - 2.0 * wall.n * wall.n.transpose();
+      wall.no_slip = mirror.no_slip;
+      wall.temperature = mirror.temperature;
+      walls_.push_back(wall);
+    }
+  }
 
   std::string_view name() const override { return "spam"; }
   double cutoff() const override { return w_.range(); }
@@ -98,72 +136,78 @@ class Fluid final : public Term<D> {
     densities(c, y, rho_);
     const auto v = y.v();
     const std::span<const double> e = m_.eos.thermal() ? y.field(energy_field_) : std::span<const double>{};
+    const auto T = [&](std::size_t j) { return m_.eos.temperature(e[j]); };
 
-    // Per-particle stress over rho^2 and heat flux over rho^2.
-    s_.resize(n);
-    q_.assign(n, Vec<D>::Zero());
+    // Per particle: pressure p / rho^2, sound speed, and with viscosity the velocity gradient
+    // (grad v)_i from the real and the image neighbours.
+    p_.resize(n);
     c2_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       const double ei = e.empty() ? 0.0 : e[i];
-      s_[i] = Tensor::Identity() * (m_.eos.pressure(rho_[i], ei) / (rho_[i] * rho_[i]));
+      p_[i] = m_.eos.pressure(rho_[i], ei) / (rho_[i] * rho_[i]);
       c2_[i] = m_.eos.sound_speed2(rho_[i], ei);
     }
-    if (m_.viscosity || m_.conduction) {
-      gradv_.assign(n, Tensor::Zero());
-      gradT_.assign(n, Vec<D>::Zero());
+    s_.resize(n);
+    gradv_.assign(n, Tensor::Zero());
+    if (m_.viscosity) {
       for_pairs(c, y, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
         const Vec<D> g = -f * r;  // grad_i w_ij; grad_j w_ji = -g
         const Vec<D> dv = v.col(Eigen::Index(j)) - v.col(Eigen::Index(i));
         gradv_[i] += m * g * dv.transpose();
         gradv_[j] += m * g * dv.transpose();  // (v_i - v_j) grad_j w_ji
-        if (m_.conduction) {
-          const double dT = m_.eos.temperature(e[j]) - m_.eos.temperature(e[i]);
-          gradT_[i] += m * dT * g;
-          gradT_[j] += m * dT * g;
-        }
       });
-      for (std::size_t i = 0; i < n; ++i) {
-        const double inv_rho2 = 1.0 / (rho_[i] * rho_[i]);
-        if (m_.viscosity) {
-          const Tensor G = gradv_[i] / rho_[i];
-          const double div = G.trace();
-          const Tensor shear = G + G.transpose() - (2.0 / D) * div * Tensor::Identity();
-          s_[i] -= (m_.viscosity->shear * shear + m_.viscosity->bulk * div * Tensor::Identity()) * inv_rho2;
-        }
-        if (m_.conduction) q_[i] = -m_.conduction->kappa * gradT_[i] / rho_[i] * inv_rho2;
-      }
+      for_images(c, y, [&](std::size_t i, std::size_t j, const Wall& wall, const Vec<D>& r, double f) {
+        const Vec<D> g = -f * r;
+        gradv_[i] += m * g * (image_velocity(wall, v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
+      });
+      for (std::size_t i = 0; i < n; ++i) gradv_[i] /= rho_[i];
     }
+    for (std::size_t i = 0; i < n; ++i) s_[i] = stress(p_[i], rho_[i], gradv_[i]);
 
     auto a = dydt.v();
     auto dx = dydt.x();
     std::span<double> de = m_.eos.thermal() ? dydt.field(energy_field_) : std::span<double>{};
     std::span<double> drho = m_.continuity ? dydt.field(density_field_) : std::span<double>{};
     const double h = w_.range();
-    for_pairs(c, y, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
-      const Vec<D> g = -f * r;  // grad_i w_ij
-      const Vec<D> vij = v.col(Eigen::Index(i)) - v.col(Eigen::Index(j));
-      Tensor A = s_[i] + s_[j];
-      if (m_.artificial) A.diagonal().array() += artificial(i, j, r, vij, h);
+    // The interaction of i with a partner (a real particle j, or an image of one): stress over
+    // rho^2, temperature, velocity, density and sound speed of the partner. Returns what i gets;
+    // a real partner gets the opposite (or, for the symmetric parts, the same).
+    struct Effect {
+      Vec<D> accel, drift;
+      double work, heat, drho;
+    };
+    const double kappa = m_.conduction ? m_.conduction->kappa : 0.0;
+    const auto interact = [&](std::size_t i, const Tensor& s_o, double T_o, const Vec<D>& v_o, double rho_o, double c2_o,
+                              const Vec<D>& r, double f) {
+      const Vec<D> g = -f * r;  // grad_i w(x_i - x_o)
+      const Vec<D> vio = v.col(Eigen::Index(i)) - v_o;
+      Tensor A = s_[i] + s_o;
+      if (m_.artificial) A.diagonal().array() += artificial(c2_[i], c2_o, rho_[i], rho_o, r, vio, h);
       const Vec<D> Ag = A * g;
-      a.col(Eigen::Index(i)) -= m * Ag;
-      a.col(Eigen::Index(j)) += m * Ag;
-      if (!de.empty()) {
-        const double work = 0.5 * m * vij.dot(Ag);
-        const double heat = -m * (q_[i] + q_[j]).dot(g);
-        de[i] += work + heat;
-        de[j] += work - heat;
-      }
-      if (!drho.empty()) {
-        const double d = m * vij.dot(g);
-        drho[i] += d;
-        drho[j] += d;
-      }
+      // Heat: 2 kappa m (T_i - T_o) w'(r) / r / (rho_i rho_o), with w'(r) / r = -f.
+      const double heat = kappa > 0.0 ? -2.0 * kappa * m * (T(i) - T_o) * f / (rho_[i] * rho_o) : 0.0;
+      Effect out{-m * Ag, Vec<D>::Zero(), 0.5 * m * vio.dot(Ag), heat, m * vio.dot(g)};
       if (m_.xsph) {
-        const double rij = m_.xsph->geometric ? std::sqrt(rho_[i] * rho_[j]) : 0.5 * (rho_[i] + rho_[j]);
-        const Vec<D> u = (m_.xsph->epsilon * m * w_.value(r.norm()) / rij) * vij;
-        dx.col(Eigen::Index(i)) -= u;
-        dx.col(Eigen::Index(j)) += u;
+        const double mean = m_.xsph->geometric ? std::sqrt(rho_[i] * rho_o) : 0.5 * (rho_[i] + rho_o);
+        out.drift = -(m_.xsph->epsilon * m * w_.value(r.norm()) / mean) * vio;
       }
+      return out;
+    };
+    const auto apply = [&](std::size_t i, const Effect& x, double sign) {
+      a.col(Eigen::Index(i)) += sign * x.accel;
+      if (!de.empty()) de[i] += x.work + sign * x.heat;
+      if (!drho.empty()) drho[i] += x.drho;
+      if (m_.xsph) dx.col(Eigen::Index(i)) += sign * x.drift;
+    };
+    for_pairs(c, y, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
+      const Effect x = interact(i, s_[j], kappa > 0.0 ? T(j) : 0.0, v.col(Eigen::Index(j)), rho_[j], c2_[j], r, f);
+      apply(i, x, 1.0);
+      apply(j, x, -1.0);
+    });
+    for_images(c, y, [&](std::size_t i, std::size_t j, const Wall& wall, const Vec<D>& r, double f) {
+      const Tensor s_o = stress(p_[j], rho_[j], image_gradient(wall, gradv_[j]));
+      const double T_o = kappa > 0.0 ? image_temperature(wall, T(j)) : 0.0;
+      apply(i, interact(i, s_o, T_o, image_velocity(wall, v.col(Eigen::Index(j))), rho_[j], c2_[j], r, f), 1.0);
     });
   }
 
@@ -213,6 +257,7 @@ class Fluid final : public Term<D> {
       rho[i] += wij;
       rho[j] += wij;
     });
+    for_images(c, y, [&](std::size_t i, std::size_t, const Wall&, const Vec<D>& r, double) { rho[i] += c.mass * w_.value(r.norm()); });
   }
 
  private:
@@ -223,13 +268,64 @@ class Fluid final : public Term<D> {
   }
 
   // Monaghan's Pi_ij for an approaching pair (v_ij . r_ij < 0), else 0.
-  double artificial(std::size_t i, std::size_t j, const Vec<D>& r, const Vec<D>& vij, double h) const {
+  double artificial(double c2i, double c2j, double rhoi, double rhoj, const Vec<D>& r, const Vec<D>& vij, double h) const {
     const double vr = vij.dot(r);
     if (vr >= 0.0) return 0.0;
     const auto& av = *m_.artificial;
     const double mu = h * vr / (r.squaredNorm() + av.epsilon * h * h);
-    const double cij = 0.5 * (std::sqrt(c2_[i]) + std::sqrt(c2_[j])), rhoij = 0.5 * (rho_[i] + rho_[j]);
+    const double cij = 0.5 * (std::sqrt(c2i) + std::sqrt(c2j)), rhoij = 0.5 * (rhoi + rhoj);
     return (-av.alpha * cij * mu + av.beta * mu * mu) / rhoij;
+  }
+
+  // The stress over rho^2 from p / rho^2 and the velocity gradient: P = p I - viscous stress.
+  Tensor stress(double p_over_rho2, double rho, const Tensor& G) const {
+    Tensor S = Tensor::Identity() * p_over_rho2;
+    if (!m_.viscosity) return S;
+    const double div = G.trace();
+    const Tensor shear = G + G.transpose() - (2.0 / D) * div * Tensor::Identity();
+    return S - (m_.viscosity->shear * shear + m_.viscosity->bulk * div * Tensor::Identity()) / (rho * rho);
+  }
+
+  struct Wall {
+    Vec<D> n = Vec<D>::Zero(), u = Vec<D>::Zero();
+    double offset = 0.0;
+    Tensor R = Tensor::Identity();  // the reflection I - 2 n n^T
+    bool no_slip = true;
+    std::optional<double> temperature;
+  };
+  Vec<D> image_position(const Wall& w, const Vec<D>& x) const { return x - 2.0 * (w.n.dot(x) - w.offset) * w.n; }
+  Vec<D> image_velocity(const Wall& w, const Vec<D>& v) const {
+    if (w.no_slip) return 2.0 * w.u - v;
+    return v - 2.0 * (v - w.u).dot(w.n) * w.n;
+  }
+  double image_temperature(const Wall& w, double T) const { return w.temperature ? 2.0 * *w.temperature - T : T; }
+  // The image's velocity gradient: v'(x') = 2u - v(R x') for no-slip, R v(R x') for free slip.
+  Tensor image_gradient(const Wall& w, const Tensor& G) const { return w.no_slip ? Tensor(-w.R * G) : Tensor(w.R * G * w.R); }
+
+  // f(i, j, wall, r = x_i - x_j', -(dw/dr)/r) for every image j' of a particle j (i itself
+  // included) closer than h to i. An image is never nearer to i than j itself, so i's listed
+  // neighbours (both ways), and i, are the only candidates.
+  template <class F>
+  void for_images(const Context<D>& c, const State<D>& y, F&& f) const {
+    if (walls_.empty()) return;
+    const auto x = y.x();
+    const double h = w_.range(), h2 = h * h;
+    const auto visit = [&](std::size_t i, std::size_t j) {
+      for (const Wall& wall : walls_) {
+        const Vec<D> xj = x.col(Eigen::Index(j));
+        if (wall.n.dot(xj) - wall.offset >= h) continue;  // its image is at least h from the fluid
+        const Vec<D> r = c.box.minimum_image(Vec<D>(x.col(Eigen::Index(i)) - image_position(wall, xj)));
+        const double r2 = r.squaredNorm();
+        if (r2 < h2) f(i, j, wall, r, w_.minus_derivative_over_r(std::sqrt(r2)));
+      }
+    };
+    for (std::size_t i = 0; i < y.particles(); ++i) {
+      visit(i, i);
+      for (const std::uint32_t j : c.neighbours->neighbours(i)) {
+        visit(i, j);
+        visit(j, i);
+      }
+    }
   }
 
   // f(i, j, r = x_i - x_j, -(dw/dr)/r) for every listed pair closer than h.
@@ -242,11 +338,11 @@ class Fluid final : public Term<D> {
 
   K w_;
   FluidModel m_;
+  std::vector<Wall> walls_;
   std::size_t density_field_ = 0, energy_field_ = 0;
   // Scratch of the last evaluation.
-  mutable std::vector<double> rho_, c2_;
+  mutable std::vector<double> rho_, c2_, p_;
   mutable std::vector<Tensor> s_, gradv_;
-  mutable std::vector<Vec<D>> q_, gradT_;
 };
 
 }  // namespace spam::sph

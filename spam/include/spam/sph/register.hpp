@@ -48,6 +48,24 @@ inline FluidModel fluid_model(const ConfigTable& t) {
                                                   a->number_or("epsilon", 0.01, Range::positive())};
     a->finish();
   }
+  if (t.has("mirrors")) {
+    for (const ConfigTable& w : t.tables("mirrors")) {
+      Mirror mirror;
+      mirror.normal = w.numbers("normal");
+      double norm = 0.0;
+      for (const double c : mirror.normal) norm += c * c;
+      if (!(norm > 0.0)) w.fail("normal", "expected a nonzero vector");
+      mirror.offset = w.number_or("offset", 0.0);
+      mirror.no_slip = w.choice_or("condition", "no_slip", {"no_slip", "free_slip"}) == "no_slip";
+      if (w.has("velocity")) mirror.velocity = w.numbers("velocity");
+      if (w.has("temperature")) {
+        if (!m.eos.thermal()) w.fail("temperature", "a wall temperature needs the energy equation (eos.type = \"ideal_gas\")");
+        mirror.temperature = w.number("temperature", Range::positive());
+      }
+      w.finish();
+      m.mirrors.push_back(std::move(mirror));
+    }
+  }
   if (const auto x = t.optional_table("xsph")) {
     m.xsph = Xsph{x->number_or("epsilon", 1.0, Range::positive()), x->choice_or("mean", "arithmetic", {"arithmetic", "geometric"}) == "geometric"};
     x->finish();
@@ -71,6 +89,11 @@ void register_terms(TermRegistry<D>& r) {
   // transport laws the scene needs.
   r.add("spam", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Term<D>> {
     FluidModel model = detail::fluid_model(t);
+    for (const Mirror& mirror : model.mirrors) {
+      if (mirror.normal.size() != std::size_t(D) || (!mirror.velocity.empty() && mirror.velocity.size() != std::size_t(D))) {
+        t.fail("mirrors", "expected normal and velocity with " + std::to_string(D) + " components each");
+      }
+    }
     return detail::with_kernel<D>(t, [&](auto w) -> std::unique_ptr<Term<D>> {
       return std::make_unique<Fluid<D, decltype(w)>>(w, std::move(model));
     });
