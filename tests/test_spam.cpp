@@ -318,3 +318,37 @@ BOOST_AUTO_TEST_CASE(walls_at_two_temperatures_give_the_fourier_profile) {
   BOOST_TEST_MESSAGE("largest deviation from the linear profile: " << worst);
   BOOST_TEST(worst < 1e-5);
 }
+
+// Eq. 31b is the time derivative of the summation density (Eq. 30a): with density = continuity
+// the rate of the density field equals d/dt sum_j m w_ij along dx/dt = v, here by central
+// differences of the summation density of a second, otherwise identical fluid (step 1e-6:
+// agreement to ~1e-9 relative; 1e-7 allowed). The field itself starts as the summation density.
+BOOST_AUTO_TEST_CASE(continuity_is_the_rate_of_the_summation_density) {
+  const std::string eos = "[terms.eos]\ntype = \"polytrope\"";
+  Simulation<2> cont = build<2>(square_case(10, 1.0, "[[terms]]\ntype = \"spam\"\nh = 2.5\ndensity = \"continuity\"\n" + eos));
+  Simulation<2> sum = build<2>(square_case(10, 1.0, "[[terms]]\ntype = \"spam\"\nh = 2.5\n" + eos));
+  scramble(cont, 0.25, 0.5);
+  scramble(sum, 0.25, 0.5);
+  cont.system.prepare(cont.state);  // the density field from the scrambled positions
+  const auto density = [](Simulation<2>& s, const State<2>& y) {
+    for (auto& [name, values] : s.system.particle_arrays(0.0, y))
+      if (name == "density") return values;
+    throw std::logic_error("no density");
+  };
+  const std::vector<double> rho0 = density(sum, sum.state);
+  const auto field = cont.state.field(cont.state.field_index("density"));
+  for (std::size_t i = 0; i < rho0.size(); ++i) BOOST_TEST(field[i] == rho0[i], boost::test_tools::tolerance(1e-14));
+  const State<2> f = rates(cont);
+  const double eps = 1e-6;
+  State<2> plus = sum.state, minus = sum.state;
+  plus.x() += eps * sum.state.v();
+  minus.x() -= eps * sum.state.v();
+  const std::vector<double> rp = density(sum, plus), rm = density(sum, minus);
+  const auto drho = f.field(f.field_index("density"));
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < rp.size(); ++i) {
+    worst = std::max(worst, std::abs(drho[i] - (rp[i] - rm[i]) / (2 * eps)));
+    scale = std::max(scale, std::abs(drho[i]));
+  }
+  BOOST_TEST(worst < 1e-7 * scale);
+}
