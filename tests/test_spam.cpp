@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
+#include "spam/sph/gradient.hpp"
 #include "spam/sph/lucy.hpp"
 
 using namespace spam;
@@ -351,4 +352,50 @@ BOOST_AUTO_TEST_CASE(continuity_is_the_rate_of_the_summation_density) {
     scale = std::max(scale, std::abs(drho[i]));
   }
   BOOST_TEST(worst < 1e-7 * scale);
+}
+
+// The gradient library (sph/gradient.hpp) on linear fields f = a.x and u = B x over an open
+// square lattice, at the particles more than h from its edges: on a lattice
+// sum_j (x_j - x_i) (grad_i w_ij)^T = (sum_s s_x^2 (-w'(s)/s)) I, the lattice sum of an integral
+// that is 1 (by parts from the normalisation), so the gradients are a and B^T times that sum over
+// rho_i; both lattice sums are within half a percent of 1 at h = 3 (test_kernels), so 1%
+// (measured 0.2%).
+BOOST_AUTO_TEST_CASE(gradients_of_linear_fields) {
+  Simulation<2> s = build<2>(square_case(20, 1.0, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\ntype = \"polytrope\""));
+  const sph::Lucy<2> w(3.0);
+  // An open box around the lattice: no periodic images.
+  Box<2> box = s.system.box();
+  box.periodic = {false, false};
+  NeighbourList<2> list(3.0, 0.0);
+  list.build(box, std::as_const(s.state).x());
+  const Context<2> c{box, s.system.particles(), &list, 1.0, 0.0};
+  std::vector<double> rho(s.state.particles(), w.value(0.0));
+  sph::for_pairs_within(c, s.state, 3.0, [&](std::size_t i, std::size_t j, const Vec<2>&, double r2) {
+    rho[i] += w.value(std::sqrt(r2));
+    rho[j] += w.value(std::sqrt(r2));
+  });
+  const Vec<2> a(0.7, -1.3);
+  Eigen::Matrix2d B;
+  B << 0.2, -0.5, 1.1, 0.3;
+  std::vector<double> f(s.state.particles());
+  Columns<2> u(2, Eigen::Index(s.state.particles()));
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    f[i] = a.dot(s.state.x().col(Eigen::Index(i)));
+    u.col(Eigen::Index(i)) = B * s.state.x().col(Eigen::Index(i));
+  }
+  const auto gf = sph::gradient(c, s.state, w, rho, f);
+  const auto gu = sph::gradient(c, s.state, w, rho, u);
+  double worst_f = 0.0, worst_u = 0.0;
+  int inside = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const Vec<2> x = s.state.x().col(Eigen::Index(i));
+    if (x.minCoeff() < 3.5 || x.maxCoeff() > 16.5) continue;
+    worst_f = std::max(worst_f, (gf[i] - a).norm() / a.norm());
+    worst_u = std::max(worst_u, (gu[i] - B.transpose()).norm() / B.norm());
+    ++inside;
+  }
+  BOOST_TEST_MESSAGE(inside << " interior particles: relative gradient errors " << worst_f << " (scalar), " << worst_u << " (vector)");
+  BOOST_TEST(inside > 100);
+  BOOST_TEST(worst_f < 0.01);
+  BOOST_TEST(worst_u < 0.01);
 }
