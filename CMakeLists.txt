@@ -56,6 +56,13 @@ if(SPAM_FUZZ)
   target_link_options(fuzz_checkpoint PRIVATE -fsanitize=fuzzer)
 endif()
 
+# Google Benchmark micro-benchmarks (benchmarks/README.md), when the library is there.
+find_package(benchmark QUIET)
+if(benchmark_FOUND AND NOT SPAM_FUZZ)
+  add_executable(bench_engine benchmarks/bench_engine.cpp)
+  target_link_libraries(bench_engine PRIVATE spam_app benchmark::benchmark spam_warnings)
+endif()
+
 option(SPAM_TESTS "Build the test suites" ON)
 if(SPAM_TESTS)
   enable_testing()

@@ -12,6 +12,7 @@ packages=(
   libboost-test-dev    # Boost.Test 1.74: test suites
   libcli11-dev         # CLI11: command line
   libfmt-dev           # fmt: formatting
+  libbenchmark-dev     # Google Benchmark: benchmarks/
   python3-numpy python3-matplotlib python3-vtk9   # postproc/ scripts
 )
 

@@ -1,0 +1,122 @@
+// Google Benchmark micro-benchmarks of the particle engine: the MD pair loop (Eq. 27), the SPAM
+// fluid term (Lucy, h = 3), a kernel evaluation, and the neighbour-list build, each on a 2D
+// configuration built through the case loader. Counters: particles/s (particle-steps per second
+// of one rate evaluation) and pairs/s (pair evaluations per second: pairs within the cutoff,
+// each once per pass of the half list). See README.md for the commands and figures.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "spam/app/case_loader.hpp"
+#include "spam/sph/kernels.hpp"
+
+using namespace spam;
+
+namespace {
+
+// A periodic 2D triangular lattice of n x n particles at spacing a, jiggled, with `terms`.
+Simulation<2> configuration(int n, double a, const std::string& terms) {
+  const double width = n * a, height = n * a * std::sqrt(3.0) / 2.0;
+  const std::string text = fmt::format(R"(
+[case]
+name = "bench"
+dimension = 2
+[particles]
+lattice = "triangular"
+columns = {0}
+rows = {0}
+spacing = {1}
+bottom = 0.0
+[box]
+periodic = [true, true]
+lo = [0.0, -0.1]
+hi = [{2}, {3}]
+{4}
+[neighbour]
+skin = 0.3
+[integrator]
+type = "verlet"
+dt = 0.01
+[[stages]]
+name = "run"
+duration = 0.01
+thermo_interval = 0.01
+)",
+                                       n, a, width, height - 0.1, terms);
+  Simulation<2> s = app::build_simulation<2>(CaseDocument::parse(text, "bench.toml").root());
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-0.05 * a, 0.05 * a);
+  for (double& x : s.state.data().first(2 * s.state.particles())) x += u(rng);
+  s.system.begin_step(s.state);
+  return s;
+}
+
+// Pairs within `cutoff` in the current neighbour list.
+std::size_t pairs_within(const Simulation<2>& s, double cutoff) {
+  std::size_t n = 0;
+  const auto* nl = s.system.neighbours();
+  const auto x = s.state.x();
+  for (std::size_t i = 0; i < s.state.particles(); ++i)
+    for (const std::uint32_t j : nl->neighbours(i))
+      if (s.system.box().minimum_image(Vec<2>(x.col(Eigen::Index(i)) - x.col(j))).norm() < cutoff) ++n;
+  return n;
+}
+
+void rates(benchmark::State& st, Simulation<2>& s, double cutoff, int passes) {
+  State<2> f(s.state.particles(), s.state.layout());
+  for (auto _ : st) {
+    s.system.rates(0.0, s.state, f);
+    benchmark::DoNotOptimize(f.data().data());
+  }
+  const double evaluations = double(st.iterations());
+  st.counters["particles/s"] = benchmark::Counter(evaluations * double(s.state.particles()), benchmark::Counter::kIsRate);
+  st.counters["pairs/s"] = benchmark::Counter(evaluations * double(passes) * double(pairs_within(s, cutoff)), benchmark::Counter::kIsRate);
+  st.counters["neighbours"] = 2.0 * double(pairs_within(s, cutoff)) / double(s.state.particles());
+}
+
+// Hoover's potential (Eq. 27) at the stress-free density sqrt(4/3) (spacing 1): ~6 neighbours.
+void BM_pair_hoover(benchmark::State& st) {
+  Simulation<2> s = configuration(int(st.range(0)), 1.0, "[[terms]]\ntype = \"pair\"\npotential = \"hoover\"");
+  rates(st, s, std::sqrt(2.0), 1);
+}
+BENCHMARK(BM_pair_hoover)->Arg(70)->Arg(316)->Unit(benchmark::kMillisecond);
+
+// SPAM, P = rho^2/2, Lucy h = 3 at spacing 1 (~30 neighbours): a density pass and a force pass.
+void BM_spam_fluid(benchmark::State& st) {
+  Simulation<2> s = configuration(int(st.range(0)), 1.0, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\ntype = \"polytrope\"");
+  rates(st, s, 3.0, 2);
+}
+BENCHMARK(BM_spam_fluid)->Arg(70)->Arg(316)->Unit(benchmark::kMillisecond);
+
+// The neighbour build alone (cell list + half list), cutoff 3 + skin 0.3.
+void BM_neighbour_build(benchmark::State& st) {
+  Simulation<2> s = configuration(int(st.range(0)), 1.0, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\ntype = \"polytrope\"");
+  NeighbourList<2> list(3.0, 0.3);
+  for (auto _ : st) list.build(s.system.box(), std::as_const(s.state).x());
+  st.counters["particles/s"] = benchmark::Counter(double(st.iterations()) * double(s.state.particles()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_neighbour_build)->Arg(70)->Arg(316)->Unit(benchmark::kMillisecond);
+
+// One kernel value and slope, over a sweep of distances.
+template <class K>
+void BM_kernel(benchmark::State& st) {
+  const K w(3.0);
+  double r = 0.0, sum = 0.0;
+  for (auto _ : st) {
+    r = r < 2.9 ? r + 0.001 : 0.0;
+    sum += w.value(r) + w.minus_derivative_over_r(r);
+    benchmark::DoNotOptimize(sum);
+  }
+  st.counters["evaluations/s"] = benchmark::Counter(double(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_kernel<sph::Lucy<2>>);
+BENCHMARK(BM_kernel<sph::CubicSpline<2>>);
+BENCHMARK(BM_kernel<sph::WendlandC2<2>>);
+
+}  // namespace
+
+BENCHMARK_MAIN();
