@@ -17,31 +17,15 @@ import argparse
 import csv
 import math
 import pathlib
-import xml.etree.ElementTree as ET
 
 from figures import plt, save
-from vtkmodules.util.numpy_support import vtk_to_numpy  # noqa: E402
-from vtkmodules.vtkIOXML import vtkXMLPolyDataReader  # noqa: E402
+from vtk_frames import frames, read_frame
 
 
 def thermo(run):
     with open(run / "thermo.csv") as f:
         rows = list(csv.DictReader(f))
     return {k: [float(r[k]) for r in rows] for k in rows[0]}
-
-
-def frames(run):
-    root = ET.parse(run / "particles.pvd").getroot()
-    return [(float(d.get("timestep")), run / d.get("file")) for d in root.iter("DataSet")]
-
-
-def read_frame(path):
-    r = vtkXMLPolyDataReader()
-    r.SetFileName(str(path))
-    r.Update()
-    out = r.GetOutput()
-    pressure = out.GetPointData().GetArray("pressure")
-    return vtk_to_numpy(out.GetPoints().GetData()), (vtk_to_numpy(pressure) if pressure is not None else None)
 
 
 class Column:
@@ -51,7 +35,6 @@ class Column:
         k = min(range(len(self.t["time"])), key=lambda i: abs(self.t["time"][i] - release))
         self.release, self.W0, self.H0 = release, self.t["front_position"][k], self.t["column_height"][k]
         self.tau = math.sqrt(self.H0 / g)
-        self.centre = None
 
     def scaled(self, key, scale):
         return [((t - self.release) / self.tau, v / scale) for t, v in zip(self.t["time"], self.t[key]) if t >= self.release]
@@ -89,10 +72,11 @@ def main():
     ax.set_xlabel("time since release / sqrt(H0 / g)")
     ax.legend(fontsize=7)
     for row, c in ((1, md), (2, sp)):
-        centre = 0.5 * (min(read_frame(c.frame_at(0.0)[1])[0][:, 0]) + max(read_frame(c.frame_at(0.0)[1])[0][:, 0]))
+        x0, _ = read_frame(c.frame_at(0.0)[1])
+        centre = 0.5 * (x0[:, 0].min() + x0[:, 0].max())
         for k, s in enumerate(a.snapshots):
             t, path = c.frame_at(s)
-            x, pressure = read_frame(path)
+            x, pressure = read_frame(path, "pressure")
             axs = fig.add_subplot(grid[row, k])
             if pressure is None:
                 axs.scatter((x[:, 0] - centre) / c.H0, x[:, 1] / c.H0, s=0.3, c="k")

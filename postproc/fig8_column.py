@@ -10,24 +10,9 @@ Python module) and draws the frames nearest the requested times side by side:
 import argparse
 import pathlib
 import sys
-import xml.etree.ElementTree as ET
 
 from figures import plt, save
-from vtkmodules.util.numpy_support import vtk_to_numpy  # noqa: E402
-from vtkmodules.vtkIOXML import vtkXMLPolyDataReader  # noqa: E402
-
-
-def frames(run):
-    """(time, path) of every frame listed in particles.pvd."""
-    root = ET.parse(run / "particles.pvd").getroot()
-    return [(float(d.get("timestep")), run / d.get("file")) for d in root.iter("DataSet")]
-
-
-def read_points(path):
-    r = vtkXMLPolyDataReader()
-    r.SetFileName(str(path))
-    r.Update()
-    return vtk_to_numpy(r.GetOutput().GetPoints().GetData())
+from vtk_frames import frames, read_frame
 
 
 def main():
@@ -42,7 +27,7 @@ def main():
     fig, axes = plt.subplots(1, len(a.times), figsize=(3.2 * len(a.times), 3.4), sharey=True, squeeze=False)
     for ax, t in zip(axes[0], a.times):
         time, path = min(available, key=lambda f: abs(f[0] - t))
-        xyz = read_points(path)
+        xyz, _ = read_frame(path)
         ax.scatter(xyz[:, 0], xyz[:, 1], s=0.3, c="k", linewidths=0)
         ax.set_title(f"t = {time:g}", fontsize="small")
         ax.set_aspect("equal")
