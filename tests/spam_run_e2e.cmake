@@ -65,3 +65,9 @@ expect("rc EQUAL 0" "refused to rerun the same case into its own output (rc ${rc
 execute_process(COMMAND ${SPAM_RUN} ${SOURCE}/cases/harmonic-chain -q --force -o ${OUT}/mine RESULT_VARIABLE rc)
 expect("rc EQUAL 0" "--force did not write (rc ${rc})")
 expect("EXISTS ${OUT}/mine/notes.txt" "--force removed files it did not write")
+
+# 6. Bad options are usage errors (exit status 2), as is a case together with --restart.
+execute_process(COMMAND ${SPAM_RUN} --no-such-option RESULT_VARIABLE rc ERROR_VARIABLE err)
+expect("rc EQUAL 2" "an unknown option: exit status ${rc}")
+execute_process(COMMAND ${SPAM_RUN} ${SOURCE}/cases/harmonic-chain --restart ${OUT}/run RESULT_VARIABLE rc ERROR_VARIABLE err)
+expect("rc EQUAL 2" "a case with --restart: exit status ${rc}")

@@ -48,7 +48,12 @@ int main(int argc, char** argv) {
   cli.add_flag("-q,--quiet", quiet, "no progress line and no summary");
   bool force = false;
   cli.add_flag("--force", force, "write into an output directory spam-run did not make, or that holds another case's output");
-  CLI11_PARSE(cli, argc, argv);
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help prints and exits 0; a bad option is a usage error, exit status 2 as for a bad case.
+    return cli.exit(e) == 0 ? 0 : 2;
+  }
 
   if (threads > 0) omp_set_num_threads(threads);
   if (restart.empty() && case_path.empty()) {
