@@ -318,6 +318,19 @@ BOOST_AUTO_TEST_CASE(walls_at_two_temperatures_give_the_fourier_profile) {
   for (std::size_t i = 0; i < e.size(); ++i) worst = std::max(worst, std::abs(e[i] - (1.0 + s.state.x()(1, Eigen::Index(i)) / n)));
   BOOST_TEST_MESSAGE("largest deviation from the linear profile: " << worst);
   BOOST_TEST(worst < 1e-5);
+  // The heat through the walls: in at the hot wall what goes out at the cold one, and for the
+  // fluid at rest the Nusselt number is 1 up to the lattice sums of the pair heat term (within
+  // half a percent of their integrals at h = 3, test_kernels): 1% allowed (measured 0.995).
+  double in = 0.0, out = 0.0, nusselt = 0.0;
+  for (const auto& [name, value] : s.system.observables(0.0, s.state)) {
+    if (name == "wall_heat_0") out = value;  // the bottom wall, kT = 1: the cold one
+    if (name == "wall_heat_1") in = value;
+    if (name == "nusselt") nusselt = value;
+  }
+  BOOST_TEST_MESSAGE("heat in " << in << ", out " << out << ", Nusselt number " << nusselt);
+  BOOST_TEST(in > 0.0);
+  BOOST_TEST(std::abs(in + out) < 1e-10 * in);
+  BOOST_TEST(nusselt == 1.0, boost::test_tools::tolerance(0.01));
 }
 
 // Eq. 31b is the time derivative of the summation density (Eq. 30a): with density = continuity
@@ -398,4 +411,37 @@ BOOST_AUTO_TEST_CASE(gradients_of_linear_fields) {
   BOOST_TEST(inside > 100);
   BOOST_TEST(worst_f < 0.01);
   BOOST_TEST(worst_u < 0.01);
+}
+
+// A free-slip wall of any orientation pushes only along its normal: for a fluid at rest the
+// image forces on i (from j') and on j (from i') are mirror images, and their sum, like each
+// self-image force, is normal to the wall. Here a wall at 30 degrees to the axes, below a
+// scrambled patch of Tait liquid: the total force's tangential part vanishes to round-off while
+// its normal part does not.
+BOOST_AUTO_TEST_CASE(a_tilted_free_slip_wall_pushes_along_its_normal) {
+  const double angle = std::numbers::pi / 6;
+  const Vec<2> n(-std::sin(angle), std::cos(angle));  // the wall's unit normal, into the fluid
+  // An open box (periodic images would break the mirror symmetry) with every particle on the
+  // fluid side: the lattice's lowest n.x is -7.32, and the scramble moves it by at most 0.28.
+  std::string text = square_case(16, 1.0, fmt::format(R"([[terms]]
+type = "spam"
+h = 3.0
+[terms.eos]
+type = "tait"
+rho0 = 1.0
+c0 = 5.0
+[[terms.mirrors]]
+normal = [{}, {}]
+offset = -7.9
+condition = "free_slip")",
+                                                      n[0], n[1]));
+  const std::string periodic = "periodic = [true, true]";
+  Simulation<2> s = build<2>(text.replace(text.find(periodic), periodic.size(), "periodic = [false, false]"));
+  scramble(s, 0.2, 0.0);
+  const State<2> f = rates(s);
+  const Vec<2> total = f.v().rowwise().sum();
+  const Vec<2> t(n[1], -n[0]);
+  BOOST_TEST_MESSAGE("total wall force: normal " << total.dot(n) << ", tangential " << total.dot(t));
+  BOOST_TEST(std::abs(total.dot(n)) > 1.0);
+  BOOST_TEST(std::abs(total.dot(t)) < 1e-12 * f.v().cwiseAbs().sum());
 }

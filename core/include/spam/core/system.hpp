@@ -139,6 +139,18 @@ class System {
     return out;
   }
 
+  /// Every active term's observables (Term::observables).
+  std::vector<std::pair<std::string, double>> observables(double t, const State<D>& y) {
+    refresh_neighbours(y);
+    const Context<D> c = context(t);
+    std::vector<std::pair<std::string, double>> out;
+    for (const Entry& e : terms_) {
+      if (!e.active) continue;
+      for (auto& o : e.term->observables(c, y)) out.push_back(std::move(o));
+    }
+    return out;
+  }
+
   /// The first violation any active term reports (a particle through a wall), if any.
   std::optional<std::pair<std::size_t, std::string>> violation(double t, const State<D>& y) const {
     const Context<D> c = context(t);

@@ -76,6 +76,8 @@ class Term {
   /// Per-particle quantities that are not state variables but worth writing with every frame
   /// (a summation density, a pressure): name and one value per particle.
   virtual std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(const Context<D>&, const State<D>&) const { return {}; }
+  /// Named scalars the term can report at a thermo row (a wall's heat flow), for diagnostics.
+  virtual std::vector<std::pair<std::string, double>> observables(const Context<D>&, const State<D>&) const { return {}; }
   /// Particles were reordered: new index k is old perm[k]. Update any stored particle indices.
   virtual void permute(std::span<const std::size_t>) {}
 };

@@ -238,6 +238,46 @@ class Fluid final : public Term<D> {
     return {best, who};
   }
 
+  /// With walls at a temperature: wall_heat_<k>, the heat per unit time flowing into the fluid
+  /// through wall k (from its image interactions). With exactly two such walls, parallel and
+  /// normal to an axis, also nusselt: the heat through the hotter wall over the conduction of a
+  /// fluid at rest, kappa (T_hot - T_cold) / H times the wall's area (the box's extent along the
+  /// other axes). kappa is the case's constant conductivity.
+  std::vector<std::pair<std::string, double>> observables(const Context<D>& c, const State<D>& y) const override {
+    if (!m_.conduction || walls_.empty()) return {};
+    std::vector<double> rho, heat(walls_.size(), 0.0);
+    densities(c, y, rho);
+    const auto e = y.field(energy_field_);
+    const double kappa = m_.conduction->kappa;
+    for_images(c, y, [&](std::size_t i, std::size_t j, const Wall& wall, const Vec<D>&, double f) {
+      const double Ti = m_.eos.temperature(e[i]), To = image_temperature(wall, m_.eos.temperature(e[j]));
+      heat[std::size_t(&wall - walls_.data())] += c.mass * (-2.0 * kappa * c.mass * (Ti - To) * f / (rho[i] * rho[j]));
+    });
+    std::vector<std::pair<std::string, double>> out;
+    std::vector<std::size_t> hot;
+    for (std::size_t k = 0; k < walls_.size(); ++k) {
+      if (!walls_[k].temperature) continue;
+      out.emplace_back("wall_heat_" + std::to_string(k), heat[k]);
+      hot.push_back(k);
+    }
+    if (hot.size() == 2) {
+      const Wall &a = walls_[hot[0]], &b = walls_[hot[1]];
+      int axis = -1;
+      for (int d = 0; d < D; ++d)
+        if (std::abs(std::abs(a.n[d]) - 1.0) < 1e-12) axis = d;
+      if (axis >= 0 && (a.n + b.n).norm() < 1e-12) {
+        const double H = std::abs(a.offset + b.offset);  // n_a.x = o_a and -n_a.x = o_b
+        double area = 1.0;
+        for (int d = 0; d < D; ++d)
+          if (d != axis) area *= c.box.length()[d];
+        const double dT = std::abs(*a.temperature - *b.temperature);
+        const std::size_t k = *a.temperature > *b.temperature ? hot[0] : hot[1];
+        if (dT > 0.0 && H > 0.0) out.emplace_back("nusselt", heat[k] / (kappa * dT / H * area));
+      }
+    }
+    return out;
+  }
+
   /// Density and pressure at every particle, for the frames.
   std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(const Context<D>& c, const State<D>& y) const override {
     std::vector<double> rho, p(y.particles());

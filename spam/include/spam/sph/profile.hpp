@@ -7,6 +7,7 @@
 // field or an array a term publishes for frames (Term::particle_arrays: "density", "pressure").
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -46,6 +47,46 @@ class Tension final : public Diagnostic<D> {
     out.push_back(p.empty() ? 0.0 : tensile / double(p.size()));
     out.push_back(low);
   }
+};
+
+/// The terms' observables (Term::observables: a SPAM wall's heat flow, the Nusselt number) as
+/// thermo columns, and their averages from time `start` on in run.json (<name>_mean).
+template <int D>
+class Observables final : public Diagnostic<D> {
+ public:
+  Observables(std::vector<std::string> names, double start) : names_(std::move(names)), start_(start), sum_(names_.size(), 0.0) {}
+  std::string_view name() const override { return "observables"; }
+  std::vector<std::string> columns() const override { return names_; }
+  void values(System<D>& s, const State<D>& y, double t, std::vector<double>& out) override {
+    const auto now = s.observables(t, y);
+    for (std::size_t k = 0; k < names_.size(); ++k) {
+      double v = std::numeric_limits<double>::quiet_NaN();
+      for (const auto& [n, value] : now)
+        if (n == names_[k]) v = value;
+      out.push_back(v);
+      if (t >= start_) sum_[k] += v;
+    }
+    if (t >= start_) ++samples_;
+  }
+  std::vector<std::pair<std::string, double>> results() const override {
+    std::vector<std::pair<std::string, double>> r;
+    for (std::size_t k = 0; k < names_.size(); ++k) r.emplace_back(names_[k] + "_mean", samples_ ? sum_[k] / double(samples_) : 0.0);
+    return r;
+  }
+  void save(ArchiveWriter& w) const override {
+    w.u64(samples_);
+    w.array(sum_);
+  }
+  void load(ArchiveReader& r, const State<D>&) override {
+    samples_ = r.u64("observable samples");
+    sum_ = r.array<double>("observable sums", names_.size());
+  }
+
+ private:
+  std::vector<std::string> names_;
+  double start_;
+  std::vector<double> sum_;
+  std::uint64_t samples_ = 0;
 };
 
 template <int D>

@@ -107,6 +107,14 @@ void register_terms(TermRegistry<D>& r) {
 
 template <int D>
 void register_diagnostics(DiagnosticRegistry<D>& r, System<D>& system, const State<D>& y) {
+  // The terms' observables (a SPAM wall's heat flow, the Nusselt number) as thermo columns,
+  // averaged from `start` on in run.json.
+  r.add("observables", [&system, &y](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    std::vector<std::string> names;
+    for (const auto& o : system.observables(0.0, y)) names.push_back(o.first);
+    if (names.empty()) t.fail("type", "no term of this case reports observables (a spam term with conduction and walls at a temperature does)");
+    return std::make_unique<Observables<D>>(std::move(names), t.number_or("start", 0.0, Range::non_negative()));
+  });
   // The tensile fraction and the lowest pressure of a SPAM fluid, as thermo columns.
   r.add("tension", [&system, &y](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
     const auto arrays = system.particle_arrays(0.0, y);
