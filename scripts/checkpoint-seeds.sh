@@ -3,7 +3,7 @@
 # (RK4, Gear and Verlet histories, thermostat variables, diagnostics with running sums).
 # Usage: scripts/checkpoint-seeds.sh SPAM_RUN SEED_DIR
 set -euo pipefail
-spam_run=$1 seeds=$2
+spam_run=$(realpath "$1") seeds=$(realpath -m "$2")
 top=$(cd "$(dirname "$0")/.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -11,7 +11,7 @@ mkdir -p "$seeds"
 seed() {  # name case overrides...
   local name=$1 case=$2
   shift 2
-  "$spam_run" "$top/cases/$case" -q -o "$work/$name" "$@"
+  (cd "$top" && "$spam_run" "cases/$case" -q -o "$work/$name" "$@")  # relative: no machine paths in the seeds
   # Strip the frame: 8-byte magic, 4-byte version, 8-byte length in front, 4-byte CRC behind.
   tail -c +21 "$work/$name/checkpoint.bin" | head -c -4 > "$seeds/$name.bin"
 }
