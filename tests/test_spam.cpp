@@ -27,8 +27,9 @@ Simulation<D> build(const std::string& text) {
   return app::build_simulation<D>(CaseDocument::parse(text, "test.toml").root());
 }
 
-// A 2D periodic square lattice of n x n particles at spacing a (density 1/a^2), with `terms`.
-std::string square_case(int n, double a, const std::string& terms, const std::string& extra = "") {
+// A 2D square lattice of n x n particles at spacing a (density 1/a^2), with `terms`, in a box
+// of side n a with the given periodicity (periodic on both axes by default).
+std::string square_case(int n, double a, const std::string& terms, const std::string& periodic = "[true, true]") {
   return fmt::format(R"(
 [case]
 name = "t"
@@ -39,11 +40,10 @@ columns = {0}
 rows = {0}
 spacing = {1}
 [box]
-periodic = [true, true]
+periodic = {4}
 lo = [0.0, 0.0]
 hi = [{2}, {2}]
 {3}
-{4}
 [integrator]
 type = "rk4"
 dt = 0.05
@@ -52,7 +52,12 @@ name = "run"
 duration = 1.0
 thermo_interval = 1.0
 )",
-                     n, a, n * a, terms, extra);
+                     n, a, n * a, terms, periodic);
+}
+
+// The spam term of a stiff Tait liquid at rho0 = 1 (Lucy, h = 3), followed by `more` of its keys.
+std::string tait_liquid(const std::string& more = "") {
+  return "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\ntype = \"tait\"\nrho0 = 1.0\nc0 = 5.0\n" + more;
 }
 
 // Moves the particles off the lattice and gives them random velocities (and energies), the same
@@ -225,16 +230,7 @@ thermo_interval = 1.0
 BOOST_AUTO_TEST_CASE(shear_wave_decays_at_the_viscous_rate) {
   const int n = 30;
   const double eta = 0.4;
-  Simulation<2> s = build<2>(square_case(n, 1.0, fmt::format(R"([[terms]]
-type = "spam"
-h = 3.0
-[terms.eos]
-type = "tait"
-rho0 = 1.0
-c0 = 5.0
-[terms.viscosity]
-shear = {})",
-                                                        eta)));
+  Simulation<2> s = build<2>(square_case(n, 1.0, tait_liquid(fmt::format("[terms.viscosity]\nshear = {}", eta))));
   // The lattice's summation density is 1.003 (test_kernels): the Tait liquid starts near rest.
   const double k = 2 * std::numbers::pi / n;
   for (std::size_t i = 0; i < s.state.particles(); ++i) s.state.v()(0, Eigen::Index(i)) = 1e-3 * std::sin(k * s.state.x()(1, Eigen::Index(i)));
@@ -259,7 +255,7 @@ namespace {
 // lie half a spacing beyond the outermost rows, so that the images continue the lattice.
 std::string walled_case(int n, const std::string& eos, const std::string& extra_spam, const std::string& more_terms,
                         const std::string& bottom = "", const std::string& top = "") {
-  std::string text = square_case(n, 1.0, fmt::format(R"([[terms]]
+  return square_case(n, 1.0, fmt::format(R"([[terms]]
 type = "spam"
 h = 3.0
 {1}
@@ -274,9 +270,8 @@ normal = [0.0, -1.0]
 offset = -{5}
 {4}
 {2})",
-                                         eos, extra_spam, more_terms, bottom, top, n));
-  const std::string periodic = "periodic = [true, true]";
-  return text.replace(text.find(periodic), periodic.size(), "periodic = [true, false]");
+                                         eos, extra_spam, more_terms, bottom, top, n),
+                     "[true, false]");
 }
 }  // namespace
 
@@ -284,9 +279,8 @@ offset = -{5}
 // every particle's summation density is that of the unbounded (periodic) lattice, and a liquid
 // at rest feels no force at the walls; without them the rows at a wall see half the neighbours.
 BOOST_AUTO_TEST_CASE(mirror_walls_leave_no_surface) {
-  const std::string tait = "type = \"tait\"\nrho0 = 1.0\nc0 = 5.0";
-  Simulation<2> walled = build<2>(walled_case(16, tait, "", ""));
-  Simulation<2> periodic = build<2>(square_case(16, 1.0, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\n" + tait));
+  Simulation<2> walled = build<2>(walled_case(16, "type = \"tait\"\nrho0 = 1.0\nc0 = 5.0", "", ""));
+  Simulation<2> periodic = build<2>(square_case(16, 1.0, tait_liquid()));
   const auto density = [](Simulation<2>& s) {
     State<2> f(s.state.particles(), s.state.layout());
     s.system.rates(0.0, s.state, f);  // builds the neighbour list
@@ -423,20 +417,8 @@ BOOST_AUTO_TEST_CASE(a_tilted_free_slip_wall_pushes_along_its_normal) {
   const Vec<2> n(-std::sin(angle), std::cos(angle));  // the wall's unit normal, into the fluid
   // An open box (periodic images would break the mirror symmetry) with every particle on the
   // fluid side: the lattice's lowest n.x is -7.32, and the scramble moves it by at most 0.28.
-  std::string text = square_case(16, 1.0, fmt::format(R"([[terms]]
-type = "spam"
-h = 3.0
-[terms.eos]
-type = "tait"
-rho0 = 1.0
-c0 = 5.0
-[[terms.mirrors]]
-normal = [{}, {}]
-offset = -7.9
-condition = "free_slip")",
-                                                      n[0], n[1]));
-  const std::string periodic = "periodic = [true, true]";
-  Simulation<2> s = build<2>(text.replace(text.find(periodic), periodic.size(), "periodic = [false, false]"));
+  const std::string wall = fmt::format("[[terms.mirrors]]\nnormal = [{}, {}]\noffset = -7.9\ncondition = \"free_slip\"", n[0], n[1]);
+  Simulation<2> s = build<2>(square_case(16, 1.0, tait_liquid(wall), "[false, false]"));
   scramble(s, 0.2, 0.0);
   const State<2> f = rates(s);
   const Vec<2> total = f.v().rowwise().sum();

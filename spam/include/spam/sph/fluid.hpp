@@ -100,8 +100,6 @@ class Fluid final : public Term<D> {
 
   std::string_view name() const override { return "spam"; }
   double cutoff() const override { return w_.range(); }
-  const K& kernel() const { return w_; }
-  const FluidModel& model() const { return m_; }
 
   TermTraits traits() const override {
     const bool dissipative = m_.viscosity || m_.conduction || m_.artificial;
