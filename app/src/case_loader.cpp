@@ -140,7 +140,8 @@ void read_box(const std::optional<ConfigTable>& b, Box<D>& box) {
 //   type = "sine_wave": the paper's Sec. III initial condition, delta = amplitude
 //     sin(2 pi (i - 1) / wavelength) for particle i = 1..N (by id), added to the positions
 //     (field = "displacement") or set as the velocities (field = "velocity") along `axis`;
-//   type = "velocity": the velocity `value` (a D-vector) for the particles of `groups`;
+//   type = "velocity": the velocity `value` (a D-vector) for the particles of `groups`; with
+//     `wavevector` k (a D-vector), a wave: value sin(k . x);
 //   type = "displacement": `value` (a D-vector) added to the positions of `groups`;
 //   type = "maxwell": Maxwell-Boltzmann velocities at kT = `temperature` for `groups`, from the
 //     random `seed`; with `temperature_last`, kT varies linearly with the particle id from
@@ -171,10 +172,12 @@ void apply_initial(const ConfigTable& t, const Scene<D>& scene, State<D>& y) {
   } else if (type == "velocity" || type == "displacement") {
     const GroupSelector g = t.has("groups") ? select_groups(t, scene) : GroupSelector{};
     const Vec<D> value = Eigen::Map<const Vec<D>>(t.numbers("value", D).data());
+    const bool wave = type == "velocity" && t.has("wavevector");
+    const Vec<D> k = wave ? Vec<D>(Eigen::Map<const Vec<D>>(t.numbers("wavevector", D).data())) : Vec<D>::Zero();
     for (std::size_t i = 0; i < particles.size(); ++i) {
       if (!g(particles.group[i])) continue;
       if (type == "velocity") {
-        y.v().col(Eigen::Index(i)) = value;
+        y.v().col(Eigen::Index(i)) = wave ? Vec<D>(value * std::sin(k.dot(y.x().col(Eigen::Index(i))))) : value;
       } else {
         y.x().col(Eigen::Index(i)) += value;
       }

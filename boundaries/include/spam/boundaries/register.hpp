@@ -2,6 +2,7 @@
 // boundaries/ terms and step operations, keyed by their case-file names.
 #include <memory>
 
+#include "spam/boundaries/ball.hpp"
 #include "spam/boundaries/fixed.hpp"
 #include "spam/boundaries/walls.hpp"
 #include "spam/core/term_registry.hpp"
@@ -37,6 +38,18 @@ void register_terms(TermRegistry<D>& r) {
     const detail::Plane p = detail::plane<D>(t);
     const double k = t.number_or("stiffness", 50.0, Range::positive());
     return std::make_unique<WallPotential<D>>(p.axis, p.position, p.side, k, t.number_or("max_depth", 1.0, Range::positive()));
+  });
+  // A rigid ball (the projectile of Fig. 14) with a repulsive short-ranged potential.
+  r.add("ball", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Term<D>> {
+    BallSpec b;
+    b.radius = t.number("radius", Range::positive());
+    b.mass = t.number("mass", Range::positive());
+    b.epsilon = t.number("epsilon", Range::positive());
+    b.range = t.number("sigma", Range::positive());
+    if (!(b.range < b.radius)) t.fail("sigma", "expected a range sigma shorter than the radius");
+    b.position = t.numbers("position", D);
+    b.velocity = t.numbers("velocity", D);
+    return std::make_unique<Ball<D>>(std::move(b));
   });
 }
 

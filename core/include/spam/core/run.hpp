@@ -273,7 +273,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       // Time from the step count, not by summing dt, so that rows of runs with different dt
       // fall on the same times without accumulated round-off.
       sim.time = at.stage_start + double(k) * stage.dt;
-      bool changed = false, any = false;
+      bool changed = sim.system.after_step(sim.time, sim.state), any = changed;
       for (auto& o : sim.operations) {
         if (!o.runs_in(stage.name)) continue;
         changed = o.op->apply(sim.system, sim.state, sim.time) || changed;

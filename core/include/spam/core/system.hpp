@@ -116,6 +116,18 @@ class System {
     for (const Entry& e : terms_) e.term->prepare(c, y);
   }
 
+  /// Every active term's projection after a step (Term::after_step); true if any changed y.
+  bool after_step(double t, State<D>& y) {
+    if (std::none_of(terms_.begin(), terms_.end(), [](const Entry& e) { return e.active && e.term->traits().projects; })) return false;
+    refresh_neighbours(y);
+    const Context<D> c = context(t);
+    bool changed = false;
+    for (const Entry& e : terms_) {
+      if (e.active) changed = e.term->after_step(c, y) || changed;
+    }
+    return changed;
+  }
+
   /// The largest signal rate of any active term (Term::signal_rate) and where it is reached.
   std::pair<double, long> signal_rate(double t, const State<D>& y) {
     refresh_neighbours(y);

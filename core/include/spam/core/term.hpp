@@ -37,6 +37,7 @@ struct TermTraits {
   bool conservative = false;        ///< adds only dv/dt = -grad Phi / m; has potential_energy and add_laplacian
   bool needs_forces = false;        ///< reads Context::forces and Context::laplacian
   bool reservoir = false;           ///< stores energy in its own variables (reservoir_energy)
+  bool projects = false;            ///< changes its variables after each step (after_step)
 };
 
 template <int D>
@@ -58,6 +59,10 @@ class Term {
   virtual void prepare(const Context<D>&, State<D>&) const {}
   /// Adds this term's rates to dydt (dx/dt, dv/dt = force / m, field and global rates).
   virtual void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const = 0;
+  /// After every step (before the step operations): a projection of the term's own variables
+  /// that is not a rate, such as the radial return of a plastic solid onto its yield surface.
+  /// Returns true if it changed y.
+  virtual bool after_step(const Context<D>&, State<D>&) const { return false; }
   /// The potential energy this term contributes (0 for kinematic or dissipative terms).
   virtual double potential_energy(const Context<D>&, const State<D>&) const { return 0.0; }
   /// Energy held by a thermostat's own variables, such that the total energy plus every

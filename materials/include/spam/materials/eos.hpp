@@ -95,6 +95,13 @@ class EquationOfState {
         },
         m_);
   }
+  /// The density where a barotropic model's pressure changes sign from tension to compression
+  /// (rho0 of Eq. 37 and of Tait's equation; 0 for the polytrope and the gas, never in tension).
+  double zero_pressure_density() const {
+    if (const auto* p = std::get_if<Polynomial>(&m_)) return p->rho0;
+    if (const auto* t = std::get_if<Tait>(&m_)) return t->rho0;
+    return 0.0;
+  }
   /// Thermal model: kT from e; barotropic models have no temperature of their own (0).
   double temperature(double e) const { return thermal() ? std::get<IdealGas>(m_).temperature(e) : 0.0; }
   /// Thermal model: e from kT (its inverse).

@@ -15,6 +15,7 @@
 #include "spam/md/harmonic_bonds.hpp"
 #include "spam/md/mixing.hpp"
 #include "spam/md/momentum.hpp"
+#include "spam/md/velocity_mode.hpp"
 #include "spam/md/pair_force.hpp"
 #include "spam/md/temperature.hpp"
 #include "spam/md/tether.hpp"
@@ -159,6 +160,12 @@ void register_diagnostics(DiagnosticRegistry<D>& r, const System<D>& system) {
     const double d = t.number("distance", Range::positive());
     if (!system.neighbours() || system.neighbours()->cutoff() < d) t.fail("distance", "expected a distance within a term's cutoff");
     return std::make_unique<ClosePairs<D>>(d);
+  });
+  // A Fourier mode of the velocity and its frequency (standing waves).
+  r.add("velocity_mode", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    const Vec<D> k = Eigen::Map<const Vec<D>>(t.numbers("wavevector", D).data());
+    if (!(k.norm() > 0.0)) t.fail("wavevector", "expected a nonzero wavevector");
+    return std::make_unique<VelocityMode<D>>(k, int(t.integer("component", Range::between(0, D - 1))));
   });
   // Total momentum and internal (centre-of-mass-free) energy.
   r.add("momentum", [](const ConfigTable&, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> { return std::make_unique<Momentum<D>>(); });

@@ -22,7 +22,11 @@
 //   XSPH        dx_i/dt = v_i + eps sum_j m (v_j - v_i) w_ij / rho_ij (Monaghan; Eq. 34 with
 //               eps = 1), rho_ij the arithmetic or geometric mean density;
 //   gravity     dv_i/dt += g, a uniform field (the fluid's own, so that it can be set from the
-//               Rayleigh number of the fluid between its walls, Eq. 36), potential -m g.x_i.
+//               Rayleigh number of the fluid between its walls, Eq. 36), potential -m g.x_i;
+//   solid       with an elastic-plastic model (materials/solid.hpp) the stress gains the
+//               deviatoric stress S_i, a state variable with the Jaumann rate from (grad v)_i,
+//               returned to the yield surface after every step (after_step), where failure is
+//               also decided; the artificial stress then takes Monaghan's tensor form.
 //
 // Mass and momentum are conserved exactly (every pair term is antisymmetric); energy, K + sum m
 // e_i, up to the integrator's error. With a barotropic EOS and summation density the energy is
@@ -39,6 +43,7 @@
 #include "spam/core/parallel.hpp"
 #include "spam/core/term.hpp"
 #include "spam/materials/eos.hpp"
+#include "spam/materials/solid.hpp"
 #include "spam/materials/transport.hpp"
 #include "spam/sph/pairs.hpp"
 
@@ -74,6 +79,7 @@ struct Mirror {
 struct FluidModel {
   materials::EquationOfState eos{materials::Polytrope{}};
   bool continuity = false;  ///< density from Eq. 31b (a state field) instead of the sum Eq. 30a
+  std::optional<double> start_density;  ///< continuity: the initial density (else the summation density)
   std::optional<materials::Viscosity> viscosity;
   std::optional<materials::Conduction> conduction;
   std::optional<materials::ArtificialViscosity> artificial;
@@ -81,6 +87,7 @@ struct FluidModel {
   std::optional<Xsph> xsph;
   std::vector<Mirror> mirrors;
   std::vector<double> gravity;  ///< D components (empty: none)
+  std::optional<materials::ElasticPlastic> solid;  ///< a deviatoric stress: an elastic-plastic solid
 };
 
 /// The layer between two parallel walls at fixed temperatures, for the Rayleigh number.
@@ -160,7 +167,8 @@ class Fluid final : public Term<D> {
   TermTraits traits() const override {
     const bool dissipative = m_.viscosity || m_.conduction || m_.artificial;
     TermTraits t;
-    t.velocity_dependent = dissipative || m_.continuity || m_.eos.thermal() || m_.xsph;
+    t.velocity_dependent = dissipative || m_.continuity || m_.eos.thermal() || m_.xsph || m_.solid;
+    t.projects = bool(m_.solid);
     t.changes_dxdt = bool(m_.xsph);
     // The artificial stress depends on the positions alone, but derives from no potential.
     t.conservative = !t.velocity_dependent && !m_.artificial_stress;
@@ -171,18 +179,37 @@ class Fluid final : public Term<D> {
     StateLayout l;
     if (m_.continuity) l.fields.push_back("density");
     if (m_.eos.thermal()) l.fields.push_back("energy");
+    if (m_.solid) {
+      for (const auto& [a, b] : components()) l.fields.push_back(std::string("stress_") + "xyz"[a] + "xyz"[b]);
+      for (const char* f : {"plastic_strain", "plastic_work", "failure_energy", "damage"}) l.fields.push_back(f);
+      if (solid_heat()) l.fields.push_back("heat");
+    }
     return l;
   }
   void bind(const State<D>& y) override {
     if (m_.continuity) density_field_ = y.field_index("density");
     if (m_.eos.thermal()) energy_field_ = y.field_index("energy");
+    if (m_.solid) {
+      for (std::size_t k = 0; k < components().size(); ++k) {
+        const auto [a, b] = components()[k];
+        stress_field_[k] = y.field_index(std::string("stress_") + "xyz"[a] + "xyz"[b]);
+      }
+      plastic_strain_field_ = y.field_index("plastic_strain");
+      plastic_work_field_ = y.field_index("plastic_work");
+      failure_field_ = y.field_index("failure_energy");
+      damage_field_ = y.field_index("damage");
+      if (solid_heat()) heat_field_ = y.field_index("heat");
+    }
   }
-  /// A continuity density starts from the summation density of the initial positions.
+  /// A continuity density starts from the summation density of the initial positions, or from
+  /// the model's start_density (a solid's free surface then starts at its bulk density).
   void prepare(const Context<D>& c, State<D>& y) const override {
     if (!m_.continuity) return;
+    auto f = y.field(density_field_);
+    if (m_.start_density) return std::fill(f.begin(), f.end(), *m_.start_density);
     std::vector<double> rho;
     summation_density(c, y, rho);
-    std::copy(rho.begin(), rho.end(), y.field(density_field_).begin());
+    std::copy(rho.begin(), rho.end(), f.begin());
   }
 
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
@@ -199,12 +226,12 @@ class Fluid final : public Term<D> {
     c2_.resize(n);
     parallel_for(n, [&](std::size_t i) {
       const double ei = e.empty() ? 0.0 : e[i];
-      p_[i] = m_.eos.pressure(rho_[i], ei) / (rho_[i] * rho_[i]);
+      p_[i] = pressure(y, i, rho_[i], ei) / (rho_[i] * rho_[i]);
       c2_[i] = m_.eos.sound_speed2(rho_[i], ei);
     });
     s_.resize(n);
     gradv_.assign(n, Tensor::Zero());
-    if (m_.viscosity) {
+    if (m_.viscosity || m_.solid) {
       scatter_add(n, std::span<double>(reinterpret_cast<double*>(gradv_.data()), n * D * D), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
         const auto G = [&](std::size_t i) { return Eigen::Map<Tensor>(out.data() + D * D * i); };
         for_pairs(c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
@@ -221,9 +248,12 @@ class Fluid final : public Term<D> {
       parallel_for(n, [&](std::size_t i) { gradv_[i] /= rho_[i]; });
     }
     R_.resize(n);
+    tensile_.resize(n);
     parallel_for(n, [&](std::size_t i) {
-      s_[i] = stress(p_[i], rho_[i], gradv_[i]);
-      R_[i] = tension(p_[i]);
+      const Tensor elastic = elastic_stress(y, i, p_[i], rho_[i]);
+      s_[i] = stress(elastic, rho_[i], gradv_[i]);
+      R_[i] = tension(elastic);
+      tensile_[i] = !R_[i].isZero(0.0);
     });
 
     // Offsets of the parts of dydt this term writes, the same in every thread's copy of it.
@@ -231,27 +261,34 @@ class Fluid final : public Term<D> {
     const std::size_t at_v = offset(std::span<double>(dydt.v().data(), D * n));
     const std::size_t at_e = m_.eos.thermal() ? offset(dydt.field(energy_field_)) : 0;
     const std::size_t at_rho = m_.continuity ? offset(dydt.field(density_field_)) : 0;
+    const std::size_t at_heat = solid_heat() ? offset(dydt.field(heat_field_)) : 0;
     const double h = w_.range();
     // The interaction of i with a partner (a real particle j, or an image of one): stress over
     // rho^2, temperature, velocity, density and sound speed of the partner. Returns what i gets;
     // a real partner gets the opposite (or, for the symmetric parts, the same).
     struct Effect {
       Vec<D> accel, drift;
-      double work, heat, drho;
+      double work, heat, drho, remedy;
     };
     const double kappa = m_.conduction ? m_.conduction->kappa : 0.0;
     const auto interact = [&](std::size_t i, const Tensor& s_o, double T_o, const Vec<D>& v_o, double rho_o, double c2_o,
-                              double R_o, const Vec<D>& r, double f) {
+                              const Tensor& R_o, bool tensile_o, const Vec<D>& r, double f) {
       const Vec<D> g = -f * r;  // grad_i w(x_i - x_o)
       const Vec<D> vio = v.col(Eigen::Index(i)) - v_o;
       Tensor A = s_[i] + s_o;
-      if (m_.artificial) A.diagonal().array() += artificial(c2_[i], c2_o, rho_[i], rho_o, r, vio, h);
-      if (m_.artificial_stress && (R_[i] > 0.0 || R_o > 0.0))
-        A.diagonal().array() += (R_[i] + R_o) * std::pow(w_.value(r.norm()) / w_spacing_, m_.artificial_stress->exponent);
+      double remedy = 0.0;  // the work of the artificial viscosity and stress, for a solid's heat
+      if (m_.artificial || m_.artificial_stress) {
+        Tensor X = Tensor::Zero();
+        if (m_.artificial) X.diagonal().array() += artificial(c2_[i], c2_o, rho_[i], rho_o, r, vio, h);
+        if (m_.artificial_stress && (tensile_[i] || tensile_o))
+          X += (R_[i] + R_o) * std::pow(w_.value(r.norm()) / w_spacing_, m_.artificial_stress->exponent);
+        A += X;
+        if (m_.solid) remedy = 0.5 * m * vio.dot(X * g);
+      }
       const Vec<D> Ag = A * g;
       // Heat: 2 kappa m (T_i - T_o) w'(r) / r / (rho_i rho_o), with w'(r) / r = -f.
       const double heat = kappa > 0.0 ? -2.0 * kappa * m * (T(i) - T_o) * f / (rho_[i] * rho_o) : 0.0;
-      Effect out{-m * Ag, Vec<D>::Zero(), 0.5 * m * vio.dot(Ag), heat, m * vio.dot(g)};
+      Effect out{-m * Ag, Vec<D>::Zero(), 0.5 * m * vio.dot(Ag), heat, m * vio.dot(g), remedy};
       if (m_.xsph) {
         const double mean = m_.xsph->geometric ? std::sqrt(rho_[i] * rho_o) : 0.5 * (rho_[i] + rho_o);
         out.drift = -(m_.xsph->epsilon * m * w_.value(r.norm()) / mean) * vio;
@@ -264,10 +301,11 @@ class Fluid final : public Term<D> {
         a.col(Eigen::Index(i)) += sign * x.accel;
         if (m_.eos.thermal()) out[at_e + i] += x.work + sign * x.heat;
         if (m_.continuity) out[at_rho + i] += x.drho;
+        if (at_heat) out[at_heat + i] += x.remedy;
         if (m_.xsph) dx.col(Eigen::Index(i)) += sign * x.drift;
       };
       for_pairs(c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
-        const Effect x = interact(i, s_[j], kappa > 0.0 ? T(j) : 0.0, v.col(Eigen::Index(j)), rho_[j], c2_[j], R_[j], r, f);
+        const Effect x = interact(i, s_[j], kappa > 0.0 ? T(j) : 0.0, v.col(Eigen::Index(j)), rho_[j], c2_[j], R_[j], tensile_[j], r, f);
         apply(i, x, 1.0);
         apply(j, x, -1.0);
       });
@@ -282,12 +320,53 @@ class Fluid final : public Term<D> {
           p_o = m_.eos.pressure(rho_[j], e_o) / (rho_[j] * rho_[j]);
           c2_o = m_.eos.sound_speed2(rho_[j], e_o);
         }
-        const Tensor s_o = stress(p_o, rho_[j], image_gradient(wall, gradv_[j]));
+        // The image's elastic stress is the reflection R s R of j's.
+        const Tensor elastic_o = wall.R * elastic_stress(y, j, p_o, rho_[j]) * wall.R;
+        const Tensor s_o = stress(elastic_o, rho_[j], image_gradient(wall, gradv_[j]));
         const double T_o = kappa > 0.0 ? image_temperature(wall, T(j)) : 0.0;
-        apply(i, interact(i, s_o, T_o, image_velocity(wall, v.col(Eigen::Index(j))), rho_[j], c2_o, tension(p_o), r, f), 1.0);
+        const Tensor R_o = tension(elastic_o);
+        apply(i, interact(i, s_o, T_o, image_velocity(wall, v.col(Eigen::Index(j))), rho_[j], c2_o, R_o, !R_o.isZero(0.0), r, f), 1.0);
       });
     });
     if (!m_.gravity.empty()) dydt.v().colwise() += g_;
+    if (m_.solid) {
+      // The Jaumann rate of S from L = (grad v)^T (gradv_ holds d v_b / d x_a at (a, b)); a
+      // damaged particle keeps S = 0.
+      const auto damage = y.field(damage_field_);
+      parallel_for(n, [&](std::size_t i) {
+        if (damage[i] > 0.0) return;
+        const Tensor rate = materials::jaumann_rate<D>(*m_.solid, deviator(y, i), gradv_[i].transpose());
+        for (std::size_t k = 0; k < components().size(); ++k) {
+          const auto [a, b] = components()[k];
+          dydt.field(stress_field_[k])[i] = rate(a, b);
+        }
+      });
+    }
+  }
+
+  /// The solid's radial return onto the yield surface, then its failure test, after each step:
+  /// the shear energy the return removes is added to plastic_work, the energy a failing particle
+  /// releases to failure_energy (both per unit mass).
+  bool after_step(const Context<D>& c, State<D>& y) const override {
+    if (!m_.solid) return false;
+    const materials::ElasticPlastic& solid = *m_.solid;
+    std::vector<double> rho;
+    densities(c, y, rho);
+    auto eps_p = y.field(plastic_strain_field_), work = y.field(plastic_work_field_);
+    auto released = y.field(failure_field_), damage = y.field(damage_field_);
+    parallel_for(y.particles(), [&](std::size_t i) {
+      if (damage[i] > 0.0) return;
+      Tensor S = deviator(std::as_const(y), i);
+      work[i] += materials::radial_return<D>(solid, S, eps_p[i]) / rho[i];
+      const double p = m_.eos.pressure(rho[i], 0.0);
+      if (solid.failure && materials::fails<D>(*solid.failure, p, S, eps_p[i], work[i])) {
+        damage[i] = 1.0;
+        released[i] += materials::shear_energy_density<D>(solid, S) / rho[i] + m_.eos.energy(rho[i]) - failed_energy(rho[i]);
+        S.setZero();
+      }
+      set_deviator(y, i, S);
+    });
+    return true;
   }
 
   /// Barotropic: sum_i m e(rho_i) (Eq. 43); with the energy equation: the internal energy sum_i m
@@ -301,8 +380,12 @@ class Fluid final : public Term<D> {
     }
     std::vector<double> rho;
     densities(c, y, rho);
-    for (const double r : rho) u += c.mass * m_.eos.energy(r);
-    return u;
+    if (!m_.solid) {
+      for (const double r : rho) u += c.mass * m_.eos.energy(r);
+      return u;
+    }
+    const SolidEnergies s = solid_energies(c, y, rho);
+    return u + s.volumetric + s.shear + s.plastic + s.failure + s.heat;
   }
 
   /// The fastest signal over the kernel range, max_i (c_i + |v_i|) / h: the CFL estimate.
@@ -313,7 +396,9 @@ class Fluid final : public Term<D> {
     long who = -1;
     for (std::size_t i = 0; i < y.particles(); ++i) {
       const double e = m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0;
-      const double s = (std::sqrt(m_.eos.sound_speed2(rho[i], e)) + y.v().col(Eigen::Index(i)).norm()) / w_.range();
+      double c2 = m_.eos.sound_speed2(rho[i], e);
+      if (m_.solid) c2 += 2.0 * (1.0 - 1.0 / D) * m_.solid->shear_modulus / rho[i];  // c_L^2 = (K + 2 (1 - 1/D) G) / rho
+      const double s = (std::sqrt(c2) + y.v().col(Eigen::Index(i)).norm()) / w_.range();
       if (s > best) best = s, who = long(i);
     }
     return {best, who};
@@ -324,7 +409,25 @@ class Fluid final : public Term<D> {
   /// normal to an axis, also nusselt: the heat through the hotter wall over the conduction of a
   /// fluid at rest, kappa (T_hot - T_cold) / H times the wall's area (the box's extent along the
   /// other axes). kappa is the case's constant conductivity.
+  ///
+  /// A solid reports its energy accounting: volumetric_energy sum_i m e(rho_i) (with e(max(rho,
+  /// rho_0)) for a damaged particle), shear_energy sum_i m S_i:S_i / (4 G rho_i), plastic_work and
+  /// failure_energy (the energy dissipated by the radial return and released at failure), and
+  /// heat, the work of the artificial viscosity and stress (with either), and damaged_fraction,
+  /// the fraction of particles that have failed.
   std::vector<std::pair<std::string, double>> observables(const Context<D>& c, const State<D>& y) const override {
+    if (m_.solid) {
+      std::vector<double> rho;
+      densities(c, y, rho);
+      const SolidEnergies s = solid_energies(c, y, rho);
+      const auto damage = y.field(damage_field_);
+      const double damaged = double(std::count_if(damage.begin(), damage.end(), [](double d) { return d > 0.0; }));
+      std::vector<std::pair<std::string, double>> out{{"volumetric_energy", s.volumetric}, {"shear_energy", s.shear}, {"plastic_work", s.plastic},
+                                                      {"failure_energy", s.failure}};
+      if (solid_heat()) out.emplace_back("heat", s.heat);
+      out.emplace_back("damaged_fraction", damaged / double(std::max<std::size_t>(y.particles(), 1)));
+      return out;
+    }
     if (!m_.conduction || walls_.empty()) return {};
     std::vector<double> rho, heat(walls_.size(), 0.0);
     densities(c, y, rho);
@@ -350,10 +453,15 @@ class Fluid final : public Term<D> {
   std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(const Context<D>& c, const State<D>& y) const override {
     std::vector<double> rho, p(y.particles());
     densities(c, y, rho);
-    for (std::size_t i = 0; i < p.size(); ++i) p[i] = m_.eos.pressure(rho[i], m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0);
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = pressure(y, i, rho[i], m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0);
     std::vector<std::pair<std::string, std::vector<double>>> out;
     if (!m_.continuity) out.emplace_back("density", std::move(rho));
     out.emplace_back("pressure", std::move(p));
+    if (m_.solid) {
+      std::vector<double> mises(y.particles());
+      for (std::size_t i = 0; i < mises.size(); ++i) mises[i] = materials::equivalent_stress<D>(deviator(y, i));
+      out.emplace_back("von_mises", std::move(mises));
+    }
     return out;
   }
 
@@ -377,9 +485,73 @@ class Fluid final : public Term<D> {
     rho.assign(f.begin(), f.end());
   }
 
-  // Monaghan's artificial stress R from p / rho^2: -epsilon p / rho^2 in tension, else 0.
-  double tension(double p_over_rho2) const {
-    return m_.artificial_stress && p_over_rho2 < 0.0 ? -m_.artificial_stress->epsilon * p_over_rho2 : 0.0;
+  // Monaghan's artificial stress R from the elastic stress over rho^2, s = (p I - S) / rho^2
+  // (compression positive): in the frame of its principal axes, -epsilon s_aa where s_aa < 0
+  // (tension), else 0 (Gray, Monaghan & Swift 2001); for a fluid -epsilon p / rho^2 I in tension.
+  Tensor tension(const Tensor& s) const {
+    if (!m_.artificial_stress) return Tensor::Zero();
+    const double eps = m_.artificial_stress->epsilon;
+    if (!m_.solid) return s(0, 0) < 0.0 ? Tensor(-eps * s) : Tensor::Zero();
+    const Eigen::SelfAdjointEigenSolver<Tensor> eig(s);
+    const Vec<D> r = (-eps * eig.eigenvalues().array()).max(0.0);
+    return eig.eigenvectors() * r.asDiagonal() * eig.eigenvectors().transpose();
+  }
+
+  // The solid's deviatoric stress components (a <= b), in the order of its state fields.
+  static constexpr std::array<std::pair<int, int>, D*(D + 1) / 2> components() {
+    std::array<std::pair<int, int>, D*(D + 1) / 2> c{};
+    std::size_t k = 0;
+    for (int a = 0; a < D; ++a)
+      for (int b = a; b < D; ++b) c[k++] = {a, b};
+    return c;
+  }
+  Tensor deviator(const State<D>& y, std::size_t i) const {
+    Tensor S = Tensor::Zero();
+    if (!m_.solid) return S;
+    for (std::size_t k = 0; k < components().size(); ++k) {
+      const auto [a, b] = components()[k];
+      S(a, b) = S(b, a) = y.field(stress_field_[k])[i];
+    }
+    return S;
+  }
+  void set_deviator(State<D>& y, std::size_t i, const Tensor& S) const {
+    for (std::size_t k = 0; k < components().size(); ++k) {
+      const auto [a, b] = components()[k];
+      y.field(stress_field_[k])[i] = S(a, b);
+    }
+  }
+  // A solid with artificial viscosity or stress carries their work as heat (per unit mass), so
+  // that its energy accounting closes.
+  bool solid_heat() const { return m_.solid && (m_.artificial || m_.artificial_stress); }
+  bool damaged(const State<D>& y, std::size_t i) const { return m_.solid && y.field(damage_field_)[i] > 0.0; }
+  // The pressure; a damaged solid carries no tension.
+  double pressure(const State<D>& y, std::size_t i, double rho, double e) const {
+    const double p = m_.eos.pressure(rho, e);
+    return damaged(y, i) ? std::max(p, 0.0) : p;
+  }
+  // The volumetric energy per unit mass of a damaged particle, e(max(rho, rho_0)).
+  double failed_energy(double rho) const { return m_.eos.energy(std::max(rho, m_.eos.zero_pressure_density())); }
+  // The elastic stress over rho^2, (p I - S) / rho^2 (compression positive), from p / rho^2.
+  Tensor elastic_stress(const State<D>& y, std::size_t i, double p_over_rho2, double rho) const {
+    Tensor s = p_over_rho2 * Tensor::Identity();
+    if (m_.solid) s -= deviator(y, i) / (rho * rho);
+    return s;
+  }
+
+  struct SolidEnergies {
+    double volumetric = 0.0, shear = 0.0, plastic = 0.0, failure = 0.0, heat = 0.0;
+  };
+  SolidEnergies solid_energies(const Context<D>& c, const State<D>& y, const std::vector<double>& rho) const {
+    SolidEnergies s;
+    const auto work = y.field(plastic_work_field_), released = y.field(failure_field_);
+    for (std::size_t i = 0; i < y.particles(); ++i) {
+      s.volumetric += c.mass * (damaged(y, i) ? failed_energy(rho[i]) : m_.eos.energy(rho[i]));
+      s.shear += c.mass * materials::shear_energy_density<D>(*m_.solid, deviator(y, i)) / rho[i];
+      s.plastic += c.mass * work[i];
+      s.failure += c.mass * released[i];
+      if (solid_heat()) s.heat += c.mass * y.field(heat_field_)[i];
+    }
+    return s;
   }
 
   // Monaghan's Pi_ij for an approaching pair (v_ij . r_ij < 0), else 0.
@@ -392,9 +564,9 @@ class Fluid final : public Term<D> {
     return (-av.alpha * cij * mu + av.beta * mu * mu) / rhoij;
   }
 
-  // The stress over rho^2 from p / rho^2 and the velocity gradient: P = p I - viscous stress.
-  Tensor stress(double p_over_rho2, double rho, const Tensor& G) const {
-    Tensor S = Tensor::Identity() * p_over_rho2;
+  // The stress over rho^2 from the elastic part and the velocity gradient: P = p I - S - viscous stress.
+  Tensor stress(const Tensor& elastic, double rho, const Tensor& G) const {
+    Tensor S = elastic;
     if (!m_.viscosity) return S;
     const double div = G.trace();
     const Tensor shear = G + G.transpose() - (2.0 / D) * div * Tensor::Identity();
@@ -463,9 +635,12 @@ class Fluid final : public Term<D> {
   Vec<D> g_ = Vec<D>::Zero();
   double w_spacing_ = 1.0;  // w(spacing), for the artificial stress
   std::size_t density_field_ = 0, energy_field_ = 0;
+  std::array<std::size_t, D*(D + 1) / 2> stress_field_{};
+  std::size_t plastic_strain_field_ = 0, plastic_work_field_ = 0, failure_field_ = 0, damage_field_ = 0, heat_field_ = 0;
   // Scratch of the last evaluation.
-  mutable std::vector<double> rho_, c2_, p_, R_;
-  mutable std::vector<Tensor> s_, gradv_;
+  mutable std::vector<double> rho_, c2_, p_;
+  mutable std::vector<char> tensile_;
+  mutable std::vector<Tensor> s_, gradv_, R_;
   mutable ScatterScratch scratch_;
 };
 

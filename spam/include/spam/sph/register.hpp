@@ -33,6 +33,10 @@ inline FluidModel fluid_model(const ConfigTable& t) {
   FluidModel m;
   m.eos = eos(t.table("eos"));
   m.continuity = t.choice_or("density", "summation", {"summation", "continuity"}) == "continuity";
+  if (t.has("start_density")) {
+    if (!m.continuity) t.fail("start_density", "a start density needs density = \"continuity\" (the summation density follows from the positions)");
+    m.start_density = t.number("start_density", Range::positive());
+  }
   if (const auto v = t.optional_table("viscosity")) {
     m.viscosity = materials::Viscosity{v->number_or("shear", 0.0, Range::non_negative()), v->number_or("bulk", 0.0, Range::non_negative())};
     v->finish();
@@ -53,6 +57,25 @@ inline FluidModel fluid_model(const ConfigTable& t) {
                                                       a->number_or("exponent", 4.0, Range::positive()),
                                                       a->number("spacing", Range::positive())};
     a->finish();
+  }
+  if (const auto s = t.optional_table("solid")) {
+    materials::ElasticPlastic solid;
+    solid.shear_modulus = s->number("shear_modulus", Range::positive());
+    solid.yield_stress = s->number_or("yield_stress", HUGE_VAL, Range::positive());
+    solid.hardening = s->number_or("hardening", 0.0, Range::non_negative());
+    if (const auto f = s->optional_table("failure")) {
+      materials::Failure failure;
+      const std::string c = f->choice("criterion", {"stress", "strain", "energy"});
+      failure.criterion = c == "stress" ? materials::Failure::Criterion::stress
+                          : c == "strain" ? materials::Failure::Criterion::strain
+                                          : materials::Failure::Criterion::energy;
+      failure.threshold = f->number("threshold", c == "stress" ? Range{} : Range::positive());
+      f->finish();
+      solid.failure = failure;
+    }
+    s->finish();
+    if (m.eos.thermal()) t.fail("solid", "an elastic-plastic solid needs a barotropic equation of state (polynomial, tait or polytrope), not the ideal gas");
+    m.solid = solid;
   }
   if (t.has("mirrors")) {
     for (const ConfigTable& w : t.tables("mirrors")) {
