@@ -147,3 +147,20 @@ BOOST_AUTO_TEST_CASE(set_overrides_go_through_the_same_validation) {
 BOOST_AUTO_TEST_CASE(a_missing_case_is_reported) {
   BOOST_CHECK_THROW(app::case_file("no/such/case"), ConfigError);
 }
+
+// [[initial]] type = "maxwell" with zero_momentum and exact (benchmarks/lammps/hoover2d.toml, as
+// LAMMPS's `velocity create`): the net momentum is zero to round-off (5000 velocities of order
+// 0.7: sums to ~1e-12) and sum m v^2 = D N kT to round-off; without them, a sample of 5000 has
+// momentum of order sqrt(N) and kT off by order 1/sqrt(N). An exact ramp is refused.
+BOOST_AUTO_TEST_CASE(maxwell_velocities_can_start_at_rest_and_at_the_exact_temperature) {
+  const std::string text = test::read_file(fs::path(SPAM_SOURCE_DIR) / "benchmarks/lammps/hoover2d.toml");
+  const auto start = [](const std::string& t) { return app::build_simulation<2>(CaseDocument::parse(t, "hoover2d.toml").root()); };
+  const Simulation<2> exact = start(text);
+  const double n = double(exact.state.particles());
+  BOOST_TEST(exact.state.v().rowwise().sum().norm() < 1e-11);
+  BOOST_TEST(exact.state.v().squaredNorm() == 2.0 * n * 0.5, boost::test_tools::tolerance(1e-13));
+  const Simulation<2> plain = start(replaced(replaced(text, "zero_momentum = true", ""), "exact = true", ""));
+  BOOST_TEST(plain.state.v().rowwise().sum().norm() > 1.0);
+  BOOST_TEST(std::abs(plain.state.v().squaredNorm() / (2.0 * n * 0.5) - 1.0) > 1e-4);
+  BOOST_TEST(contains(error_of(replaced(text, "exact = true", "exact = true\ntemperature_last = 1.0")), "exact: an exact temperature needs a uniform one"));
+}

@@ -145,7 +145,8 @@ void read_box(const std::optional<ConfigTable>& b, Box<D>& box) {
 //   type = "displacement": `value` (a D-vector) added to the positions of `groups`;
 //   type = "maxwell": Maxwell-Boltzmann velocities at kT = `temperature` for `groups`, from the
 //     random `seed`; with `temperature_last`, kT varies linearly with the particle id from
-//     `temperature` (first) to `temperature_last` (last);
+//     `temperature` (first) to `temperature_last` (last); `zero_momentum` removes the group's net
+//     momentum, `exact` scales the velocities to sum m v^2 = D n kT;
 //   type = "global": a thermostat or other system variable `name` set to `value`;
 //   type = "field": the per-particle variable `name` (a SPAM energy) set for `groups` to
 //     value + gradient . x + amplitude prod_a cos(wavenumber_a x_a): `value` alone for a uniform
@@ -195,6 +196,25 @@ void apply_initial(const ConfigTable& t, const Scene<D>& scene, State<D>& y) {
         const double v = std::sqrt(kt / scene.mass) * gauss(rng);  // drawn for every particle: same stream whatever the groups
         if (g(particles.group[i])) y.v()(a, Eigen::Index(i)) = v;
       }
+    }
+    // Optionally, as LAMMPS's `velocity create` does: the group's net momentum removed, and the
+    // velocities scaled so that sum m v^2 = D n kT exactly (a uniform temperature only).
+    const bool zero = t.boolean_or("zero_momentum", false), exact = t.boolean_or("exact", false);
+    if (exact && kt1 != kt0) t.fail("exact", "an exact temperature needs a uniform one (no temperature_last)");
+    std::vector<Eigen::Index> members;
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      if (g(particles.group[i])) members.push_back(Eigen::Index(i));
+    if (zero && !members.empty()) {
+      Vec<D> mean = Vec<D>::Zero();
+      for (const Eigen::Index i : members) mean += y.v().col(i);
+      mean /= double(members.size());
+      for (const Eigen::Index i : members) y.v().col(i) -= mean;
+    }
+    if (exact && !members.empty()) {
+      double sum = 0.0;
+      for (const Eigen::Index i : members) sum += scene.mass * y.v().col(i).squaredNorm();
+      const double scale = sum > 0.0 ? std::sqrt(D * double(members.size()) * kt0 / sum) : 0.0;
+      for (const Eigen::Index i : members) y.v().col(i) *= scale;
     }
   } else {
     const bool global = type == "global";
