@@ -9,11 +9,15 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <random>
 
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
+#include "spam/core/checkpoint.hpp"
 #include "spam/materials/solid.hpp"
+#include "spam/sph/lucy.hpp"
+#include "spam/sph/rezone.hpp"
 #include "support.hpp"
 
 using namespace spam;
@@ -50,6 +54,35 @@ struct Rows : Observer<2> {
     return rows.at(row).extra.at(std::size_t(std::find(names.begin(), names.end(), n) - names.begin()));
   }
 };
+
+// Mass, momentum (particles and ball) and total energy (with the ball's reservoir) of a run.
+struct Totals {
+  double mass = 0.0, energy = 0.0;
+  Eigen::Vector2d momentum = Eigen::Vector2d::Zero();
+};
+Totals totals(Simulation<2>& sim) {
+  Totals t;
+  for (std::size_t i = 0; i < sim.state.particles(); ++i) {
+    t.mass += sim.system.mass(i);
+    t.momentum += sim.system.mass(i) * sim.state.v().col(Eigen::Index(i));
+  }
+  const auto g = sim.state.globals();
+  t.momentum += 300.0 * Eigen::Vector2d(g[sim.state.global_index("ball_vx")], g[sim.state.global_index("ball_vy")]);
+  t.energy = sim.system.kinetic_energy(sim.state) + sim.system.potential_energy(sim.time, sim.state) + sim.system.reservoir_energy(sim.time, sim.state);
+  return t;
+}
+
+// The SPAM density sum_j m_j w(x - x_j) at the points (Eq. 30a at any point).
+std::vector<double> density_at(const Simulation<2>& sim, const std::vector<Eigen::Vector2d>& points) {
+  const sph::Lucy<2> w(3.0);
+  std::vector<double> rho;
+  for (const auto& p : points) {
+    double r = 0.0;
+    for (std::size_t j = 0; j < sim.state.particles(); ++j) r += sim.system.mass(j) * w.value((p - sim.state.x().col(Eigen::Index(j))).norm());
+    rho.push_back(r);
+  }
+  return rho;
+}
 
 // A run of a case file with overrides, in memory: its thermo rows and its diagnostics' results.
 struct Run {
@@ -251,4 +284,109 @@ BOOST_AUTO_TEST_CASE(plate_penetration_residual_speed_converges) {
                                  speed[2] + (speed[2] - speed[1]) / (ratio - 1)));
   BOOST_TEST(ratio > 1.5);
   BOOST_TEST(std::abs(speed[2] - speed[0]) < 0.1);
+}
+
+// Rezoning (spam/rezone.hpp) on the plate of cases/plate-penetration/rezone.toml, its particles
+// given random velocities, densities and stresses so that nothing cancels by symmetry: the split
+// at t = 1 (particles 7 < r < 14 from the ball, four each) keeps the mass, the momentum
+// (particles and ball) and the total energy (kinetic, stored, ball) to round-off (1e-13 of
+// their scale: sums of some thousand terms); merging them again far from the centre keeps mass
+// and momentum to round-off and the energy by construction (what it dissipates, the kinetic
+// energy of the pairs' relative motion and the convexity of e(rho) and S:S, is booked as heat,
+// which must come out positive), and restores the particle count. The interpolated density field
+// sum_j m_j w(x - x_j) at points inside the refined region (farther than h from the plate's
+// surface) changes by the split less than 0.5%: the children sit at a / 4 from their parent's
+// place, and the kernel sums of the finer lattice differ from the coarser's by the lattice-sum
+// error at h = 3a and 6a (0.41% measured).
+BOOST_AUTO_TEST_CASE(rezoning_keeps_mass_momentum_and_energy) {
+  Simulation<2> sim = app::build_simulation<2>(app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/plate-penetration/rezone.toml", {}).root());
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> gauss;
+  auto& y = sim.state;
+  for (std::size_t i = 0; i < y.particles(); ++i) {
+    y.v().col(Eigen::Index(i)) = 0.05 * Eigen::Vector2d(gauss(rng), gauss(rng));
+    y.field(y.field_index("density"))[i] = 1.0 + 0.02 * gauss(rng);
+    for (const char* f : {"stress_xx", "stress_xy"}) y.field(y.field_index(f))[i] = 0.01 * gauss(rng);
+    y.field(y.field_index("stress_yy"))[i] = -y.field(y.field_index("stress_xx"))[i];
+  }
+  sim.time = 1.0;
+  std::vector<Eigen::Vector2d> points;
+  for (double px = -6.0; px <= 6.0; px += 1.5) points.emplace_back(px, 1.5);  // 10.5 below the ball: in the ring, h inside the plate
+  const std::vector<double> rho0 = density_at(sim, points);
+  const Totals before = totals(sim);
+  const std::size_t n0 = y.particles();
+  BOOST_REQUIRE(sim.operations.at(0).op->apply(sim.system, sim.state, sim.time));
+  BOOST_REQUIRE(sim.system.take_remap().size() == sim.state.particles());
+  const Totals split = totals(sim);
+  const std::size_t n1 = sim.state.particles(), children = (n1 - n0) / 3;
+  BOOST_TEST_MESSAGE(fmt::format("split {} particles into {}: mass {:.2e}, momentum {:.2e}, energy {:.2e} (relative)", children, 4 * children,
+                                 split.mass / before.mass - 1, (split.momentum - before.momentum).norm() / 600.0, split.energy / before.energy - 1));
+  BOOST_TEST(children > 50u);
+  BOOST_TEST(std::abs(split.mass - before.mass) < 1e-13 * before.mass);
+  BOOST_TEST((split.momentum - before.momentum).norm() < 1e-13 * 600.0);
+  BOOST_TEST(std::abs(split.energy - before.energy) < 1e-13 * before.energy);
+  const std::vector<double> rho1 = density_at(sim, points);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < points.size(); ++k) worst = std::max(worst, std::abs(rho1[k] / rho0[k] - 1.0));
+  BOOST_TEST_MESSAGE(fmt::format("largest change of the interpolated density: {:.3f}%", 100 * worst));
+  BOOST_TEST(worst < 0.005);
+
+  // Merge everything split: a centre far away, every light particle beyond the merge radius.
+  const sph::Continuum<2>* fluid = nullptr;
+  for (const Term<2>* t : sim.system.terms())
+    if (!fluid) fluid = dynamic_cast<const sph::Continuum<2>*>(t);
+  BOOST_REQUIRE(fluid);
+  sph::RezoneSpec far;
+  far.centre = {0.0, 1e4};
+  far.refine_radius = 1.0;
+  far.merge_radius = 1.0;
+  const auto heat = [&] {
+    double q = 0.0;
+    for (std::size_t i = 0; i < sim.state.particles(); ++i) q += sim.system.mass(i) * sim.state.field(sim.state.field_index("heat"))[i];
+    return q;
+  };
+  const double heat_before = heat();
+  for (int pass = 0; pass < 2; ++pass) {  // quarters to halves, halves to wholes
+    sph::Rezone<2> merge(far, *fluid);
+    BOOST_REQUIRE(merge.apply(sim.system, sim.state, sim.time));
+  }
+  const Totals merged = totals(sim);
+  BOOST_TEST_MESSAGE(fmt::format("merged back to {} particles: mass {:.2e}, momentum {:.2e}, energy {:.2e}, heat booked {:.3e}", sim.state.particles(),
+                                 merged.mass / before.mass - 1, (merged.momentum - before.momentum).norm() / 600.0,
+                                 merged.energy / before.energy - 1, heat() - heat_before));
+  BOOST_TEST(sim.state.particles() == n0);
+  BOOST_TEST(std::abs(merged.mass - before.mass) < 1e-13 * before.mass);
+  BOOST_TEST((merged.momentum - before.momentum).norm() < 1e-13 * 600.0);
+  BOOST_TEST(std::abs(merged.energy - before.energy) < 1e-12 * before.energy);
+  BOOST_TEST(heat() - heat_before > 0.0);
+}
+
+// cases/plate-penetration/rezone.toml for 10 time units: the particle count grows where the
+// ball goes, the energy accounting closes as well as without rezoning (1e-4 of the ball's 600),
+// and the ball's residual speed stays within 0.01 of the unrezoned run's (1.5673; measured
+// 1.5696: the kernel range, which sets the resolution, is the same). A rezoned run's checkpoint
+// cannot restart from the case (its particles are not the case's): refused with the reason.
+BOOST_AUTO_TEST_CASE(rezoned_penetration_runs_and_is_refused_a_restart) {
+  const std::vector<std::string> o{"stages.0.duration=10"};
+  Simulation<2> sim = app::build_simulation<2>(app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/plate-penetration/rezone.toml", o).root());
+  Rows r;
+  BOOST_REQUIRE(run(sim, r).exit == "completed");
+  double worst = 0.0;
+  for (std::size_t k = 0; k < r.rows.size(); ++k) worst = std::max(worst, std::abs(r.at(k, "conserved_energy") - r.at(0, "conserved_energy")));
+  const double speed = -r.at(r.rows.size() - 1, "ball_vy");
+  BOOST_TEST_MESSAGE(fmt::format("rezoned: {} particles, energy closure {:.2e}, residual speed {:.4f}", sim.state.particles(), worst / 600.0, speed));
+  BOOST_TEST(sim.state.particles() > 1300u);
+  BOOST_TEST(worst < 1e-4 * 600.0);
+  BOOST_TEST(std::abs(speed - 1.5673) < 0.01);
+
+  ArchiveWriter w;
+  save(sim, ResumePoint{}, w);
+  Simulation<2> fresh = app::build_simulation<2>(app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/plate-penetration/rezone.toml", o).root());
+  ArchiveReader reader(w.bytes(), "checkpoint");
+  try {
+    restore(fresh, reader);
+    BOOST_FAIL("a rezoned checkpoint was restored");
+  } catch (const CheckpointError& e) {
+    BOOST_TEST(std::string(e.what()).find("cannot be restarted") != std::string::npos);
+  }
 }

@@ -307,6 +307,7 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   OperationRegistry<D> operations;
   md::register_operations<D>(operations);
   boundaries::register_operations<D>(operations);
+  sph::register_operations<D>(operations, sim.system);
   if (root.has("operations")) {
     for (const ConfigTable& t : root.tables("operations")) {
       std::vector<std::string> stages = read_stage_list(t, stage_names);
@@ -381,6 +382,16 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     out.h = f->number("h", Range::positive());
     f->finish();
     sim.fields = out;
+  }
+
+  // Rezoning makes the masses unequal: what assumes one mass cannot follow it.
+  if (std::any_of(sim.operations.begin(), sim.operations.end(), [](const auto& o) { return o.op->name() == "rezone"; })) {
+    if (sim.fields) root.table("fields").fail("cells", "grid fields assume equal masses, and a rezone operation splits and merges particles");
+    for (std::size_t k = 0; k < sim.diagnostics.size(); ++k) {
+      const std::string_view n = sim.diagnostics[k]->name();
+      if (n == "chain_profile" || n == "expansion_entropy" || n == "lyapunov")
+        root.tables("diagnostics")[k].fail("type", fmt::format("{} assumes equal masses, and a rezone operation splits and merges particles", n));
+    }
   }
 
   for (const ConfigTable& s : stage_tables) {

@@ -43,6 +43,7 @@ Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double tim
     f.arrays.push_back({y.layout().fields[k], 1, {field.begin(), field.end()}});
   }
   for (auto& [name, values] : s.particle_arrays(time, y)) f.arrays.push_back({name, 1, std::move(values)});
+  if (!s.particles().mass.empty()) f.arrays.push_back({"mass", 1, s.particles().mass});  // rezoned
   f.id = s.particles().id;
   f.group.assign(s.particles().group.begin(), s.particles().group.end());
   return f;
@@ -326,10 +327,12 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   save_case(case_head, doc, info);
   OutputObserver<D> observer(o.out, o, sim.fields, case_head.bytes());
   if (output) observer.restore(std::move(*output));
+  const std::size_t initial_particles = sim.state.particles();
   const RunResult r = run(sim, observer, resume);
   observer.finish();
 
-  const double particle_steps = double(r.steps) * double(sim.state.particles());
+  // Particle-steps with the mean of the first and last counts (they differ after rezoning).
+  const double particle_steps = double(r.steps) * 0.5 * double(initial_particles + sim.state.particles());
   JsonObject energy;
   energy.add("initial_total", observer.first().total())
       .add("final_total", observer.last().total())
@@ -361,7 +364,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
     fmt::print("{}: {} after {} steps to t = {:.6g} in {:.3g} s ({:.3g} particle-steps/s)\n", info.name, r.exit, r.steps,
                sim.time, r.wall_seconds, particle_steps / std::max(r.wall_seconds, 1e-9));
     fmt::print("  particles {} -> {}; conserved energy {:.12g} -> {:.12g} (max relative drift {:.3g})\n",
-               sim.state.particles(), sim.system.particles().size(), observer.conserved(observer.first()),
+               initial_particles, sim.state.particles(), observer.conserved(observer.first()),
                observer.conserved(observer.last()), observer.max_drift());
     fmt::print("  output in {}\n", o.out.string());
   }

@@ -30,7 +30,7 @@ class Ball final : public Term<D> {
  public:
   explicit Ball(BallSpec spec) : b_(std::move(spec)) {}
   std::string_view name() const override { return "ball"; }
-  TermTraits traits() const override { return {.reservoir = true}; }
+  TermTraits traits() const override { return {.reservoir = true, .unequal_masses = true}; }
 
   StateLayout variables() const override {
     StateLayout l;
@@ -57,7 +57,7 @@ class Ball final : public Term<D> {
       const double q = (b_.radius + b_.range - r) / b_.range;
       if (!(q > 0.0) || !(r > 0.0)) continue;
       const Vec<D> F = (4.0 * b_.epsilon * q * q * q / (b_.range * r)) * d;  // -grad_i phi
-      a.col(i) += F / c.mass;
+      a.col(i) += F / (c.particles.mass.empty() ? c.mass : c.particles.mass[std::size_t(i)]);
       total -= F;
     }
     auto g = dydt.globals();

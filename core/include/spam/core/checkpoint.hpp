@@ -13,6 +13,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "spam/core/archive.hpp"
 #include "spam/core/run.hpp"
 
@@ -71,7 +73,9 @@ ResumePoint restore(Simulation<D>& sim, ArchiveReader& r) {
 
   r.section("particles");
   const std::size_t n = sim.state.particles();
-  const auto ids = r.array<std::int64_t>("particle ids", n);
+  const auto ids = r.array<std::int64_t>("particle ids");
+  if (ids.size() != n)
+    r.fail(fmt::format("the checkpoint holds {} particles, the case {}: a run that rezoned (split or merged particles) cannot be restarted", ids.size(), n));
   const auto groups = r.array<std::uint8_t>("particle groups", n);
   std::unordered_map<std::int64_t, std::size_t> where;
   const auto& built = sim.system.particles().id;

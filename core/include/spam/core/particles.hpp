@@ -12,11 +12,13 @@ namespace spam {
 
 /// Each particle carries a permanent id (its index at creation) and exactly one group, like a
 /// LAMMPS atom type. Terms and step operations select particles by group name; "all" selects
-/// every particle.
+/// every particle. Masses are the scene's one mass unless rezoning has split or merged
+/// particles: then `mass` holds one per particle.
 struct Particles {
   std::vector<std::int64_t> id;
   std::vector<std::uint8_t> group;       ///< index into group_names
   std::vector<std::string> group_names;
+  std::vector<double> mass;              ///< empty: every particle has the scene's mass
 
   std::size_t size() const { return id.size(); }
 
@@ -30,9 +32,11 @@ struct Particles {
   void permute(std::span<const std::size_t> perm) {
     const auto old_id = id;
     const auto old_group = group;
+    const auto old_mass = mass;
     for (std::size_t k = 0; k < perm.size(); ++k) {
       id[k] = old_id[perm[k]];
       group[k] = old_group[perm[k]];
+      if (!mass.empty()) mass[k] = old_mass[perm[k]];
     }
   }
 };

@@ -279,6 +279,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
         changed = o.op->apply(sim.system, sim.state, sim.time) || changed;
         any = true;
       }
+      if (const auto parents = sim.system.take_remap(); !parents.empty()) detail::permute_all(sim, parents);  // rezoned
       if (any) sim.integrator->sync(sim.system, sim.state, sim.time, changed);
       if (const long bad = detail::first_non_finite(sim.state); bad >= 0) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);

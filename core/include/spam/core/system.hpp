@@ -107,7 +107,12 @@ class System {
     return std::any_of(terms_.begin(), terms_.end(), [](const Entry& e) { return e.term->traits().reservoir; });
   }
 
-  double kinetic_energy(const State<D>& y) const { return 0.5 * mass_ * y.v().squaredNorm(); }
+  double kinetic_energy(const State<D>& y) const {
+    if (particles_.mass.empty()) return 0.5 * mass_ * y.v().squaredNorm();
+    double k = 0.0;
+    for (std::size_t i = 0; i < y.particles(); ++i) k += 0.5 * particles_.mass[i] * y.v().col(Eigen::Index(i)).squaredNorm();
+    return k;
+  }
 
   /// Lets every term set the variables that follow from the initial configuration (Term::prepare).
   void prepare(State<D>& y) {
@@ -266,7 +271,24 @@ class System {
     refresh_neighbours(y);
     return neighbours();
   }
+  /// The scene's mass (every particle's, unless rezoned), and particle i's.
   double mass() const { return mass_; }
+  double mass(std::size_t i) const { return particles_.mass.empty() ? mass_ : particles_.mass[i]; }
+
+  /// Rezoning: replaces the particle set. New particle k descends from old particle parent[k]
+  /// (terms, which must be able to carry unequal masses, remap their per-particle data with it
+  /// as with a permutation); y is the new state. The neighbour list is rebuilt and the particles
+  /// re-sorted at the next step.
+  void remap(Particles particles, std::span<const std::size_t> parent) {
+    particles_ = std::move(particles);
+    for (Entry& e : terms_) e.term->permute(parent);
+    unsorted_rebuild_ = true;  // the list (built for another count) is rebuilt when next used
+    last_displacement_ = 0.0;
+    remapped_.assign(parent.begin(), parent.end());
+  }
+  /// The parent map of the last remap() (empty if none since the last call), for the run loop
+  /// to pass on to the integrator and the diagnostics.
+  std::vector<std::size_t> take_remap() { return std::exchange(remapped_, {}); }
   std::size_t evaluations() const { return evaluations_; }
   /// Rebuilds that also put the particles in cell order.
   std::size_t sorts() const { return sorts_; }
@@ -318,6 +340,7 @@ class System {
   double last_displacement_ = 0.0;  // largest displacement since the build, at the last step
   bool unsorted_rebuild_ = false;   // rebuilt mid-step (or the box changed), so not in cell order
   bool needs_forces_ = false;
+  std::vector<std::size_t> remapped_;
   Columns<D> forces_;
   std::vector<double> laplacian_;
 };

@@ -38,6 +38,7 @@ struct TermTraits {
   bool needs_forces = false;        ///< reads Context::forces and Context::laplacian
   bool reservoir = false;           ///< stores energy in its own variables (reservoir_energy)
   bool projects = false;            ///< changes its variables after each step (after_step)
+  bool unequal_masses = false;      ///< reads each particle's mass (Particles::mass): may be rezoned
 };
 
 template <int D>
@@ -84,6 +85,8 @@ class Term {
   /// Named scalars the term can report at a thermo row (a wall's heat flow), for diagnostics.
   virtual std::vector<std::pair<std::string, double>> observables(const Context<D>&, const State<D>&) const { return {}; }
   /// Particles were reordered: new index k is old perm[k]. Update any stored particle indices.
+  /// After rezoning perm is a parent map (indices may repeat or be missing, the count change),
+  /// given only to terms whose traits say unequal_masses.
   virtual void permute(std::span<const std::size_t>) {}
 };
 

@@ -23,9 +23,13 @@ class Momentum final : public Diagnostic<D> {
     return c;
   }
   void values(System<D>& s, const State<D>& y, double t, std::vector<double>& out) override {
-    const Vec<D> p = s.mass() * y.v().rowwise().sum();
+    Vec<D> p = Vec<D>::Zero();
+    double total_mass = 0.0;
+    for (std::size_t i = 0; i < y.particles(); ++i) {
+      p += s.mass(i) * y.v().col(Eigen::Index(i));
+      total_mass += s.mass(i);
+    }
     for (int a = 0; a < D; ++a) out.push_back(p[a]);
-    const double total_mass = s.mass() * double(y.particles());
     out.push_back(s.kinetic_energy(y) + s.potential_energy(t, y) - p.squaredNorm() / (2.0 * total_mass));
   }
 };

@@ -23,7 +23,7 @@ class GroupTemperature final : public Diagnostic<D> {
     std::size_t n = 0;
     for (std::size_t i = 0; i < y.particles(); ++i) {
       if (!groups_(s.particles().group[i])) continue;
-      mv2 += s.mass() * y.v().col(Eigen::Index(i)).squaredNorm();
+      mv2 += s.mass(i) * y.v().col(Eigen::Index(i)).squaredNorm();
       f2 += forces_.col(Eigen::Index(i)).squaredNorm();
       lap += laplacian_[i];
       ++n;

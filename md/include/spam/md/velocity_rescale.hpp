@@ -20,7 +20,7 @@ class VelocityRescale final : public StepOperation<D> {
     std::size_t n = 0;
     for (std::size_t i = 0; i < y.particles(); ++i) {
       if (!groups_(g[i])) continue;
-      mv2 += s.mass() * v.col(Eigen::Index(i)).squaredNorm();
+      mv2 += s.mass(i) * v.col(Eigen::Index(i)).squaredNorm();
       n += D;
     }
     if (mv2 <= 0.0) return false;  // nothing moves: no direction to scale along

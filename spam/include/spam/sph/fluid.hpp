@@ -137,8 +137,24 @@ inline double rayleigh_per_gravity(const FluidModel& m, const HeatedLayer& layer
   return std::pow(layer.height, 3) * (layer.hot - layer.cold) / (nu * diffusivity);
 }
 
+/// What rezoning (rezone.hpp) needs of the continuum term, whatever its kernel.
+template <int D>
+class Continuum {
+ public:
+  virtual ~Continuum() = default;
+  /// Whether the density is a state field (continuity), which splitting and merging can carry.
+  virtual bool continuity_density() const = 0;
+  /// The energy per unit mass that particle i stores as a function of its own variables (for a
+  /// barotropic model e(rho_i), for a solid plus S:S / (4 G rho_i)); 0 where the stored energy is
+  /// itself a field that merging averages (the ideal gas's energy).
+  virtual double stored_energy(const State<D>& y, std::size_t i) const = 0;
+  /// The per-unit-mass field that takes up what a merge dissipates (a solid's heat, the gas's
+  /// energy), if the model has one.
+  virtual std::optional<std::size_t> heat_field() const = 0;
+};
+
 template <int D, class K>
-class Fluid final : public Term<D> {
+class Fluid final : public Term<D>, public Continuum<D> {
  public:
   using Tensor = Eigen::Matrix<double, D, D>;
   static_assert(sizeof(Tensor) == D * D * sizeof(double), "tensors are scattered as plain arrays of doubles");
@@ -169,6 +185,7 @@ class Fluid final : public Term<D> {
     TermTraits t;
     t.velocity_dependent = dissipative || m_.continuity || m_.eos.thermal() || m_.xsph || m_.solid;
     t.projects = bool(m_.solid);
+    t.unequal_masses = true;
     t.changes_dxdt = bool(m_.xsph);
     // The artificial stress depends on the positions alone, but derives from no potential.
     t.conservative = !t.velocity_dependent && !m_.artificial_stress;
@@ -214,7 +231,7 @@ class Fluid final : public Term<D> {
 
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
     const std::size_t n = y.particles();
-    const double m = c.mass;
+    const auto mass = masses(c);
     densities(c, y, rho_);
     const auto v = y.v();
     const std::span<const double> e = m_.eos.thermal() ? y.field(energy_field_) : std::span<const double>{};
@@ -237,12 +254,12 @@ class Fluid final : public Term<D> {
         for_pairs(c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
           const Vec<D> g = -f * r;  // grad_i w_ij; grad_j w_ji = -g
           const Vec<D> dv = v.col(Eigen::Index(j)) - v.col(Eigen::Index(i));
-          G(i) += m * g * dv.transpose();
-          G(j) += m * g * dv.transpose();  // (v_i - v_j) grad_j w_ji
+          G(i) += mass(j) * g * dv.transpose();
+          G(j) += mass(i) * g * dv.transpose();  // (v_i - v_j) grad_j w_ji
         });
         for_images(c, y, begin, end, [&](std::size_t i, std::size_t j, const Wall& wall, const Vec<D>& r, double f) {
           const Vec<D> g = -f * r;
-          G(i) += m * g * (image_velocity(wall, v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
+          G(i) += mass(j) * g * (image_velocity(wall, v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
         });
       });
       parallel_for(n, [&](std::size_t i) { gradv_[i] /= rho_[i]; });
@@ -264,8 +281,9 @@ class Fluid final : public Term<D> {
     const std::size_t at_heat = solid_heat() ? offset(dydt.field(heat_field_)) : 0;
     const double h = w_.range();
     // The interaction of i with a partner (a real particle j, or an image of one): stress over
-    // rho^2, temperature, velocity, density and sound speed of the partner. Returns what i gets;
-    // a real partner gets the opposite (or, for the symmetric parts, the same).
+    // rho^2, temperature, velocity, density and sound speed of the partner. Returns what i gets
+    // per unit mass of the partner; a real partner gets the opposite (or, for the symmetric
+    // parts, the same) per unit mass of i.
     struct Effect {
       Vec<D> accel, drift;
       double work, heat, drho, remedy;
@@ -283,31 +301,32 @@ class Fluid final : public Term<D> {
         if (m_.artificial_stress && (tensile_[i] || tensile_o))
           X += (R_[i] + R_o) * std::pow(w_.value(r.norm()) / w_spacing_, m_.artificial_stress->exponent);
         A += X;
-        if (m_.solid) remedy = 0.5 * m * vio.dot(X * g);
+        if (m_.solid) remedy = 0.5 * vio.dot(X * g);
       }
       const Vec<D> Ag = A * g;
       // Heat: 2 kappa m (T_i - T_o) w'(r) / r / (rho_i rho_o), with w'(r) / r = -f.
-      const double heat = kappa > 0.0 ? -2.0 * kappa * m * (T(i) - T_o) * f / (rho_[i] * rho_o) : 0.0;
-      Effect out{-m * Ag, Vec<D>::Zero(), 0.5 * m * vio.dot(Ag), heat, m * vio.dot(g), remedy};
+      const double heat = kappa > 0.0 ? -2.0 * kappa * (T(i) - T_o) * f / (rho_[i] * rho_o) : 0.0;
+      Effect out{-Ag, Vec<D>::Zero(), 0.5 * vio.dot(Ag), heat, vio.dot(g), remedy};
       if (m_.xsph) {
         const double mean = m_.xsph->geometric ? std::sqrt(rho_[i] * rho_o) : 0.5 * (rho_[i] + rho_o);
-        out.drift = -(m_.xsph->epsilon * m * w_.value(r.norm()) / mean) * vio;
+        out.drift = -(m_.xsph->epsilon * w_.value(r.norm()) / mean) * vio;
       }
       return out;
     };
     scatter_add(n, dydt.data(), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
       ColumnsMap<D> a(out.data() + at_v, D, Eigen::Index(n)), dx(out.data(), D, Eigen::Index(n));
-      const auto apply = [&](std::size_t i, const Effect& x, double sign) {
-        a.col(Eigen::Index(i)) += sign * x.accel;
-        if (m_.eos.thermal()) out[at_e + i] += x.work + sign * x.heat;
-        if (m_.continuity) out[at_rho + i] += x.drho;
-        if (at_heat) out[at_heat + i] += x.remedy;
-        if (m_.xsph) dx.col(Eigen::Index(i)) += sign * x.drift;
+      // i's share of the effect x, whose partner has mass mp; sign -1 for the partner's share.
+      const auto apply = [&](std::size_t i, const Effect& x, double sign, double mp) {
+        a.col(Eigen::Index(i)) += (sign * mp) * x.accel;
+        if (m_.eos.thermal()) out[at_e + i] += mp * (x.work + sign * x.heat);
+        if (m_.continuity) out[at_rho + i] += mp * x.drho;
+        if (at_heat) out[at_heat + i] += mp * x.remedy;
+        if (m_.xsph) dx.col(Eigen::Index(i)) += (sign * mp) * x.drift;
       };
       for_pairs(c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
         const Effect x = interact(i, s_[j], kappa > 0.0 ? T(j) : 0.0, v.col(Eigen::Index(j)), rho_[j], c2_[j], R_[j], tensile_[j], r, f);
-        apply(i, x, 1.0);
-        apply(j, x, -1.0);
+        apply(i, x, 1.0, mass(j));
+        apply(j, x, -1.0, mass(i));
       });
       // An image at a wall temperature has the mirrored temperature T' = 2 T_w - T in its
       // pressure too (taken as 0 where that is negative), so that the pressure continues through
@@ -325,7 +344,7 @@ class Fluid final : public Term<D> {
         const Tensor s_o = stress(elastic_o, rho_[j], image_gradient(wall, gradv_[j]));
         const double T_o = kappa > 0.0 ? image_temperature(wall, T(j)) : 0.0;
         const Tensor R_o = tension(elastic_o);
-        apply(i, interact(i, s_o, T_o, image_velocity(wall, v.col(Eigen::Index(j))), rho_[j], c2_o, R_o, !R_o.isZero(0.0), r, f), 1.0);
+        apply(i, interact(i, s_o, T_o, image_velocity(wall, v.col(Eigen::Index(j))), rho_[j], c2_o, R_o, !R_o.isZero(0.0), r, f), 1.0, mass(j));
       });
     });
     if (!m_.gravity.empty()) dydt.v().colwise() += g_;
@@ -372,20 +391,37 @@ class Fluid final : public Term<D> {
   /// Barotropic: sum_i m e(rho_i) (Eq. 43); with the energy equation: the internal energy sum_i m
   /// e_i; with gravity, plus -sum_i m g.x_i.
   double potential_energy(const Context<D>& c, const State<D>& y) const override {
+    const auto mass = masses(c);
     double u = 0.0;
-    if (!m_.gravity.empty()) u -= c.mass * (g_.transpose() * y.x()).sum();
+    if (!m_.gravity.empty())
+      for (std::size_t i = 0; i < y.particles(); ++i) u -= mass(i) * g_.dot(y.x().col(Eigen::Index(i)));
     if (m_.eos.thermal()) {
-      for (const double e : y.field(energy_field_)) u += c.mass * e;
+      const auto e = y.field(energy_field_);
+      for (std::size_t i = 0; i < e.size(); ++i) u += mass(i) * e[i];
       return u;
     }
     std::vector<double> rho;
     densities(c, y, rho);
     if (!m_.solid) {
-      for (const double r : rho) u += c.mass * m_.eos.energy(r);
+      for (std::size_t i = 0; i < rho.size(); ++i) u += mass(i) * m_.eos.energy(rho[i]);
       return u;
     }
     const SolidEnergies s = solid_energies(c, y, rho);
     return u + s.volumetric + s.shear + s.plastic + s.failure + s.heat;
+  }
+
+  bool continuity_density() const override { return m_.continuity; }
+  double stored_energy(const State<D>& y, std::size_t i) const override {
+    if (m_.eos.thermal()) return 0.0;
+    const double rho = y.field(density_field_)[i];
+    double e = damaged(y, i) ? failed_energy(rho) : m_.eos.energy(rho);
+    if (m_.solid) e += materials::shear_energy_density<D>(*m_.solid, deviator(y, i)) / rho;
+    return e;
+  }
+  std::optional<std::size_t> heat_field() const override {
+    if (m_.solid) return heat_field_;
+    if (m_.eos.thermal()) return energy_field_;
+    return std::nullopt;
   }
 
   /// The fastest signal over the kernel range, max_i (c_i + |v_i|) / h: the CFL estimate.
@@ -413,29 +449,35 @@ class Fluid final : public Term<D> {
   /// A solid reports its energy accounting: volumetric_energy sum_i m e(rho_i) (with e(max(rho,
   /// rho_0)) for a damaged particle), shear_energy sum_i m S_i:S_i / (4 G rho_i), plastic_work and
   /// failure_energy (the energy dissipated by the radial return and released at failure), and
-  /// heat, the work of the artificial viscosity and stress (with either), and damaged_fraction,
-  /// the fraction of particles that have failed.
+  /// heat (the work of the artificial viscosity and stress, and what rezoning's merges
+  /// dissipate), and damaged_fraction, the fraction of the mass that has failed.
   std::vector<std::pair<std::string, double>> observables(const Context<D>& c, const State<D>& y) const override {
     if (m_.solid) {
       std::vector<double> rho;
       densities(c, y, rho);
       const SolidEnergies s = solid_energies(c, y, rho);
       const auto damage = y.field(damage_field_);
-      const double damaged = double(std::count_if(damage.begin(), damage.end(), [](double d) { return d > 0.0; }));
+      const auto mass = masses(c);
+      double damaged = 0.0, total = 0.0;
+      for (std::size_t i = 0; i < damage.size(); ++i) {
+        total += mass(i);
+        if (damage[i] > 0.0) damaged += mass(i);
+      }
       std::vector<std::pair<std::string, double>> out{{"volumetric_energy", s.volumetric}, {"shear_energy", s.shear}, {"plastic_work", s.plastic},
                                                       {"failure_energy", s.failure}};
       if (solid_heat()) out.emplace_back("heat", s.heat);
-      out.emplace_back("damaged_fraction", damaged / double(std::max<std::size_t>(y.particles(), 1)));
+      out.emplace_back("damaged_fraction", total > 0.0 ? damaged / total : 0.0);
       return out;
     }
     if (!m_.conduction || walls_.empty()) return {};
     std::vector<double> rho, heat(walls_.size(), 0.0);
     densities(c, y, rho);
+    const auto mass = masses(c);
     const auto e = y.field(energy_field_);
     const double kappa = m_.conduction->kappa;
     for_images(c, y, [&](std::size_t i, std::size_t j, const Wall& wall, const Vec<D>&, double f) {
       const double Ti = m_.eos.temperature(e[i]), To = image_temperature(wall, m_.eos.temperature(e[j]));
-      heat[std::size_t(&wall - walls_.data())] += c.mass * (-2.0 * kappa * c.mass * (Ti - To) * f / (rho[i] * rho[j]));
+      heat[std::size_t(&wall - walls_.data())] += mass(i) * (-2.0 * kappa * mass(j) * (Ti - To) * f / (rho[i] * rho[j]));
     });
     std::vector<std::pair<std::string, double>> out;
     for (std::size_t k = 0; k < walls_.size(); ++k)
@@ -467,14 +509,16 @@ class Fluid final : public Term<D> {
 
   /// Summation density (Eq. 30a) at every particle, self term included.
   void summation_density(const Context<D>& c, const State<D>& y, std::vector<double>& rho) const {
-    rho.assign(y.particles(), c.mass * w_.value(0.0));
+    const auto mass = masses(c);
+    rho.resize(y.particles());
+    for (std::size_t i = 0; i < rho.size(); ++i) rho[i] = mass(i) * w_.value(0.0);
     scatter_add(y.particles(), std::span<double>(rho), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
       for_pairs_within(c, y, w_.range(), begin, end, [&](std::size_t i, std::size_t j, const Vec<D>&, double r2) {
-        const double wij = c.mass * w_.value(std::sqrt(r2));
-        out[i] += wij;
-        out[j] += wij;
+        const double wij = w_.value(std::sqrt(r2));
+        out[i] += mass(j) * wij;
+        out[j] += mass(i) * wij;
       });
-      for_images(c, y, begin, end, [&](std::size_t i, std::size_t, const Wall&, const Vec<D>& r, double) { out[i] += c.mass * w_.value(r.norm()); });
+      for_images(c, y, begin, end, [&](std::size_t i, std::size_t j, const Wall&, const Vec<D>& r, double) { out[i] += mass(j) * w_.value(r.norm()); });
     });
   }
 
@@ -520,9 +564,14 @@ class Fluid final : public Term<D> {
       y.field(stress_field_[k])[i] = S(a, b);
     }
   }
-  // A solid with artificial viscosity or stress carries their work as heat (per unit mass), so
-  // that its energy accounting closes.
-  bool solid_heat() const { return m_.solid && (m_.artificial || m_.artificial_stress); }
+  // Particle masses: the scene's mass, or each particle's own after rezoning.
+  static auto masses(const Context<D>& c) {
+    const double* own = c.particles.mass.empty() ? nullptr : c.particles.mass.data();
+    return [own, m = c.mass](std::size_t i) { return own ? own[i] : m; };
+  }
+  // A solid carries heat (per unit mass): the work of the artificial viscosity and stress, and
+  // what rezoning's merges dissipate, so that its energy accounting closes.
+  bool solid_heat() const { return bool(m_.solid); }
   bool damaged(const State<D>& y, std::size_t i) const { return m_.solid && y.field(damage_field_)[i] > 0.0; }
   // The pressure; a damaged solid carries no tension.
   double pressure(const State<D>& y, std::size_t i, double rho, double e) const {
@@ -544,12 +593,13 @@ class Fluid final : public Term<D> {
   SolidEnergies solid_energies(const Context<D>& c, const State<D>& y, const std::vector<double>& rho) const {
     SolidEnergies s;
     const auto work = y.field(plastic_work_field_), released = y.field(failure_field_);
+    const auto mass = masses(c);
     for (std::size_t i = 0; i < y.particles(); ++i) {
-      s.volumetric += c.mass * (damaged(y, i) ? failed_energy(rho[i]) : m_.eos.energy(rho[i]));
-      s.shear += c.mass * materials::shear_energy_density<D>(*m_.solid, deviator(y, i)) / rho[i];
-      s.plastic += c.mass * work[i];
-      s.failure += c.mass * released[i];
-      if (solid_heat()) s.heat += c.mass * y.field(heat_field_)[i];
+      s.volumetric += mass(i) * (damaged(y, i) ? failed_energy(rho[i]) : m_.eos.energy(rho[i]));
+      s.shear += mass(i) * materials::shear_energy_density<D>(*m_.solid, deviator(y, i)) / rho[i];
+      s.plastic += mass(i) * work[i];
+      s.failure += mass(i) * released[i];
+      if (solid_heat()) s.heat += mass(i) * y.field(heat_field_)[i];
     }
     return s;
   }

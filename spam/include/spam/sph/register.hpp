@@ -1,12 +1,15 @@
 #pragma once
 // spam/ terms, keyed by their case-file names.
 #include <memory>
+
+#include <fmt/format.h>
 #include <string>
 
 #include "spam/core/term_registry.hpp"
 #include "spam/sph/fluid.hpp"
 #include "spam/sph/kernels.hpp"
 #include "spam/sph/profile.hpp"
+#include "spam/sph/rezone.hpp"
 #include "spam/sph/surface.hpp"
 
 namespace spam::sph {
@@ -164,6 +167,40 @@ void register_terms(TermRegistry<D>& r) {
   r.add("surface_energy", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Term<D>> {
     const double c = t.number_or("coefficient", 0.1, Range::non_negative());
     return detail::with_kernel<D>(t, [&](auto w) -> std::unique_ptr<Term<D>> { return std::make_unique<SurfaceEnergy<D, decltype(w)>>(w, c); });
+  });
+}
+
+template <int D>
+void register_operations(OperationRegistry<D>& r, const System<D>& system) {
+  // Rezoning (Sec. XI): split particles near a centre, merge split ones far from it.
+  r.add("rezone", [&system](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<StepOperation<D>> {
+    const Continuum<D>* continuum = nullptr;
+    for (const Term<D>* term : system.terms()) {
+      if (const auto* c = dynamic_cast<const Continuum<D>*>(term); c && !continuum) continuum = c;
+      if (!term->traits().unequal_masses)
+        t.fail("type", fmt::format("rezoning needs every term to carry particles of unequal mass; the {} term does not", term->name()));
+    }
+    if (!continuum) t.fail("type", "rezoning needs a spam term");
+    if (!continuum->continuity_density()) t.fail("type", "rezoning needs the spam term's continuity density (density = \"continuity\"), which split and merged particles carry");
+    RezoneSpec s;
+    s.interval = t.number("interval", Range::positive());
+    if (t.has("follow") == t.has("centre")) t.fail("centre", "expected either centre (a point) or follow (the system variables giving it)");
+    if (t.has("centre")) s.centre = t.numbers("centre", D);
+    if (t.has("follow")) {
+      s.follow = t.strings("follow");
+      const auto globals = system.layout().globals;
+      if (s.follow.size() != std::size_t(D)) t.fail("follow", fmt::format("expected {} system variable names", D));
+      for (const auto& n : s.follow)
+        if (std::find(globals.begin(), globals.end(), n) == globals.end()) t.fail("follow", fmt::format("no system variable named \"{}\"", n));
+    }
+    s.keep_out = t.number_or("keep_out", 0.0, Range::non_negative());
+    s.refine_radius = t.number("refine_radius", Range::positive());
+    s.levels = int(t.integer_or("levels", 1, Range::between(1, 4)));
+    s.merge_radius = t.number_or("merge_radius", HUGE_VAL, Range::positive());
+    if (!(s.merge_radius >= s.refine_radius)) t.fail("merge_radius", "expected a merge radius at least the refine radius");
+    if (std::isfinite(s.merge_radius) && !continuum->heat_field())
+      t.fail("merge_radius", "merging needs a model that takes up the energy it dissipates (a solid's heat, the ideal gas's energy)");
+    return std::make_unique<Rezone<D>>(std::move(s), *continuum);
   });
 }
 
