@@ -262,6 +262,20 @@ BOOST_AUTO_TEST_CASE(plate_penetration_energy_accounting_closes) {
   BOOST_TEST(r.at(last, "ball_y") < -10.0);
 }
 
+// remedy.toml, the penetration with Monaghan's artificial stress (tensor form), 12 time units:
+// its work is booked as heat, so the accounting closes as without it (1e-4 of 600; measured
+// 5.9e-5 over 20 units), and the remedy changes the outcome little (README: the tension stays
+// mild and failure removes it): residual speed within 0.005 of case.toml's 1.5673.
+BOOST_AUTO_TEST_CASE(plate_penetration_with_the_artificial_stress) {
+  const Run r = run_file("cases/plate-penetration/remedy.toml", {"stages.0.duration=12"});
+  double worst = 0.0;
+  for (std::size_t k = 0; k < r.rows.rows.size(); ++k) worst = std::max(worst, std::abs(r.rows.at(k, "conserved_energy") - r.rows.at(0, "conserved_energy")));
+  const double speed = -r.rows.at(r.rows.rows.size() - 1, "ball_vy");
+  BOOST_TEST_MESSAGE(fmt::format("remedy: energy closure {:.2e}, residual speed {:.4f}", worst / 600.0, speed));
+  BOOST_TEST(worst < 1e-4 * 600.0);
+  BOOST_TEST(std::abs(speed - 1.5673) < 0.005);
+}
+
 // The ball's residual speed under refinement, a = 1, 1/2, 1/4 (h = 3a; the ball's contact range
 // sigma = a and strength epsilon = 20 a^2 with the particle mass), on the plate's central 60
 // units (the ball is through and its speed steady by t = 8, before waves from the plate's ends,
