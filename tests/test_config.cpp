@@ -164,3 +164,27 @@ BOOST_AUTO_TEST_CASE(maxwell_velocities_can_start_at_rest_and_at_the_exact_tempe
   BOOST_TEST(std::abs(plain.state.v().squaredNorm() / (2.0 * n * 0.5) - 1.0) > 1e-4);
   BOOST_TEST(contains(error_of(replaced(text, "exact = true", "exact = true\ntemperature_last = 1.0")), "exact: an exact temperature needs a uniform one"));
 }
+
+// lattice = "fcc" (benchmarks/lammps/lj3d.toml at 4 x 4 x 4 cells): 4 particles a cell, the
+// cell side a = (4 / density)^(1/3), and in the periodic box every particle has exactly the fcc
+// lattice's 12 nearest neighbours at a / sqrt 2 and 6 next-nearest at a (exact lattice sums;
+// distances to round-off).
+BOOST_AUTO_TEST_CASE(fcc_lattice_has_twelve_nearest_neighbours) {
+  const std::string text = test::read_file(fs::path(SPAM_SOURCE_DIR) / "benchmarks/lammps/lj3d.toml");
+  const Simulation<3> sim = app::build_simulation<3>(CaseDocument::parse(replaced(text, "cells = [20, 20, 20]", "cells = [4, 4, 4]"), "lj3d.toml").root());
+  BOOST_TEST(sim.state.particles() == 256u);
+  const double a = std::cbrt(4.0 / 0.8442);
+  BOOST_TEST(sim.system.box().length()[0] == 4 * a, boost::test_tools::tolerance(1e-14));
+  const auto x = sim.state.x();
+  for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    int nearest = 0, next = 0;
+    for (Eigen::Index j = 0; j < x.cols(); ++j) {
+      const double r = sim.system.box().minimum_image(Vec<3>(x.col(i) - x.col(j))).norm();
+      nearest += std::abs(r - a / std::sqrt(2.0)) < 1e-12;
+      next += std::abs(r - a) < 1e-12;
+    }
+    BOOST_TEST(nearest == 12);
+    BOOST_TEST(next == 6);
+  }
+  BOOST_TEST(contains(error_of(replaced(text, "density = 0.8442", "density = 0.8442\nspacing = 1.0")), "either spacing"));
+}

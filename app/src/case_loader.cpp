@@ -75,7 +75,7 @@ void check_memory(const ConfigTable& p, double particles, int dimension) {
 
 template <int D>
 Arrangement<D> read_particles(const ConfigTable& p, double& mass) {
-  const std::string lattice = p.choice("lattice", {"chain", "chains", "single", "triangular", "square"});
+  const std::string lattice = p.choice("lattice", {"chain", "chains", "single", "triangular", "square", "fcc"});
   mass = p.number_or("mass", 1.0, Range::positive());
   const auto needs = [&](int d) {
     if (D != d) p.fail("lattice", fmt::format("lattice \"{}\" is {}-dimensional, but case.dimension = {}", lattice, d, D));
@@ -101,6 +101,20 @@ Arrangement<D> read_particles(const ConfigTable& p, double& mass) {
         check_memory(p, std::accumulate(counts.begin(), counts.end(), 0.0), D);
         a = chains(counts, spacing, p.number("gap", Range::positive()));
       }
+    }
+  } else if (lattice == "fcc") {
+    needs(3);
+    if constexpr (D == 3) {
+      std::array<std::size_t, 3> n{};
+      const std::vector<double> cells = p.numbers("cells", 3, Range::between(1, 1e4));
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (cells[k] != std::floor(cells[k])) p.fail("cells", "expected whole numbers of cells");
+        n[k] = std::size_t(cells[k]);
+      }
+      check_memory(p, 4.0 * double(n[0]) * double(n[1]) * double(n[2]), D);
+      if (p.has("spacing") == p.has("density")) p.fail("spacing", "expected either spacing (the cubic cell's side) or density (particles per unit volume)");
+      const double side = p.has("spacing") ? p.number("spacing", Range::positive()) : std::cbrt(4.0 / p.number("density", Range::positive()));
+      a = fcc(n[0], n[1], n[2], side);
     }
   } else {
     needs(2);

@@ -3,8 +3,9 @@
 # the same machine and prints atom-steps/s per core for each and the ratio spam / LAMMPS.
 #   1. hoover2d: 5000 particles of Hoover's Eq. 27, periodic triangular lattice, kT = 0.5,
 #      velocity Verlet dt = 0.01, skin 0.3 (hoover2d.toml / in.hoover2d + a 10000-point table);
-#   2. lj3d: the LAMMPS bench/in.lj melt (32000 atoms). spam-run has no 3D lattice (README.md),
-#      so only the LAMMPS figure is measured.
+#   2. lj3d: the LAMMPS bench/in.lj melt (32000 atoms, fcc 0.8442, kT 1.44; lj3d.toml / in.lj),
+#      LAMMPS with the benchmark's rebuild every 20 steps unchecked, and checked every step as
+#      spam does.
 # LAMMPS is a peer to measure against, never a dependency of spam.
 #
 # Usage: benchmarks/lammps/compare.sh [REPS (2)] [HOOVER_STEPS (2000)] [LJ_STEPS (200)]
@@ -44,10 +45,11 @@ lmp_energy() { # first and last TotEng of the thermo table (column 5 of in.hoove
 }
 lmp_field() { grep -m1 "$2" "$1" | sed -E 's/.*= *//'; }
 
-spam_run() { # spam_run TAG STEPS
-  "$spam" "$here/hoover2d.toml" -o "$out/$1" --force -q --threads 1 \
-      --set "stages.0.duration=$(awk -v n="$2" -v dt="$dt" 'BEGIN { printf "%.10g", n * dt }')" \
-      --set "stages.0.thermo_interval=1.0" > "$out/$1.out" 2>&1
+spam_run() { # spam_run TAG STEPS [CASE DT THERMO]
+  local case=${3:-$here/hoover2d.toml} step=${4:-$dt} thermo=${5:-1.0}
+  "$spam" "$case" -o "$out/$1" --force -q --threads 1 \
+      --set "stages.0.duration=$(awk -v n="$2" -v dt="$step" 'BEGIN { printf "%.10g", n * dt }')" \
+      --set "stages.0.thermo_interval=$thermo" > "$out/$1.out" 2>&1
 }
 
 echo "# spam vs LAMMPS, one thread each, $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, load: $(cut -d' ' -f1-3 /proc/loadavg)"
@@ -86,11 +88,26 @@ awk -v s="$s_sum" -v l="$l_sum" -v n="$reps" 'BEGIN {
   printf "hoover2d mean: spam %.4g, LAMMPS %.4g atom-steps/s per core; spam / LAMMPS = %.3f (target >= 2)\n", s/n, l/n, s/l }'
 
 echo
-echo "## lj3d: LAMMPS bench/in.lj, 32000 atoms, $ljsteps steps (spam-run: no 3D lattice, not run)"
+echo "## lj3d: LAMMPS bench/in.lj, 32000 atoms, $ljsteps steps of dt = 0.005 (spam: lj3d.toml)"
+s_sum=0; l_sum=0; c_sum=0
 for ((k = 1; k <= reps; ++k)); do
-  log=$out/lmp-lj-$k.log
-  (cd "$out" && OMP_NUM_THREADS=1 "$lmp" -sf opt -in "$here/in.lj" -var steps "$ljsteps" -log "$log" -screen none)
-  printf '%-6s %-4s %12.4g %10.3f (lj/cut/opt); neighbour builds %s, pairs in the list %s\n' lammps "$k" \
-    "$(lmp_rate "$log")" "$(awk '/^Loop time of/ { print $4 }' "$log")" \
-    "$(lmp_field "$log" 'Neighbor list builds')" "$(lmp_field "$log" 'Total # of neighbors')"
+  OMP_NUM_THREADS=1 spam_run "spam-lj-$k" "$ljsteps" "$here/lj3d.toml" 0.005 0.05
+  j=$out/spam-lj-$k/run.json
+  r=$(json "$j" particle_steps_per_second)
+  printf '%-6s %-4s %12.4g %10.3f neighbour builds %s (rebuilt when an atom has moved half the skin)\n' spam "$k" "$r" \
+    "$(json "$j" wall_seconds)" "$(json "$j" neighbour_builds)"
+  s_sum=$(awk -v a="$s_sum" -v b="$r" 'BEGIN { print a + b }')
+  for check in no yes; do
+    log=$out/lmp-lj-$k-$check.log
+    every=20; [[ $check == yes ]] && every=1
+    (cd "$out" && OMP_NUM_THREADS=1 "$lmp" -sf opt -in "$here/in.lj" -var steps "$ljsteps" -var every $every -var check $check \
+        -log "$log" -screen none)
+    r=$(lmp_rate "$log")
+    printf '%-6s %-4s %12.4g %10.3f (lj/cut/opt, every %s check %s); neighbour builds %s, pairs in the list %s\n' lammps "$k" "$r" \
+      "$(awk '/^Loop time of/ { print $4 }' "$log")" $every $check \
+      "$(lmp_field "$log" 'Neighbor list builds')" "$(lmp_field "$log" 'Total # of neighbors')"
+    if [[ $check == no ]]; then l_sum=$(awk -v a="$l_sum" -v b="$r" 'BEGIN { print a + b }'); else c_sum=$(awk -v a="$c_sum" -v b="$r" 'BEGIN { print a + b }'); fi
+  done
 done
+awk -v s="$s_sum" -v l="$l_sum" -v c="$c_sum" -v n="$reps" 'BEGIN {
+  printf "lj3d mean: spam %.4g, LAMMPS %.4g (bench rule), %.4g (checked every step) atom-steps/s per core; spam / LAMMPS = %.3f, %.3f (target > 1)\n", s/n, l/n, c/n, s/l, s/c }'

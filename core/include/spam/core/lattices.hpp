@@ -128,4 +128,28 @@ inline Arrangement<2> square(std::size_t nx, std::size_t ny, double a, const Vec
   return t;
 }
 
+/// A face-centred cubic lattice of nx x ny x nz cubic cells of side a, four particles a cell at
+/// (0, 0, 0), (a/2, a/2, 0), (a/2, 0, a/2), (0, a/2, a/2) from its corner (LAMMPS's `lattice
+/// fcc`): number density 4 / a^3, nearest neighbours at a / sqrt 2; group "bulk". Natural box:
+/// [0, n a) per axis (periodic-compatible).
+inline Arrangement<3> fcc(std::size_t nx, std::size_t ny, std::size_t nz, double a) {
+  Arrangement<3> t;
+  t.x.resize(3, Eigen::Index(4 * nx * ny * nz));
+  t.particles.group_names = {"bulk"};
+  const Vec<3> basis[4] = {Vec<3>(0, 0, 0), Vec<3>(0.5, 0.5, 0), Vec<3>(0.5, 0, 0.5), Vec<3>(0, 0.5, 0.5)};
+  std::size_t k = 0;
+  for (std::size_t l = 0; l < nz; ++l)
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t i = 0; i < nx; ++i)
+        for (const Vec<3>& b : basis) {
+          t.x.col(Eigen::Index(k)) = a * (Vec<3>(double(i), double(j), double(l)) + b);
+          t.particles.id.push_back(std::int64_t(k++));
+          t.particles.group.push_back(0);
+        }
+  t.box.lo = Vec<3>::Zero();
+  t.box.hi = a * Vec<3>(double(nx), double(ny), double(nz));
+  t.box.periodic = {false, false, false};
+  return t;
+}
+
 }  // namespace spam

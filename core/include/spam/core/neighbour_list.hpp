@@ -84,13 +84,18 @@ class NeighbourList {
         // Particles are kept in cell order, so consecutive ones mostly share their stencil.
         if (cell[i] != stencil_of) grid.neighbour_cells(stencil_of = cell[i], around);
         for (const std::uint32_t c : around) {
-          for (std::uint32_t m = cell_start[c]; m < cell_start[c + 1]; ++m) {
-            const std::uint32_t j = members[m];
-            if (j <= i) continue;
+          // A cell's members are in increasing order: skip those up to i at once.
+          const std::uint32_t* m = members.data() + cell_start[c];
+          const std::uint32_t* const last = members.data() + cell_start[c + 1];
+          if (m == last || last[-1] <= i) continue;
+          m = std::upper_bound(m, last, std::uint32_t(i));
+          for (; m != last; ++m) {
+            const std::uint32_t j = *m;
             if (box.minimum_image(x.col(j) - xi).squaredNorm() < r2) mine.push_back(j);
           }
         }
-        std::sort(mine.begin() + std::ptrdiff_t(first), mine.end());
+        // In cell order (after a re-sort) the stencil's cells already give increasing j.
+        if (!std::is_sorted(mine.begin() + std::ptrdiff_t(first), mine.end())) std::sort(mine.begin() + std::ptrdiff_t(first), mine.end());
         start_[i + 1] = mine.size() - first;
       }
     }

@@ -183,15 +183,17 @@ class System {
   /// the permutation applied (empty if none), which the caller passes on to an integrator that
   /// keeps per-particle history.
   ///
-  /// The look-ahead: if the largest displacement since the build, plus twice its growth over the
-  /// last step, exceeds half the skin, rebuild now. Positions inside the step (RK4 stages, Gear's
-  /// prediction) then stay within the skin, and the list rarely has to be rebuilt mid-step,
-  /// where it cannot reorder; if it was, the particles are re-sorted at the next step.
+  /// The look-ahead: if the largest displacement since the build, plus its growth over the last
+  /// step (the displacement the coming step will likely reach), exceeds half the skin, rebuild
+  /// now. Positions inside the step (RK4 stages, Gear's prediction) then mostly stay within the
+  /// skin; where one does not, the list is rebuilt mid-step without reordering, and the
+  /// particles are re-sorted at the next rebuild due here (cell order only serves the memory
+  /// locality, never the correctness of the list).
   std::vector<std::size_t> begin_step(State<D>& y) {
     if (!neighbours_) return {};
     const double d = neighbours_->max_displacement(box_, std::as_const(y).x());
     const double growth = std::isfinite(d) ? std::max(d - last_displacement_, 0.0) : 0.0;
-    if (!unsorted_rebuild_ && d + 2.0 * growth <= 0.5 * neighbours_->skin()) {
+    if (!unsorted_rebuild_ && d + growth <= 0.5 * neighbours_->skin()) {
       last_displacement_ = d;
       return {};
     }
@@ -323,10 +325,7 @@ class System {
   }
   // Within a step (e.g. between RK4 stages) the list is rebuilt without reordering if needed.
   void refresh_neighbours(const State<D>& y) {
-    if (neighbours_ && neighbours_->needs_rebuild(box_, y.x())) {
-      neighbours_->build(box_, y.x());
-      unsorted_rebuild_ = true;
-    }
+    if (neighbours_ && neighbours_->needs_rebuild(box_, y.x())) neighbours_->build(box_, y.x());
   }
 
   Box<D> box_;
@@ -338,7 +337,7 @@ class System {
   std::size_t evaluations_ = 0;
   std::size_t sorts_ = 0;
   double last_displacement_ = 0.0;  // largest displacement since the build, at the last step
-  bool unsorted_rebuild_ = false;   // rebuilt mid-step (or the box changed), so not in cell order
+  bool unsorted_rebuild_ = false;   // the box changed or the particles were remapped: rebuild and sort at the next step
   bool needs_forces_ = false;
   std::vector<std::size_t> remapped_;
   Columns<D> forces_;
