@@ -233,8 +233,9 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
   const double energy_scale = std::max(std::abs(at.start_total), at.start_kinetic);
   const auto id = [&](long index) { return index < 0 ? std::int64_t(-1) : sim.system.particles().id[std::size_t(index)]; };
   const auto stop = [&](Stop s, const State<D>* last_good) {
-    // The last good state is written first (unless it is the frame just written), then the reason.
-    if (last_good) observer.frame(sim.system, *last_good, sim.step, sim.time);
+    // The last good state is written first (unless it is the frame just written, or a rezoning
+    // since has changed the particle set it belongs to), then the reason.
+    if (last_good && last_good->particles() == sim.system.particles().size()) observer.frame(sim.system, *last_good, sim.step, sim.time);
     result.stop = s;
     result.exit = s.reason + " at step " + std::to_string(s.step) + (s.particle >= 0 ? ", particle " + std::to_string(s.particle) : "");
     result.steps = sim.step;
