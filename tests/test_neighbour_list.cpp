@@ -1,5 +1,6 @@
 // The cell-list + Verlet-skin half list equals brute force (Cabana neighbor_unit_test), in 1, 2
-// and 3 D, periodic and open, also after particles have crossed the periodic boundaries.
+// and 3 D, periodic and open, also after particles have crossed the periodic boundaries, and
+// the separations it gives (periodic images fixed at the build) are the minimum images.
 #define BOOST_TEST_MODULE neighbour_list
 #include <boost/mpl/list.hpp>
 #include <boost/test/unit_test.hpp>
@@ -26,20 +27,29 @@ Pairs brute_force(const Box<D>& box, const Columns<D>& x, double r) {
   return p;
 }
 
-// Pairs of the list closer than r now (the list itself holds pairs up to cutoff + skin).
+// Pairs of the list closer than r now (the list itself holds pairs up to cutoff + skin), by the
+// separations the list gives (its periodic images fixed at the build), which must be the
+// minimum-image separations of the positions x.
 template <int D>
 Pairs listed(const NeighbourList<D>& nl, const Box<D>& box, const Columns<D>& x, double r) {
   Pairs p;
   for (Eigen::Index i = 0; i < x.cols(); ++i) {
-    std::uint32_t previous = 0;
-    bool first = true;
-    for (const std::uint32_t j : nl.neighbours(std::size_t(i))) {
-      BOOST_REQUIRE(j > i);                      // a half list: each pair once, j > i
-      BOOST_REQUIRE(first || j > previous);      // ascending, no duplicates
-      previous = j;
-      first = false;
-      if (box.minimum_image(x.col(j) - x.col(i)).norm() < r) p.emplace(i, j);
+    const auto row = nl.neighbours(std::size_t(i));
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      BOOST_REQUIRE(row[k] > i);                      // a half list: each pair once, j > i
+      BOOST_REQUIRE(k == 0 || row[k] > row[k - 1]);   // ascending, no duplicates
     }
+    std::size_t k = 0;
+    nl.for_each_neighbour(std::size_t(i), x.data(), [&](std::uint32_t j, const Vec<D>& sep) {
+      BOOST_REQUIRE(j == row[k++]);
+      // The same vector as the minimum image, up to the round-off of adding a period (|x| <~ L),
+      // wherever either is within r. (Beyond: in a box of two cells the minimum image of a
+      // listed pair may flip once it is more than L/2 > r apart on an axis.)
+      const Vec<D> exact = box.minimum_image(Vec<D>(x.col(i) - x.col(j)));
+      if (sep.norm() < r || exact.norm() < r) BOOST_REQUIRE((sep - exact).norm() <= 1e-13 * box.length().maxCoeff());
+      if (sep.norm() < r) p.emplace(i, j);
+    });
+    BOOST_REQUIRE(k == row.size());
   }
   return p;
 }
@@ -78,31 +88,43 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
   BOOST_TEST(listed<D>(nl, box, x, cutoff + skin) == all);
   BOOST_TEST(all.size() > n / 4);  // the test is not vacuous
 
-  // Move every particle by less than skin/2, drifting outwards so that many cross the box faces,
-  // and wrap the periodic axes as the run loop does. The list must still find every pair within
-  // the cutoff, without a rebuild.
+  // Move every particle by less than skin/2, drifting outwards so that many leave the box on
+  // the periodic axes. Moved continuously like this (as a run moves them between rebuilds), the
+  // list must still find every pair within the cutoff, without a rebuild.
   std::uniform_real_distribution<double> step(-1.0, 1.0);
-  Columns<D> moved = x;
+  Columns<D> moved = x, wrapped = x;
   std::size_t crossed = 0;
   for (Eigen::Index i = 0; i < x.cols(); ++i) {
     Vec<D> d;
     for (int a = 0; a < D; ++a) d[a] = step(rng);
     d = 0.49 * skin * d.normalized();
     for (int a = 0; a < D; ++a) d[a] = std::copysign(d[a], x(a, i));  // outwards
-    Vec<D> y = box.wrap(Vec<D>(x.col(i) + d));
-    for (int a = 0; a < D; ++a) crossed += box.periodic[a] && std::abs(y[a] - x(a, i)) > 0.5 * length;
-    moved.col(i) = y;
+    moved.col(i) = x.col(i) + d;
+    wrapped.col(i) = box.wrap(moved.col(i));
+    for (int a = 0; a < D; ++a) crossed += wrapped(a, i) != moved(a, i);
   }
   if (periodic) BOOST_TEST(crossed > 0);
-  BOOST_TEST(!nl.needs_rebuild(box, ConstColumnsMap<D>(moved.data(), D, moved.cols())));
+  const auto map = [](const Columns<D>& c) { return ConstColumnsMap<D>(c.data(), D, c.cols()); };
+  BOOST_TEST(!nl.needs_rebuild(box, map(moved)));
   BOOST_TEST(listed<D>(nl, box, moved, cutoff) == brute_force<D>(box, moved, cutoff));
+
+  // Wrapped back into the box (as the run loop does at a rebuild), the pairs' fixed images no
+  // longer hold: the list must ask to be rebuilt, and the rebuild is right.
+  BOOST_TEST(nl.needs_rebuild(box, map(wrapped)) == (crossed > 0));
+  nl.build(box, map(wrapped));
+  BOOST_TEST(listed<D>(nl, box, wrapped, cutoff + skin) == brute_force<D>(box, wrapped, cutoff + skin));
+
+  // Built from positions outside the box (a rebuild within a step, unwrapped), the list is right
+  // as well, for those positions.
+  nl.build(box, map(moved));
+  BOOST_TEST(listed<D>(nl, box, moved, cutoff + skin) == brute_force<D>(box, moved, cutoff + skin));
 
   // One particle further than skin/2: the list must ask to be rebuilt, and the rebuild is right.
   Vec<D> jump = Vec<D>::Zero();
   jump[0] = 0.6 * skin;
-  moved.col(0) = box.wrap(Vec<D>(x.col(0) + jump));
-  BOOST_TEST(nl.needs_rebuild(box, ConstColumnsMap<D>(moved.data(), D, moved.cols())));
-  nl.build(box, ConstColumnsMap<D>(moved.data(), D, moved.cols()));
+  moved.col(0) += jump;
+  BOOST_TEST(nl.needs_rebuild(box, map(moved)));
+  nl.build(box, map(moved));
   BOOST_TEST(listed<D>(nl, box, moved, cutoff + skin) == brute_force<D>(box, moved, cutoff + skin));
 }
 

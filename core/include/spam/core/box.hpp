@@ -38,7 +38,7 @@ struct Box {
   /// Maps a position into [lo, hi) on periodic axes.
   Vec<D> wrap(Vec<D> x) const {
     for (int a = 0; a < D; ++a) {
-      if (periodic[a]) {
+      if (periodic[a] && !(x[a] >= lo[a] && x[a] < hi[a])) {  // inside: unchanged, and no division
         const double L = hi[a] - lo[a];
         x[a] -= L * std::floor((x[a] - lo[a]) / L);
         if (x[a] >= hi[a]) x[a] = lo[a];  // guards the round-off case x = hi

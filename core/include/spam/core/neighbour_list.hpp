@@ -52,84 +52,162 @@ class NeighbourList {
     check_box(box);
     const std::size_t n = std::size_t(x.cols());
     const Grid grid = make_grid(box, x);
-    // Counting sort of particles into cells.
-    std::vector<std::uint32_t> cell(n);
-    std::vector<std::uint32_t> cell_start(grid.cells + 1, 0);
+    // Counting sort of particles into cells (the buffers are kept from build to build).
+    cell_.resize(n);
+    cell_start_.assign(grid.cells + 1, 0);
+    bool inside = true;  // every position inside the box on the periodic axes
     for (std::size_t i = 0; i < n; ++i) {
-      cell[i] = grid.cell_of(box.wrap(x.col(Eigen::Index(i))));
-      ++cell_start[cell[i] + 1];
+      const Vec<D> xi = x.col(Eigen::Index(i));
+      for (int a = 0; a < D; ++a) inside = inside && (!box.periodic[a] || (xi[a] >= box.lo[a] && xi[a] < box.hi[a]));
+      cell_[i] = grid.cell_of(box, xi);
+      ++cell_start_[cell_[i] + 1];
     }
-    std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
-    std::vector<std::uint32_t> members(n);
-    {
-      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-      for (std::size_t i = 0; i < n; ++i) members[fill[cell[i]]++] = std::uint32_t(i);
+    std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+    members_.resize(n);
+    fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) members_[fill_[cell_[i]]++] = std::uint32_t(i);
+    box_ = box;
+    for (std::size_t code = 0; code < offset_.size(); ++code) {
+      for (int a = 0; a < D; ++a) {
+        const std::size_t k = (code >> (2 * a)) & 3u;
+        offset_[code][a] = k == 1 ? box.length()[a] : k == 2 ? -box.length()[a] : 0.0;
+      }
     }
     // Each thread lists the neighbours of its chunk of particles; the chunks are then joined in
     // order, so the list is the same whatever the thread count.
     const double r2 = list_radius() * list_radius();
     const int threads = thread_count(n);
-    std::vector<std::vector<std::uint32_t>> parts(static_cast<std::size_t>(threads));
+    parts_.resize(std::size_t(threads));
     start_.assign(n + 1, 0);
-#pragma omp parallel num_threads(threads)
+    int far = 0;
+#pragma omp parallel num_threads(threads) reduction(| : far)
     {
       const int t = omp_get_thread_num();
       const auto [begin, end] = chunk(n, t, threads);
-      std::vector<std::uint32_t>& mine = parts[std::size_t(t)];
-      std::vector<std::uint32_t> around;
+      Part& mine = parts_[std::size_t(t)];
+      mine.j.clear();
+      mine.image.clear();
+      std::vector<Adjacent> around;
       std::uint32_t stencil_of = std::numeric_limits<std::uint32_t>::max();
       for (std::size_t i = begin; i < end; ++i) {
         const Vec<D> xi = x.col(Eigen::Index(i));
-        const std::size_t first = mine.size();
+        const std::size_t first = mine.j.size();
         // Particles are kept in cell order, so consecutive ones mostly share their stencil.
-        if (cell[i] != stencil_of) grid.neighbour_cells(stencil_of = cell[i], around);
-        for (const std::uint32_t c : around) {
+        if (cell_[i] != stencil_of) grid.stencil(stencil_of = cell_[i], around);
+        for (std::size_t k = 0; k < around.size(); ++k) {
+          const Adjacent& c = around[k];
           // A cell's members are in increasing order: skip those up to i at once.
-          const std::uint32_t* m = members.data() + cell_start[c];
-          const std::uint32_t* const last = members.data() + cell_start[c + 1];
+          const std::uint32_t* m = members_.data() + cell_start_[c.cell];
+          const std::uint32_t* const last = members_.data() + cell_start_[c.cell + 1];
           if (m == last || last[-1] <= i) continue;
-          m = std::upper_bound(m, last, std::uint32_t(i));
-          for (; m != last; ++m) {
-            const std::uint32_t j = *m;
-            if (box.minimum_image(x.col(j) - xi).squaredNorm() < r2) mine.push_back(j);
+          if (*m <= i) m = std::upper_bound(m, last, std::uint32_t(i));
+          if (inside) {
+            // The stencil cell's periodic image is the pair's: no minimum image per candidate.
+            const Vec<D> xs = xi + offset_[c.image];
+            for (; m != last; ++m) {
+              if ((xs - x.col(*m)).squaredNorm() >= r2) continue;
+              mine.j.push_back(*m);
+              mine.image.push_back(c.image);
+            }
+          } else {
+            // Positions outside the box (a rebuild within a step): the minimum image of each
+            // candidate, once per distinct cell.
+            if (k > 0 && around[k - 1].cell == c.cell) continue;
+            for (; m != last; ++m) {
+              const Vec<D> d = xi - x.col(*m);
+              const Vec<D> r = box.minimum_image(d);
+              if (r.squaredNorm() >= r2) continue;
+              mine.j.push_back(*m);
+              mine.image.push_back(image_code(d, r, far));
+            }
           }
         }
         // In cell order (after a re-sort) the stencil's cells already give increasing j.
-        if (!std::is_sorted(mine.begin() + std::ptrdiff_t(first), mine.end())) std::sort(mine.begin() + std::ptrdiff_t(first), mine.end());
-        start_[i + 1] = mine.size() - first;
+        if (!std::is_sorted(mine.j.begin() + std::ptrdiff_t(first), mine.j.end())) sort_row(mine, first);
+        start_[i + 1] = mine.j.size() - first;
       }
     }
     std::partial_sum(start_.begin(), start_.end(), start_.begin());
     index_.resize(start_[n]);
+    image_.resize(start_[n]);
     for (int t = 0; t < threads; ++t) {
       const std::size_t begin = chunk(n, t, threads).first;
-      std::copy(parts[std::size_t(t)].begin(), parts[std::size_t(t)].end(), index_.begin() + std::ptrdiff_t(start_[begin]));
+      const Part& p = parts_[std::size_t(t)];
+      std::copy(p.j.begin(), p.j.end(), index_.begin() + std::ptrdiff_t(start_[begin]));
+      std::copy(p.image.begin(), p.image.end(), image_.begin() + std::ptrdiff_t(start_[begin]));
     }
+    exact_images_ = far == 0;
     x_at_build_ = x;
     ++builds_;
   }
 
+  /// f(j, r) for every listed neighbour j of particle i, with r = x_i - x_j their minimum-image
+  /// separation at positions x (D x N, as at the build). The periodic image of each pair is
+  /// fixed at the build: it holds while the particles move continuously, which needs_rebuild()
+  /// sees to (a particle wrapped into the box since the build asks for a rebuild).
+  template <class F>
+  [[gnu::always_inline]] void for_each_neighbour(std::size_t i, const double* x, F&& f) const {
+    Vec<D> xi;
+    for (int a = 0; a < D; ++a) xi[a] = x[D * i + a];
+    const std::uint32_t* j = index_.data() + start_[i];
+    const std::uint32_t* const last = index_.data() + start_[i + 1];
+    const std::uint8_t* code = image_.data() + start_[i];
+    if (exact_images_) [[likely]] {
+      for (; j != last; ++j, ++code) {
+        Vec<D> r;
+        for (int a = 0; a < D; ++a) r[a] = (xi[a] - x[D * *j + a]) + offset_[*code][a];
+        f(*j, r);
+      }
+    } else {
+      for (; j != last; ++j) {
+        Vec<D> r;
+        for (int a = 0; a < D; ++a) r[a] = xi[a] - x[D * *j + a];
+        f(*j, box_.minimum_image(r));
+      }
+    }
+  }
+
   /// The largest distance a particle has moved since the build (infinite if never built for
-  /// this many particles).
+  /// this many particles, or if a particle was wrapped across a periodic face since).
   double max_displacement(const Box<D>& box, ConstColumnsMap<D> x) const {
     if (x_at_build_.cols() != x.cols() || builds_ == 0) return std::numeric_limits<double>::infinity();
+    // One branch-free pass over the plain differences, with each axis' largest |d|: more than
+    // half a periodic length means a particle was wrapped into the box since the build, which
+    // the fixed pair images (for_each_neighbour) do not follow, so the list is stale.
+    const double* p = x.data();
+    const double* q = x_at_build_.data();
+    const std::size_t n = std::size_t(x.cols());
     double d2 = 0.0;
-    for (Eigen::Index i = 0; i < x.cols(); ++i) d2 = std::max(d2, box.minimum_image(x.col(i) - x_at_build_.col(i)).squaredNorm());
+    std::array<double, D> largest{};
+    for (std::size_t i = 0; i < n; ++i) {
+      double s = 0.0;
+      for (int a = 0; a < D; ++a) {
+        const double d = p[D * i + a] - q[D * i + a];
+        s += d * d;
+        const double m = std::abs(d);
+        largest[a] = m > largest[a] ? m : largest[a];
+      }
+      d2 = s > d2 ? s : d2;
+    }
+    for (int a = 0; a < D; ++a) {
+      if (box.periodic[a] && largest[a] > 0.5 * box.length()[a]) return std::numeric_limits<double>::infinity();
+    }
     return std::sqrt(d2);
   }
 
-  /// True if the list was never built for these particles, or if a particle has moved more
-  /// than half the skin since the build.
+  /// True if the list was never built for these particles, if a particle has moved more than
+  /// half the skin since the build, or if one was wrapped across a periodic face.
   bool needs_rebuild(const Box<D>& box, ConstColumnsMap<D> x) const { return max_displacement(box, x) > 0.5 * skin_; }
 
   /// The permutation that puts particles in cell order (stable): new index k is old perm[k].
   std::vector<std::size_t> cell_order(const Box<D>& box, ConstColumnsMap<D> x) const {
     const Grid grid = make_grid(box, x);
-    std::vector<std::uint32_t> cell(std::size_t(x.cols()));
-    for (Eigen::Index i = 0; i < x.cols(); ++i) cell[std::size_t(i)] = grid.cell_of(box.wrap(x.col(i)));
-    std::vector<std::size_t> perm(cell.size());
-    std::iota(perm.begin(), perm.end(), std::size_t{0});
-    std::stable_sort(perm.begin(), perm.end(), [&](std::size_t a, std::size_t b) { return cell[a] < cell[b]; });
+    const std::size_t n = std::size_t(x.cols());
+    std::vector<std::uint32_t> cell(n), start(grid.cells + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++start[(cell[i] = grid.cell_of(box, x.col(Eigen::Index(i)))) + 1];
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    std::vector<std::size_t> perm(n);  // a counting sort: stable
+    for (std::size_t i = 0; i < n; ++i) perm[start[cell[i]]++] = i;
     return perm;
   }
 
@@ -147,6 +225,12 @@ class NeighbourList {
   }
 
  private:
+  // A cell of a stencil, with the periodic image its particles are seen in.
+  struct Adjacent {
+    std::uint32_t cell;
+    std::uint8_t image;
+  };
+
   // Cells of side >= r_list covering the box (periodic axes) or the particles' extent (open axes).
   struct Grid {
     std::array<std::uint32_t, D> n{};
@@ -154,18 +238,26 @@ class NeighbourList {
     Vec<D> origin, inverse_size;
     std::uint32_t cells = 1;
 
-    std::uint32_t cell_of(const Vec<D>& x) const {
+    // The cell of a position; on periodic axes a position outside the box counts as its image
+    // inside. Truncation is the floor for the (usual) positions inside: the slow wrap and
+    // floor are for the others.
+    std::uint32_t cell_of(const Box<D>& box, const Vec<D>& x) const {
       std::uint32_t c = 0;
       for (int a = D - 1; a >= 0; --a) {
-        const double s = std::floor((x[a] - origin[a]) * inverse_size[a]);
-        const auto k = std::uint32_t(std::clamp(s, 0.0, double(n[a] - 1)));
-        c = c * n[a] + k;
+        double s = (x[a] - origin[a]) * inverse_size[a];
+        if (!(s >= 0.0 && s < double(n[a]))) [[unlikely]] {
+          s = std::floor(((periodic[a] ? box.wrap(x) : x)[a] - origin[a]) * inverse_size[a]);
+          s = s > 0.0 ? std::min(s, double(n[a] - 1)) : 0.0;  // NaN too goes to cell 0
+        }
+        c = c * n[a] + std::min(std::uint32_t(s), n[a] - 1);
       }
       return c;
     }
 
-    // The distinct cells within one cell of `c` (itself included), wrapping on periodic axes.
-    void neighbour_cells(std::uint32_t c, std::vector<std::uint32_t>& out) const {
+    // The cells within one cell of `c` (itself included), wrapping on periodic axes, each with
+    // the image code of its wrap (0 inside), in increasing cell order. A periodic axis of one or
+    // two cells gives a cell more than once, with different images.
+    void stencil(std::uint32_t c, std::vector<Adjacent>& out) const {
       std::array<std::uint32_t, D> k{};
       for (int a = 0; a < D; ++a) {
         k[a] = c % n[a];
@@ -175,26 +267,34 @@ class NeighbourList {
       std::array<int, D> off{};
       off.fill(-1);
       while (true) {
-        bool inside = true;
+        bool in = true;
         std::uint32_t id = 0;
+        unsigned code = 0;
         for (int a = D - 1; a >= 0; --a) {
           long q = long(k[a]) + off[a];
-          if (periodic[a]) {
-            q = (q + long(n[a])) % long(n[a]);
-          } else if (q < 0 || q >= long(n[a])) {
-            inside = false;
-            break;
+          if (q < 0 || q >= long(n[a])) {
+            if (!periodic[a]) {
+              in = false;
+              break;
+            }
+            code |= (q < 0 ? 1u : 2u) << (2 * a);  // j seen from i is one period up (+L) or down
+            q += q < 0 ? long(n[a]) : -long(n[a]);
           }
           id = id * n[a] + std::uint32_t(q);
         }
-        if (inside) out.push_back(id);
+        if (in) out.push_back({id, std::uint8_t(code)});
         int a = 0;
         while (a < D && off[a] == 1) off[a++] = -1;
         if (a == D) break;
         ++off[a];
       }
-      std::sort(out.begin(), out.end());
-      out.erase(std::unique(out.begin(), out.end()), out.end());
+      // Insertion sort: a few cells, mostly in order already.
+      for (std::size_t a = 1; a < out.size(); ++a) {
+        const Adjacent v = out[a];
+        std::size_t b = a;
+        for (; b > 0 && (out[b - 1].cell > v.cell || (out[b - 1].cell == v.cell && out[b - 1].image > v.image)); --b) out[b] = out[b - 1];
+        out[b] = v;
+      }
     }
   };
 
@@ -219,9 +319,47 @@ class NeighbourList {
     return g;
   }
 
+  // A thread's share of the list while it is built.
+  struct Part {
+    std::vector<std::uint32_t> j;
+    std::vector<std::uint8_t> image;
+  };
+
+  // The periodic image of a listed pair: two bits an axis, 0 none, 1 + L, 2 - L, from the plain
+  // separation d and its minimum image r. A pair more than one period off (positions far outside
+  // the box at a build) sets `far`, and the pair loops fall back on the minimum image.
+  std::uint8_t image_code(const Vec<D>& d, const Vec<D>& r, int& far) const {
+    unsigned code = 0;
+    for (int a = 0; a < D; ++a) {
+      if (r[a] == d[a]) continue;
+      const unsigned k = r[a] > d[a] ? 1u : 2u;
+      code |= k << (2 * a);
+      if (d[a] + offset_[std::size_t(k << (2 * a))][a] != r[a]) far = 1;  // not one period: the bits differ
+    }
+    return std::uint8_t(code);
+  }
+
+  // Sorts row i (from `first` on) of a part by j, its images alongside.
+  static void sort_row(Part& p, std::size_t first) {
+    std::vector<std::uint64_t> packed;
+    for (std::size_t k = first; k < p.j.size(); ++k) packed.push_back(std::uint64_t(p.j[k]) << 8 | p.image[k]);
+    std::sort(packed.begin(), packed.end());
+    for (std::size_t k = first; k < p.j.size(); ++k) {
+      p.j[k] = std::uint32_t(packed[k - first] >> 8);
+      p.image[k] = std::uint8_t(packed[k - first] & 0xffu);
+    }
+  }
+
   double cutoff_, skin_;
   std::vector<std::size_t> start_{0};
   std::vector<std::uint32_t> index_;
+  std::vector<std::uint8_t> image_;                  // the image code of each listed pair
+  std::array<Vec<D>, std::size_t(1) << (2 * D)> offset_{};  // the offset each code adds to x_i - x_j
+  bool exact_images_ = true;
+  Box<D> box_;
+  // Build scratch, kept so that a build allocates nothing once the sizes settle.
+  std::vector<std::uint32_t> cell_, cell_start_, members_, fill_;
+  std::vector<Part> parts_;
   Columns<D> x_at_build_;
   std::size_t builds_ = 0;
 };

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -160,6 +161,14 @@ void permute_all(Simulation<D>& sim, const std::vector<std::size_t>& perm) {
 template <int D>
 long first_non_finite(const State<D>& y) {
   const auto d = y.data();
+  // One branch-free pass first: v - v is 0 for a finite v and NaN otherwise, and a sum with a
+  // NaN in it is NaN. Eight independent sums keep the adders busy.
+  std::array<double, 8> probe{};
+  std::size_t m = 0;
+  for (; m + 8 <= d.size(); m += 8)
+    for (std::size_t l = 0; l < 8; ++l) probe[l] += d[m + l] - d[m + l];
+  for (; m < d.size(); ++m) probe[0] += d[m] - d[m];
+  if (std::isfinite(std::accumulate(probe.begin(), probe.end(), 0.0))) return -1;
   for (std::size_t k = 0; k < 2 * D * y.particles(); ++k) {
     if (!std::isfinite(d[k])) return long((k % (D * y.particles())) / D);
   }

@@ -64,8 +64,8 @@ class System {
   /// f(t, y): dx/dt = v, then every active term's contribution.
   void rates(double t, const State<D>& y, State<D>& dydt) {
     refresh_neighbours(y);
-    std::fill(dydt.data().begin(), dydt.data().end(), 0.0);
     dydt.x() = y.v();
+    std::fill(dydt.data().begin() + std::ptrdiff_t(D * y.particles()), dydt.data().end(), 0.0);  // after dx/dt
     Context<D> c = context(t);
     auto e = terms_.begin();
     for (; e != terms_.end() && phase(*e->term) == 0; ++e) {

@@ -28,6 +28,7 @@ class PairForce final : public Term<D> {
     const double inv_m = 1.0 / c.mass;
     auto v = dydt.v();
     scatter_add(n, std::span<double>(v.data(), std::size_t(v.size())), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
+      if (a_.selects_all() && b_.selects_all()) return accelerate(c, y, begin, end, out.data(), inv_m);
       ColumnsMap<D> a(out.data(), D, Eigen::Index(n));
       for_each_pair(c, y, begin, end, [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
         const Vec<D> f = (e.force_over_r * inv_m) * r;
@@ -57,6 +58,24 @@ class PairForce final : public Term<D> {
   }
 
  private:
+  // The hot loop of MD, for a term on every pair: accelerations a (D x N) of the particles
+  // i in [begin, end) and their partners, i's sum kept in registers, a partner's added at once.
+  void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* a, double inv_m) const {
+    const double* x = y.x().data();
+    const NeighbourList<D>& nl = *c.neighbours;
+    for (std::size_t i = begin; i < end; ++i) {
+      Vec<D> ai = Vec<D>::Zero();
+      nl.for_each_neighbour(i, x, [&](std::uint32_t j, const Vec<D>& r) {
+        const double r2 = r.squaredNorm();
+        if (r2 >= rc2_) return;
+        const Vec<D> f = (p_.evaluate(r2).force_over_r * inv_m) * r;
+        ai += f;
+        for (int k = 0; k < D; ++k) a[D * j + k] -= f[k];
+      });
+      for (int k = 0; k < D; ++k) a[D * i + k] += ai[k];
+    }
+  }
+
   // Calls f(i, j, r_ij = x_i - x_j, pair) for every listed pair within the cutoff with i in
   // [begin, end).
   template <class F>

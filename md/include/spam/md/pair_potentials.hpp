@@ -4,7 +4,8 @@
 //   evaluate(r2) -> Pair    phi(r), the radial force factor f = -(dphi/dr) / r (so that the force
 //                           on i from j is f * (x_i - x_j)), and phi''(r), for the Laplacian of
 //                           the configurational temperature (Eq. 5),
-// and nothing else, so that the one pair loop (pair_force.hpp) inlines them. Units: reduced
+// and nothing else, so that the one pair loop (pair_force.hpp) inlines them (always_inline: a
+// lambda nested in the loop otherwise tips the compiler into a call per pair). Units: reduced
 // (the paper's m = 1, and each potential's own energy and length scale).
 #include <cmath>
 #include <numbers>
@@ -25,7 +26,7 @@ struct Pair {
 ///   -(dphi/dr)/r = 16 (s^7 - s^3),  phi'' = -16 (s^7 - s^3) + 4 r^2 (56 s^6 - 24 s^2).
 struct HooverPolynomial {
   double cutoff() const { return std::numbers::sqrt2; }
-  Pair evaluate(double r2) const {
+  [[gnu::always_inline]] Pair evaluate(double r2) const {
     if (r2 >= 2.0) return {};
     const double s = 2.0 - r2, s2 = s * s, s3 = s2 * s, s4 = s2 * s2, s6 = s3 * s3, s7 = s6 * s, s8 = s4 * s4;
     const double f = 16.0 * (s7 - s3);
@@ -40,7 +41,7 @@ struct LucyPotential {
   explicit LucyPotential(double h) : w(h) {}
   sph::Lucy<D> w;
   double cutoff() const { return w.range(); }
-  Pair evaluate(double r2) const {
+  [[gnu::always_inline]] Pair evaluate(double r2) const {
     const double r = std::sqrt(r2);
     return {w.value(r), w.minus_derivative_over_r(r), w.second_derivative(r)};
   }
@@ -53,7 +54,7 @@ struct LucyPotential {
 struct CorePotential {
   double A = 1.0, sigma = 0.6;
   double cutoff() const { return sigma; }
-  Pair evaluate(double r2) const {
+  [[gnu::always_inline]] Pair evaluate(double r2) const {
     const double s = sigma * sigma - r2;
     if (s <= 0.0) return {};
     const double s2 = s * s, s3 = s2 * s;
@@ -72,7 +73,7 @@ struct LennardJones {
     const double s6 = std::pow(sigma2 / r2, 3);
     return 4.0 * eps * (s6 * s6 - s6);
   }
-  Pair evaluate(double r2) const {
+  [[gnu::always_inline]] Pair evaluate(double r2) const {
     if (r2 >= rc2) return {};
     const double inv = 1.0 / r2, s6 = sigma2 * sigma2 * sigma2 * inv * inv * inv, s12 = s6 * s6;
     const double f = 24.0 * eps * inv * (2.0 * s12 - s6);

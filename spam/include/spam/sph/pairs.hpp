@@ -9,15 +9,13 @@ namespace spam::sph {
 /// [begin, end).
 template <int D, class F>
 void for_pairs_within(const Context<D>& c, const State<D>& y, double range, std::size_t begin, std::size_t end, F&& f) {
-  const auto x = y.x();
+  const double* x = y.x().data();
   const double range2 = range * range;
   for (std::size_t i = begin; i < end; ++i) {
-    const Vec<D> xi = x.col(Eigen::Index(i));
-    for (const std::uint32_t j : c.neighbours->neighbours(i)) {
-      const Vec<D> r = c.box.minimum_image(Vec<D>(xi - x.col(j)));
+    c.neighbours->for_each_neighbour(i, x, [&](std::uint32_t j, const Vec<D>& r) {
       const double r2 = r.squaredNorm();
       if (r2 < range2) f(i, std::size_t(j), r, r2);
-    }
+    });
   }
 }
 
