@@ -148,8 +148,8 @@ BOOST_AUTO_TEST_CASE(a_missing_case_is_reported) {
   BOOST_CHECK_THROW(app::case_file("no/such/case"), ConfigError);
 }
 
-// [[initial]] type = "maxwell" with zero_momentum and exact (benchmarks/lammps/hoover2d.toml, as
-// LAMMPS's `velocity create`): the net momentum is zero to round-off (5000 velocities of order
+// [[initial]] type = "maxwell" with zero_momentum, exact and uniform components
+// (benchmarks/lammps/hoover2d.toml, as LAMMPS's `velocity create`): the net momentum is zero to round-off (5000 velocities of order
 // 0.7: sums to ~1e-12) and sum m v^2 = D N kT to round-off; without them, a sample of 5000 has
 // momentum of order sqrt(N) and kT off by order 1/sqrt(N). An exact ramp is refused.
 BOOST_AUTO_TEST_CASE(maxwell_velocities_can_start_at_rest_and_at_the_exact_temperature) {
@@ -159,6 +159,18 @@ BOOST_AUTO_TEST_CASE(maxwell_velocities_can_start_at_rest_and_at_the_exact_tempe
   const double n = double(exact.state.particles());
   BOOST_TEST(exact.state.v().rowwise().sum().norm() < 1e-11);
   BOOST_TEST(exact.state.v().squaredNorm() == 2.0 * n * 0.5, boost::test_tools::tolerance(1e-13));
+  // The benchmark draws uniform components, as LAMMPS does: their kurtosis <v^4> / <v^2>^2 is
+  // 9/5 (a Gaussian's is 3). The sample of 10000 components has a standard error of
+  // sqrt((9 - 3.24) / 10000) = 0.024 on it: 0.1 is four of them.
+  const auto kurtosis = [](const Simulation<2>& s) {
+    const auto v = s.state.v().array();
+    return (v.pow(4).mean()) / std::pow(v.square().mean(), 2);
+  };
+  BOOST_TEST(kurtosis(exact) == 1.8, boost::test_tools::tolerance(0.1 / 1.8));
+  // Within the uniform range sqrt(3 kT), up to the exact rescaling (a factor 1 + O(N^-1/2)):
+  BOOST_TEST(exact.state.v().array().abs().maxCoeff() <= std::sqrt(3.0 * 0.5) * 1.05);
+  const Simulation<2> gaussian = start(replaced(text, "distribution = \"uniform\"", ""));
+  BOOST_TEST(kurtosis(gaussian) == 3.0, boost::test_tools::tolerance(0.3 / 3.0));  // its standard error: sqrt(96/10000) ~ 0.1
   const Simulation<2> plain = start(replaced(replaced(text, "zero_momentum = true", ""), "exact = true", ""));
   BOOST_TEST(plain.state.v().rowwise().sum().norm() > 1.0);
   BOOST_TEST(std::abs(plain.state.v().squaredNorm() / (2.0 * n * 0.5) - 1.0) > 1e-4);

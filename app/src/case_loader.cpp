@@ -160,7 +160,9 @@ void read_box(const std::optional<ConfigTable>& b, Box<D>& box) {
 //   type = "maxwell": Maxwell-Boltzmann velocities at kT = `temperature` for `groups`, from the
 //     random `seed`; with `temperature_last`, kT varies linearly with the particle id from
 //     `temperature` (first) to `temperature_last` (last); `zero_momentum` removes the group's net
-//     momentum, `exact` scales the velocities to sum m v^2 = D n kT;
+//     momentum, `exact` scales the velocities to sum m v^2 = D n kT; `distribution` "gaussian"
+//     (the default) or "uniform" (each component uniform with the same variance, as LAMMPS's
+//     `velocity create` draws them: a like-for-like start for the benchmarks);
 //   type = "global": a thermostat or other system variable `name` set to `value`;
 //   type = "field": the per-particle variable `name` (a SPAM energy) set for `groups` to
 //     value + gradient . x + amplitude prod_a cos(wavenumber_a x_a): `value` alone for a uniform
@@ -203,11 +205,15 @@ void apply_initial(const ConfigTable& t, const Scene<D>& scene, State<D>& y) {
     const double kt1 = t.number_or("temperature_last", kt0, Range::non_negative());
     std::mt19937_64 rng(std::uint64_t(t.integer_or("seed", 1, Range::at_least(0))));
     std::normal_distribution<double> gauss;
+    // Or uniform on [-sqrt 3, sqrt 3] (unit variance too): LAMMPS's `velocity create` default.
+    const bool uniform = t.choice_or("distribution", "gaussian", {"gaussian", "uniform"}) == "uniform";
+    std::uniform_real_distribution<double> flat(-std::sqrt(3.0), std::sqrt(3.0));
     const double last = std::max(1.0, double(particles.size() - 1));
     for (std::size_t i = 0; i < particles.size(); ++i) {
       const double kt = kt0 + (kt1 - kt0) * double(particles.id[i]) / last;
       for (int a = 0; a < D; ++a) {
-        const double v = std::sqrt(kt / scene.mass) * gauss(rng);  // drawn for every particle: same stream whatever the groups
+        // Drawn for every particle: the same stream whatever the groups.
+        const double v = std::sqrt(kt / scene.mass) * (uniform ? flat(rng) : gauss(rng));
         if (g(particles.group[i])) y.v()(a, Eigen::Index(i)) = v;
       }
     }

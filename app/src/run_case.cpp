@@ -345,7 +345,10 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
       .add("wall_seconds", r.wall_seconds)
       .add("rate_evaluations", std::uint64_t(sim.system.evaluations()))
       .add("particle_steps_per_second", particle_steps / std::max(r.wall_seconds, 1e-9))
+      .add("loop_seconds", r.loop_seconds())
+      .add("loop_particle_steps_per_second", particle_steps / std::max(r.loop_seconds(), 1e-9))
       .add("neighbour_builds", std::uint64_t(sim.system.neighbours() ? sim.system.neighbours()->builds() : 0))
+      .add("neighbour_sorts", std::uint64_t(sim.system.sorts()))
       .add("frames", std::uint64_t(observer.frames()))
       .add("energy", energy);
   for (const auto& d : sim.diagnostics) {

@@ -58,7 +58,8 @@ echo "# output in $out"
 # spam's fixed cost (set-up, first neighbour build, first and last frame, checkpoint) in its
 # wall_seconds: a 10-step run, subtracted nowhere, printed for judging the start-up share.
 OMP_NUM_THREADS=1 spam_run spam-startup 10
-echo "spam start-up (10-step run): wall_seconds $(json "$out/spam-startup/run.json" wall_seconds)"
+echo "spam start-up (10-step run): wall_seconds $(json "$out/spam-startup/run.json" wall_seconds), loop_seconds $(json "$out/spam-startup/run.json" loop_seconds)"
+echo "# atom-steps/s: spam's stepping (loop_seconds: no start-up, frames or checkpoint), LAMMPS's Loop time"
 
 echo
 echo "## hoover2d: 5000 particles, Eq. 27, $hsteps steps of dt = $dt"
@@ -67,11 +68,11 @@ s_sum=0; l_sum=0
 for ((k = 1; k <= reps; ++k)); do
   OMP_NUM_THREADS=1 spam_run "spam-hoover-$k" "$hsteps"
   j=$out/spam-hoover-$k/run.json
-  r=$(json "$j" particle_steps_per_second)
+  r=$(json "$j" loop_particle_steps_per_second)
   e0=$(json "$j" initial_total); e1=$(json "$j" final_total)
-  printf '%-6s %-4s %12.4g %10.3f E0 %.10g E1 %.10g drift %.3g (max %.3g); neighbour builds %s\n' spam "$k" "$r" \
-    "$(json "$j" wall_seconds)" "$e0" "$e1" "$(awk -v a="$e0" -v b="$e1" 'BEGIN { print (b-a)/(a<0?-a:a) }')" \
-    "$(json "$j" max_relative_drift)" "$(json "$j" neighbour_builds)"
+  printf '%-6s %-4s %12.4g %10.3f E0 %.10g E1 %.10g drift %.3g (max %.3g); neighbour builds %s; whole run %.4g\n' spam "$k" "$r" \
+    "$(json "$j" loop_seconds)" "$e0" "$e1" "$(awk -v a="$e0" -v b="$e1" 'BEGIN { print (b-a)/(a<0?-a:a) }')" \
+    "$(json "$j" max_relative_drift)" "$(json "$j" neighbour_builds)" "$(json "$j" particle_steps_per_second)"
   s_sum=$(awk -v a="$s_sum" -v b="$r" 'BEGIN { print a + b }')
 
   log=$out/lmp-hoover-$k.log
@@ -93,9 +94,9 @@ s_sum=0; l_sum=0; c_sum=0
 for ((k = 1; k <= reps; ++k)); do
   OMP_NUM_THREADS=1 spam_run "spam-lj-$k" "$ljsteps" "$here/lj3d.toml" 0.005 0.05
   j=$out/spam-lj-$k/run.json
-  r=$(json "$j" particle_steps_per_second)
-  printf '%-6s %-4s %12.4g %10.3f neighbour builds %s (rebuilt when an atom has moved half the skin)\n' spam "$k" "$r" \
-    "$(json "$j" wall_seconds)" "$(json "$j" neighbour_builds)"
+  r=$(json "$j" loop_particle_steps_per_second)
+  printf '%-6s %-4s %12.4g %10.3f neighbour builds %s (rebuilt when an atom has moved half the skin); whole run %.4g\n' spam "$k" "$r" \
+    "$(json "$j" loop_seconds)" "$(json "$j" neighbour_builds)" "$(json "$j" particle_steps_per_second)"
   s_sum=$(awk -v a="$s_sum" -v b="$r" 'BEGIN { print a + b }')
   for check in no yes; do
     log=$out/lmp-lj-$k-$check.log

@@ -82,7 +82,11 @@ struct RunResult {
   std::string exit = "completed";  ///< "completed" or the reason the run stopped
   std::optional<Stop> stop;
   std::uint64_t steps = 0;
-  double wall_seconds = 0.0;
+  double wall_seconds = 0.0;    ///< all of run()
+  double start_seconds = 0.0;   ///< of which before the first step: first neighbour build, first frame, ...
+  double output_seconds = 0.0;  ///< and in the observer after that: frames, thermo rows, checkpoints
+  /// The stepping alone (as LAMMPS's "Loop time", less its output): the figure for benchmarks.
+  double loop_seconds() const { return wall_seconds - start_seconds - output_seconds; }
 };
 
 /// The limits a run is held to (the case's [limits] table).
@@ -222,6 +226,11 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
   const std::uint64_t total = std::max<std::uint64_t>(sim.total_steps(), 1);
   RunResult result;
   const auto seconds = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
+  const auto output = [&](auto&& write) {  // an observer call in the step loop, timed
+    const auto t1 = clock::now();
+    write();
+    result.output_seconds += std::chrono::duration<double>(clock::now() - t1).count();
+  };
 
   sim.integrator->check(sim.system);
   observer.columns(sim.thermo_columns());
@@ -271,6 +280,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       sim.integrator->start(sim.system, sim.state, sim.time, stage.dt);
       for (auto& d : sim.diagnostics) d->start(sim.system, sim.state, sim.time, stage.dt);
     }
+    if (result.start_seconds == 0.0) result.start_seconds = seconds();
     for (std::uint64_t k = at.done + 1; k <= stage.steps; ++k) {
       if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) {
         detail::permute_all(sim, perm);
@@ -310,24 +320,24 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
                       &good);
         }
         if (auto s = detail::courant_stop(sim, stage.dt)) return stop(std::move(*s), &good);
-        observer.thermo(row);
+        output([&] { observer.thermo(row); });
       }
       const bool framed = (stage.frame_every && k % stage.frame_every == 0) || last;
-      if (framed) observer.frame(sim.system, sim.state, sim.step, sim.time);
+      if (framed) output([&] { observer.frame(sim.system, sim.state, sim.step, sim.time); });
       if (observer.interrupted()) {
         observer.checkpoint(sim, at);
         return stop({"interrupted", sim.step, -1,
                      "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete, and spam-run --restart OUT goes on"},
                     framed ? nullptr : &sim.state);
       }
-      if (sim.checkpoint_every && sim.step % sim.checkpoint_every == 0) observer.checkpoint(sim, at);
+      if (sim.checkpoint_every && sim.step % sim.checkpoint_every == 0) output([&] { observer.checkpoint(sim, at); });
       if (const auto now = clock::now(); now - last_progress > std::chrono::milliseconds(500)) {
         last_progress = now;
         observer.progress(double(sim.step) / double(total), double(sim.step) / seconds());
       }
     }
   }
-  observer.checkpoint(sim, at);
+  output([&] { observer.checkpoint(sim, at); });
   result.steps = sim.step;
   result.wall_seconds = seconds();
   observer.progress(1.0, double(sim.step) / std::max(result.wall_seconds, 1e-9));

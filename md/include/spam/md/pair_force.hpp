@@ -2,6 +2,7 @@
 // The one pair loop: forces, energy and Laplacian of any pair potential P (pair_potentials.hpp)
 // over the shared half neighbour list. Templated on P so that evaluate() inlines; no virtual call
 // per pair. Threaded by particle chunks (parallel.hpp): bitwise repeatable for a thread count.
+#include <array>
 #include <string>
 #include <utility>
 
@@ -64,15 +65,17 @@ class PairForce final : public Term<D> {
     const double* x = y.x().data();
     const NeighbourList<D>& nl = *c.neighbours;
     for (std::size_t i = begin; i < end; ++i) {
-      Vec<D> ai = Vec<D>::Zero();
+      std::array<double, D> ai{};
       nl.for_each_neighbour(i, x, [&](std::uint32_t j, const Vec<D>& r) {
         const double r2 = r.squaredNorm();
         if (r2 >= rc2_) return;
-        const Vec<D> f = (p_.evaluate(r2).force_over_r * inv_m) * r;
-        ai += f;
-        for (int k = 0; k < D; ++k) a[D * j + k] -= f[k];
+        const double f = p_.evaluate(r2).force_over_r * inv_m;
+        for (int k = 0; k < D; ++k) {
+          ai[std::size_t(k)] += f * r[k];
+          a[D * j + k] -= f * r[k];
+        }
       });
-      for (int k = 0; k < D; ++k) a[D * i + k] += ai[k];
+      for (int k = 0; k < D; ++k) a[D * i + k] += ai[std::size_t(k)];
     }
   }
 
@@ -82,6 +85,15 @@ class PairForce final : public Term<D> {
   void for_each_pair(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, F&& f) const {
     const auto x = y.x();
     const bool all = a_.selects_all() && b_.selects_all();
+    if (all) {
+      for (std::size_t i = begin; i < end; ++i) {
+        c.neighbours->for_each_neighbour(i, x.data(), [&](std::uint32_t j, const Vec<D>& r) {
+          const double r2 = r.squaredNorm();
+          if (r2 < rc2_) f(i, j, r, p_.evaluate(r2));
+        });
+      }
+      return;
+    }
     const auto& g = c.particles.group;
     for (std::size_t i = begin; i < end; ++i) {
       const bool ia = a_(g[i]), ib = b_(g[i]);
