@@ -85,13 +85,12 @@ class NeighbourList {
       const int t = omp_get_thread_num();
       const auto [begin, end] = chunk(n, t, threads);
       Part& mine = parts_[std::size_t(t)];
-      mine.j.clear();
-      mine.image.clear();
+      mine.used = 0;
       std::vector<Adjacent> around;
       std::uint32_t stencil_of = std::numeric_limits<std::uint32_t>::max();
       for (std::size_t i = begin; i < end; ++i) {
         const Vec<D> xi = x.col(Eigen::Index(i));
-        const std::size_t first = mine.j.size();
+        const std::size_t first = mine.used;
         // Particles are kept in cell order, so consecutive ones mostly share their stencil.
         if (cell_[i] != stencil_of) grid.stencil(stencil_of = cell_[i], around);
         for (std::size_t k = 0; k < around.size(); ++k) {
@@ -101,13 +100,18 @@ class NeighbourList {
           const std::uint32_t* const last = members_.data() + cell_start_[c.cell + 1];
           if (m == last || last[-1] <= i) continue;
           if (*m <= i) m = std::upper_bound(m, last, std::uint32_t(i));
+          mine.reserve(std::size_t(last - m));
+          std::uint32_t* const out = mine.j.data() + mine.used;
+          std::uint8_t* const image = mine.image.data() + mine.used;
+          std::size_t hits = 0;
           if (inside) {
             // The stencil cell's periodic image is the pair's: no minimum image per candidate.
+            // Every candidate is written and kept if near (no branch: most are not).
             const Vec<D> xs = xi + offset_[c.image];
             for (; m != last; ++m) {
-              if ((xs - x.col(*m)).squaredNorm() >= r2) continue;
-              mine.j.push_back(*m);
-              mine.image.push_back(c.image);
+              out[hits] = *m;
+              image[hits] = c.image;
+              hits += (xs - x.col(*m)).squaredNorm() < r2;
             }
           } else {
             // Positions outside the box (a rebuild within a step): the minimum image of each
@@ -117,29 +121,49 @@ class NeighbourList {
               const Vec<D> d = xi - x.col(*m);
               const Vec<D> r = box.minimum_image(d);
               if (r.squaredNorm() >= r2) continue;
-              mine.j.push_back(*m);
-              mine.image.push_back(image_code(d, r, far));
+              out[hits] = *m;
+              image[hits++] = image_code(d, r, far);
             }
           }
+          mine.used += hits;
         }
         // In cell order (after a re-sort) the stencil's cells already give increasing j.
-        if (!std::is_sorted(mine.j.begin() + std::ptrdiff_t(first), mine.j.end())) sort_row(mine, first);
-        start_[i + 1] = mine.j.size() - first;
+        if (!std::is_sorted(mine.j.begin() + std::ptrdiff_t(first), mine.j.begin() + std::ptrdiff_t(mine.used))) sort_row(mine, first);
+        start_[i + 1] = mine.used - first;
       }
     }
     std::partial_sum(start_.begin(), start_.end(), start_.begin());
-    index_.resize(start_[n]);
-    image_.resize(start_[n]);
-    for (int t = 0; t < threads; ++t) {
-      const std::size_t begin = chunk(n, t, threads).first;
-      const Part& p = parts_[std::size_t(t)];
-      std::copy(p.j.begin(), p.j.end(), index_.begin() + std::ptrdiff_t(start_[begin]));
-      std::copy(p.image.begin(), p.image.end(), image_.begin() + std::ptrdiff_t(start_[begin]));
+    if (threads == 1) {  // the one part is the list: swapped in, the old list kept as scratch
+      parts_[0].j.resize(start_[n]);
+      parts_[0].image.resize(start_[n]);
+      index_.swap(parts_[0].j);
+      image_.swap(parts_[0].image);
+    } else {
+      index_.resize(start_[n]);
+      image_.resize(start_[n]);
+      for (int t = 0; t < threads; ++t) {
+        const std::size_t begin = chunk(n, t, threads).first;
+        const Part& p = parts_[std::size_t(t)];
+        std::copy_n(p.j.begin(), p.used, index_.begin() + std::ptrdiff_t(start_[begin]));
+        std::copy_n(p.image.begin(), p.used, image_.begin() + std::ptrdiff_t(start_[begin]));
+      }
     }
     exact_images_ = far == 0;
     x_at_build_ = x;
     ++builds_;
   }
+
+  /// Row i of the list as arrays, for hand-written pair loops: its neighbours j and their image
+  /// codes, whose offsets (image_offsets) x_i - x_j + offset makes the separation, while
+  /// exact_images() holds (else the minimum image of x_i - x_j is the separation).
+  struct Row {
+    const std::uint32_t* j;
+    const std::uint8_t* image;
+    std::size_t size;
+  };
+  Row row(std::size_t i) const { return {index_.data() + start_[i], image_.data() + start_[i], start_[i + 1] - start_[i]}; }
+  const Vec<D>* image_offsets() const { return offset_.data(); }
+  bool exact_images() const { return exact_images_; }
 
   /// f(j, r) for every listed neighbour j of particle i, with r = x_i - x_j their minimum-image
   /// separation at positions x (D x N, as at the build). The periodic image of each pair is
@@ -319,10 +343,16 @@ class NeighbourList {
     return g;
   }
 
-  // A thread's share of the list while it is built.
+  // A thread's share of the list while it is built: the first `used` entries of j and image.
   struct Part {
     std::vector<std::uint32_t> j;
     std::vector<std::uint8_t> image;
+    std::size_t used = 0;
+    void reserve(std::size_t more) {  // room for `more` entries after the used ones
+      if (j.size() >= used + more) return;
+      j.resize(2 * (used + more));
+      image.resize(j.size());
+    }
   };
 
   // The periodic image of a listed pair: two bits an axis, 0 none, 1 + L, 2 - L, from the plain
@@ -339,12 +369,12 @@ class NeighbourList {
     return std::uint8_t(code);
   }
 
-  // Sorts row i (from `first` on) of a part by j, its images alongside.
+  // Sorts the last row (from `first` on) of a part by j, its images alongside.
   static void sort_row(Part& p, std::size_t first) {
     std::vector<std::uint64_t> packed;
-    for (std::size_t k = first; k < p.j.size(); ++k) packed.push_back(std::uint64_t(p.j[k]) << 8 | p.image[k]);
+    for (std::size_t k = first; k < p.used; ++k) packed.push_back(std::uint64_t(p.j[k]) << 8 | p.image[k]);
     std::sort(packed.begin(), packed.end());
-    for (std::size_t k = first; k < p.j.size(); ++k) {
+    for (std::size_t k = first; k < p.used; ++k) {
       p.j[k] = std::uint32_t(packed[k - first] >> 8);
       p.image[k] = std::uint8_t(packed[k - first] & 0xffu);
     }

@@ -2,7 +2,6 @@
 // The one pair loop: forces, energy and Laplacian of any pair potential P (pair_potentials.hpp)
 // over the shared half neighbour list. Templated on P so that evaluate() inlines; no virtual call
 // per pair. Threaded by particle chunks (parallel.hpp): bitwise repeatable for a thread count.
-#include <array>
 #include <string>
 #include <utility>
 
@@ -61,21 +60,46 @@ class PairForce final : public Term<D> {
  private:
   // The hot loop of MD, for a term on every pair: accelerations a (D x N) of the particles
   // i in [begin, end) and their partners, i's sum kept in registers, a partner's added at once.
-  void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* a, double inv_m) const {
-    const double* x = y.x().data();
+  // Written on the list's arrays, with a, x and the potential's parameters known not to alias
+  // (restrict, a local copy), so that nothing is reloaded per pair.
+  void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* __restrict a, double inv_m) const {
     const NeighbourList<D>& nl = *c.neighbours;
-    for (std::size_t i = begin; i < end; ++i) {
-      std::array<double, D> ai{};
-      nl.for_each_neighbour(i, x, [&](std::uint32_t j, const Vec<D>& r) {
-        const double r2 = r.squaredNorm();
-        if (r2 >= rc2_) return;
-        const double f = p_.evaluate(r2).force_over_r * inv_m;
+    if (!nl.exact_images()) {  // positions far outside the box at the build: the minimum image
+      for_each_pair(c, y, begin, end, [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
         for (int k = 0; k < D; ++k) {
-          ai[std::size_t(k)] += f * r[k];
-          a[D * j + k] -= f * r[k];
+          a[D * i + k] += e.force_over_r * inv_m * r[k];
+          a[D * j + k] -= e.force_over_r * inv_m * r[k];
         }
       });
-      for (int k = 0; k < D; ++k) a[D * i + k] += ai[std::size_t(k)];
+      return;
+    }
+    const double* __restrict x = y.x().data();
+    const Vec<D>* __restrict offset = nl.image_offsets();
+    const P p = p_;
+    const double rc2 = rc2_;
+    for (std::size_t i = begin; i < end; ++i) {
+      double xi[D], ai[D];
+      for (int k = 0; k < D; ++k) {
+        xi[k] = x[D * i + k];
+        ai[k] = 0.0;
+      }
+      const auto row = nl.row(i);
+      for (std::size_t n = 0; n < row.size; ++n) {
+        const std::size_t j = row.j[n];
+        const Vec<D>& o = offset[row.image[n]];
+        double r[D], r2 = 0.0;
+        for (int k = 0; k < D; ++k) {
+          r[k] = (xi[k] - x[D * j + k]) + o[k];
+          r2 += r[k] * r[k];
+        }
+        if (r2 >= rc2) continue;  // ~30% of the list: skipping their stores pays for the branch
+        const double f = p.evaluate(r2).force_over_r * inv_m;
+        for (int k = 0; k < D; ++k) {
+          ai[k] += f * r[k];
+          a[D * j + k] -= f * r[k];
+        }
+      }
+      for (int k = 0; k < D; ++k) a[D * i + k] += ai[k];
     }
   }
 
