@@ -87,6 +87,15 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
   const Pairs all = brute_force<D>(box, x, cutoff + skin);
   BOOST_TEST(listed<D>(nl, box, x, cutoff + skin) == all);
   BOOST_TEST(all.size() > n / 4);  // the test is not vacuous
+  {
+    // In cell order (as runs keep them) the build scans runs of cells at once: the same pairs.
+    const std::vector<std::size_t> perm = nl.cell_order(box, ConstColumnsMap<D>(x.data(), D, x.cols()));
+    Columns<D> sorted(D, x.cols());
+    for (std::size_t k = 0; k < perm.size(); ++k) sorted.col(Eigen::Index(k)) = x.col(Eigen::Index(perm[k]));
+    NeighbourList<D> in_order(cutoff, skin);
+    in_order.build(box, ConstColumnsMap<D>(sorted.data(), D, sorted.cols()));
+    BOOST_TEST(listed<D>(in_order, box, sorted, cutoff + skin) == brute_force<D>(box, sorted, cutoff + skin));
+  }
 
   // Move every particle by less than skin/2, drifting outwards so that many leave the box on
   // the periodic axes. Moved continuously like this (as a run moves them between rebuilds), the

@@ -46,7 +46,7 @@ lmp_energy() { # first and last TotEng of the thermo table (column 5 of in.hoove
 lmp_field() { grep -m1 "$2" "$1" | sed -E 's/.*= *//'; }
 
 spam_run() { # spam_run TAG STEPS [CASE DT THERMO]
-  local case=${3:-$here/hoover2d.toml} step=${4:-$dt} thermo=${5:-1.0}
+  local case=${3:-$here/hoover2d.toml} step=${4:-$dt} thermo=${5:-2.0}  # rows as LAMMPS's: every 200 steps
   "$spam" "$case" -o "$out/$1" --force -q --threads 1 \
       --set "stages.0.duration=$(awk -v n="$2" -v dt="$step" 'BEGIN { printf "%.10g", n * dt }')" \
       --set "stages.0.thermo_interval=$thermo" > "$out/$1.out" 2>&1
@@ -92,7 +92,8 @@ echo
 echo "## lj3d: LAMMPS bench/in.lj, 32000 atoms, $ljsteps steps of dt = 0.005 (spam: lj3d.toml)"
 s_sum=0; l_sum=0; c_sum=0
 for ((k = 1; k <= reps; ++k)); do
-  OMP_NUM_THREADS=1 spam_run "spam-lj-$k" "$ljsteps" "$here/lj3d.toml" 0.005 0.05
+  # in.lj has no thermo command: LAMMPS computes the energy at the first and last step only.
+  OMP_NUM_THREADS=1 spam_run "spam-lj-$k" "$ljsteps" "$here/lj3d.toml" 0.005 "$(awk -v n="$ljsteps" 'BEGIN { printf "%.10g", n * 0.005 }')"
   j=$out/spam-lj-$k/run.json
   r=$(json "$j" loop_particle_steps_per_second)
   printf '%-6s %-4s %12.4g %10.3f neighbour builds %s (rebuilt when an atom has moved half the skin); whole run %.4g\n' spam "$k" "$r" \

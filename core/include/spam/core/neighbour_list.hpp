@@ -55,11 +55,13 @@ class NeighbourList {
     // Counting sort of particles into cells (the buffers are kept from build to build).
     cell_.resize(n);
     cell_start_.assign(grid.cells + 1, 0);
-    bool inside = true;  // every position inside the box on the periodic axes
+    bool inside = true;   // every position inside the box on the periodic axes
+    bool ordered = true;  // the particles in cell order: a run of cells holds increasing indices
     for (std::size_t i = 0; i < n; ++i) {
       const Vec<D> xi = x.col(Eigen::Index(i));
       for (int a = 0; a < D; ++a) inside = inside && (!box.periodic[a] || (xi[a] >= box.lo[a] && xi[a] < box.hi[a]));
       cell_[i] = grid.cell_of(box, xi);
+      ordered = ordered && (i == 0 || cell_[i - 1] <= cell_[i]);
       ++cell_start_[cell_[i] + 1];
     }
     std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
@@ -92,12 +94,13 @@ class NeighbourList {
         const Vec<D> xi = x.col(Eigen::Index(i));
         const std::size_t first = mine.used;
         // Particles are kept in cell order, so consecutive ones mostly share their stencil.
-        if (cell_[i] != stencil_of) grid.stencil(stencil_of = cell_[i], around);
+        if (cell_[i] != stencil_of) grid.stencil(stencil_of = cell_[i], around, inside && ordered);
         for (std::size_t k = 0; k < around.size(); ++k) {
           const Adjacent& c = around[k];
-          // A cell's members are in increasing order: skip those up to i at once.
+          // A cell's members (and a run's, in cell order) are in increasing order: skip those up
+          // to i at once.
           const std::uint32_t* m = members_.data() + cell_start_[c.cell];
-          const std::uint32_t* const last = members_.data() + cell_start_[c.cell + 1];
+          const std::uint32_t* const last = members_.data() + cell_start_[c.cell + c.cells];
           if (m == last || last[-1] <= i) continue;
           if (*m <= i) m = std::upper_bound(m, last, std::uint32_t(i));
           mine.reserve(std::size_t(last - m));
@@ -251,7 +254,7 @@ class NeighbourList {
  private:
   // A cell of a stencil, with the periodic image its particles are seen in.
   struct Adjacent {
-    std::uint32_t cell;
+    std::uint32_t cell, cells;  // `cells` consecutive cells from `cell` on
     std::uint8_t image;
   };
 
@@ -280,14 +283,31 @@ class NeighbourList {
 
     // The cells within one cell of `c` (itself included), wrapping on periodic axes, each with
     // the image code of its wrap (0 inside), in increasing cell order. A periodic axis of one or
-    // two cells gives a cell more than once, with different images.
-    void stencil(std::uint32_t c, std::vector<Adjacent>& out) const {
+    // two cells gives a cell more than once, with different images. With `merge`, runs of
+    // consecutive cells in one image are joined.
+    void stencil(std::uint32_t c, std::vector<Adjacent>& out, bool merge) const {
       std::array<std::uint32_t, D> k{};
+      const std::uint32_t c0 = c;
+      bool interior = true;
       for (int a = 0; a < D; ++a) {
         k[a] = c % n[a];
         c /= n[a];
+        interior = interior && k[a] >= 1 && k[a] + 2 <= n[a];
       }
       out.clear();
+      if (merge && interior) {
+        // Away from every face: 3^(D-1) runs of three cells along axis 0, in increasing order.
+        for (int r = 0; r < (D == 1 ? 1 : D == 2 ? 3 : 9); ++r) {
+          long id = long(c0) - 1, stride = n[0];
+          for (int a = 1, q = r; a < D; ++a, q /= 3) {
+            id += long(q % 3 - 1) * stride;
+            stride *= n[a];
+          }
+          out.push_back({std::uint32_t(id), 3, 0});
+        }
+        std::sort(out.begin(), out.end(), [](const Adjacent& p, const Adjacent& q) { return p.cell < q.cell; });
+        return;
+      }
       std::array<int, D> off{};
       off.fill(-1);
       while (true) {
@@ -306,7 +326,7 @@ class NeighbourList {
           }
           id = id * n[a] + std::uint32_t(q);
         }
-        if (in) out.push_back({id, std::uint8_t(code)});
+        if (in) out.push_back({id, 1, std::uint8_t(code)});
         int a = 0;
         while (a < D && off[a] == 1) off[a++] = -1;
         if (a == D) break;
@@ -319,6 +339,18 @@ class NeighbourList {
         for (; b > 0 && (out[b - 1].cell > v.cell || (out[b - 1].cell == v.cell && out[b - 1].image > v.image)); --b) out[b] = out[b - 1];
         out[b] = v;
       }
+      if (!merge) return;
+      // Runs of consecutive cells seen in the same image: one range of members (one row of
+      // three cells an axis apart, unless it wraps), so a third of the cells' loop overhead.
+      std::size_t kept = 0;
+      for (std::size_t a = 0; a < out.size(); ++a) {
+        if (kept > 0 && out[kept - 1].image == out[a].image && out[kept - 1].cell + out[kept - 1].cells == out[a].cell) {
+          ++out[kept - 1].cells;
+        } else {
+          out[kept++] = out[a];
+        }
+      }
+      out.resize(kept);
     }
   };
 
