@@ -92,6 +92,14 @@ void BM_spam_fluid(benchmark::State& st) {
 }
 BENCHMARK(BM_spam_fluid)->Arg(70)->Arg(316)->Unit(benchmark::kMillisecond);
 
+// The same at h = 2.68 (~25 neighbours, DualSPHysics' dam break's count): per-evaluation cost at
+// an equal neighbour count.
+void BM_spam_fluid_25(benchmark::State& st) {
+  Simulation<2> s = configuration(int(st.range(0)), 1.0, "[[terms]]\ntype = \"spam\"\nh = 2.68\n[terms.eos]\ntype = \"polytrope\"");
+  rates(st, s, 2.68, 2);
+}
+BENCHMARK(BM_spam_fluid_25)->Arg(70)->Arg(316)->Unit(benchmark::kMillisecond);
+
 // The neighbour build alone (cell list + half list), cutoff 3 + skin 0.3.
 void BM_neighbour_build(benchmark::State& st) {
   Simulation<2> s = configuration(int(st.range(0)), 1.0, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\ntype = \"polytrope\"");

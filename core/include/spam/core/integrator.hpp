@@ -5,6 +5,7 @@
 #include <string_view>
 
 #include "spam/core/archive.hpp"
+#include "spam/core/parallel.hpp"
 #include "spam/core/system.hpp"
 
 namespace spam {
@@ -35,8 +36,9 @@ class Integrator {
 
 namespace detail {
 /// out = a + s * b, elementwise over whole state vectors.
+// Element by element, on the threads (each element computed alone: the same bits for any count).
 inline void axpy(std::span<double> out, std::span<const double> a, double s, std::span<const double> b) {
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = a[k] + s * b[k];
+  parallel_for(out.size(), [&](std::size_t k) { out[k] = a[k] + s * b[k]; });
 }
 }  // namespace detail
 

@@ -201,11 +201,13 @@ class NeighbourList {
     // One branch-free pass over the plain differences, with each axis' largest |d|: more than
     // half a periodic length means a particle was wrapped into the box since the build, which
     // the fixed pair images (for_each_neighbour) do not follow, so the list is stale.
+    // On the threads: a maximum is exact, so the same for any count.
     const double* p = x.data();
     const double* q = x_at_build_.data();
     const std::size_t n = std::size_t(x.cols());
     double d2 = 0.0;
-    std::array<double, D> largest{};
+    double largest[D] = {};
+#pragma omp parallel for schedule(static) num_threads(thread_count(n)) reduction(max : d2, largest[:D])
     for (std::size_t i = 0; i < n; ++i) {
       double s = 0.0;
       for (int a = 0; a < D; ++a) {

@@ -22,7 +22,7 @@ class RungeKutta4 final : public Integrator<D> {
     s.rates(t + dt, tmp_, k4_);
     auto out = y.data();
     const auto a = k1_.data(), b = k2_.data(), c = k3_.data(), d = k4_.data();
-    for (std::size_t k = 0; k < out.size(); ++k) out[k] += dt / 6.0 * (a[k] + 2.0 * (b[k] + c[k]) + d[k]);
+    parallel_for(out.size(), [&](std::size_t k) { out[k] += dt / 6.0 * (a[k] + 2.0 * (b[k] + c[k]) + d[k]); });
   }
 
  private:

@@ -17,6 +17,7 @@
 
 #include "spam/core/diagnostic.hpp"
 #include "spam/core/integrator.hpp"
+#include "spam/core/parallel.hpp"
 #include "spam/core/step_operation.hpp"
 
 namespace spam {
@@ -167,12 +168,15 @@ long first_non_finite(const State<D>& y) {
   const auto d = y.data();
   // One branch-free pass first: v - v is 0 for a finite v and NaN otherwise, and a sum with a
   // NaN in it is NaN. Eight independent sums keep the adders busy.
-  std::array<double, 8> probe{};
-  std::size_t m = 0;
-  for (; m + 8 <= d.size(); m += 8)
-    for (std::size_t l = 0; l < 8; ++l) probe[l] += d[m + l] - d[m + l];
-  for (; m < d.size(); ++m) probe[0] += d[m] - d[m];
-  if (std::isfinite(std::accumulate(probe.begin(), probe.end(), 0.0))) return -1;
+  const double probe = parallel_sum(d.size(), [&](std::size_t begin, std::size_t end) {
+    std::array<double, 8> part{};
+    std::size_t m = begin;
+    for (; m + 8 <= end; m += 8)
+      for (std::size_t l = 0; l < 8; ++l) part[l] += d[m + l] - d[m + l];
+    for (; m < end; ++m) part[0] += d[m] - d[m];
+    return std::accumulate(part.begin(), part.end(), 0.0);
+  });
+  if (std::isfinite(probe)) return -1;
   for (std::size_t k = 0; k < 2 * D * y.particles(); ++k) {
     if (!std::isfinite(d[k])) return long((k % (D * y.particles())) / D);
   }
