@@ -78,10 +78,14 @@ void write_xml(const fs::path& path, vtkDataObject* data) {
 }  // namespace
 
 void write_atomically(const fs::path& path, const std::string& content) {
+  write_atomically(path, [&](std::ostream& out) { out << content; });
+}
+
+void write_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
   const fs::path tmp = temporary_for(path);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << content;
+    write(out);
     out.flush();
     if (!out) {
       out.close();

@@ -202,14 +202,21 @@ class OutputObserver final : public Observer<D> {
   }
 
   // The thermo file goes to disk first, so that it never holds fewer rows than the checkpoint.
+  // A counting pass sizes the archive, which then holds the payload once, written to the file
+  // in its frame without another copy.
   void checkpoint(const Simulation<D>& sim, const ResumePoint& at) override {
     thermo_->flush();
+    const OutputState state{thermo_->text(), frames_.entries(), field_frames_ ? field_frames_->entries() : Entries{}, first_, last_,
+                            have_first_, max_drift_, scale_};
+    ArchiveWriter size = ArchiveWriter::counter();
+    save(sim, at, size);
+    state.save(size);
     ArchiveWriter w;
+    w.reserve(case_head_.size() + size.size());
+    w.append(case_head_);
     save(sim, at, w);
-    OutputState{thermo_->text(), frames_.entries(), field_frames_ ? field_frames_->entries() : Entries{}, first_, last_, have_first_,
-                max_drift_, scale_}
-        .save(w);
-    write_atomically(out_ / kCheckpointFile, frame_checkpoint(case_head_ + w.bytes()));
+    state.save(w);
+    write_atomically(out_ / kCheckpointFile, [&](std::ostream& out) { write_framed_checkpoint(out, w.bytes()); });
   }
 
   void thermo(const ThermoRow& r) override {

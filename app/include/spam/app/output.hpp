@@ -5,6 +5,8 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,8 @@ namespace spam::app {
 
 /// Writes `content` to `path` through a temporary file and a rename.
 void write_atomically(const std::filesystem::path& path, const std::string& content);
+/// The same with the content written by `write` to the temporary file's stream.
+void write_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
 
 /// A named per-particle array: `components` values per particle, particle-major.
 struct PointArray {

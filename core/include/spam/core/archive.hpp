@@ -14,6 +14,8 @@
 #include <cstring>
 #include <span>
 #include <stdexcept>
+#include <ostream>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -47,6 +49,20 @@ inline std::uint32_t crc32(std::string_view bytes) {
 
 class ArchiveWriter {
  public:
+  /// A writer that keeps nothing and only counts the bytes: a first pass over a large save
+  /// sizes the real one exactly (the doubling growth of a string would otherwise hold up to
+  /// three times the checkpoint while it grows).
+  static ArchiveWriter counter() {
+    ArchiveWriter w;
+    w.counting_ = true;
+    return w;
+  }
+  void reserve(std::size_t n) { bytes_.reserve(n); }
+  /// Bytes written (or counted) so far.
+  std::size_t size() const { return counting_ ? counted_ : bytes_.size(); }
+  /// Bytes copied as they are (another archive's, say), without a length.
+  void append(std::string_view bytes) { raw(bytes.data(), bytes.size()); }
+
   void section(std::string_view name) { str(name); }
   void u64(std::uint64_t v) { raw(&v, sizeof v); }
   void i64(std::int64_t v) { raw(&v, sizeof v); }
@@ -54,7 +70,7 @@ class ArchiveWriter {
   void boolean(bool v) { u64(v ? 1 : 0); }
   void str(std::string_view s) {
     u64(s.size());
-    bytes_.append(s);
+    raw(s.data(), s.size());
   }
   template <class T>
   void array(std::span<const T> v) {
@@ -69,8 +85,16 @@ class ArchiveWriter {
   const std::string& bytes() const { return bytes_; }
 
  private:
-  void raw(const void* p, std::size_t n) { bytes_.append(static_cast<const char*>(p), n); }
+  void raw(const void* p, std::size_t n) {
+    if (counting_) {
+      counted_ += n;
+    } else {
+      bytes_.append(static_cast<const char*>(p), n);
+    }
+  }
   std::string bytes_;
+  bool counting_ = false;
+  std::size_t counted_ = 0;
 };
 
 class ArchiveReader {
@@ -147,16 +171,23 @@ class ArchiveReader {
 inline constexpr std::string_view kCheckpointMagic = "SPAMCKPT";
 inline constexpr std::uint32_t kCheckpointVersion = 1;
 
-/// Wraps a payload in the checkpoint frame (magic, version, length, payload, CRC-32).
-inline std::string frame_checkpoint(const std::string& payload) {
-  std::string out(kCheckpointMagic);
+/// Writes a payload in the checkpoint frame (magic, version, length, payload, CRC-32) to `out`,
+/// piece by piece (no framed copy of a large payload in memory).
+inline void write_framed_checkpoint(std::ostream& out, std::string_view payload) {
   const std::uint32_t version = kCheckpointVersion, crc = crc32(payload);
   const std::uint64_t n = payload.size();
-  out.append(reinterpret_cast<const char*>(&version), sizeof version);
-  out.append(reinterpret_cast<const char*>(&n), sizeof n);
-  out += payload;
-  out.append(reinterpret_cast<const char*>(&crc), sizeof crc);
-  return out;
+  out.write(kCheckpointMagic.data(), std::streamsize(kCheckpointMagic.size()));
+  out.write(reinterpret_cast<const char*>(&version), sizeof version);
+  out.write(reinterpret_cast<const char*>(&n), sizeof n);
+  out.write(payload.data(), std::streamsize(payload.size()));
+  out.write(reinterpret_cast<const char*>(&crc), sizeof crc);
+}
+
+/// The same, as a string.
+inline std::string frame_checkpoint(const std::string& payload) {
+  std::ostringstream out;
+  write_framed_checkpoint(out, payload);
+  return std::move(out).str();
 }
 
 /// The payload of a framed checkpoint, after checking its magic, version, length and CRC-32.
