@@ -298,7 +298,8 @@ class NeighbourList {
       }
       out.clear();
       if (merge && interior) {
-        // Away from every face: 3^(D-1) runs of three cells along axis 0, in increasing order.
+        // Away from every face: 3^(D-1) runs of three cells along axis 0, in increasing order
+        // (the offset on the highest axis varies slowest).
         for (int r = 0; r < (D == 1 ? 1 : D == 2 ? 3 : 9); ++r) {
           long id = long(c0) - 1, stride = n[0];
           for (int a = 1, q = r; a < D; ++a, q /= 3) {
@@ -307,7 +308,6 @@ class NeighbourList {
           }
           out.push_back({std::uint32_t(id), 3, 0});
         }
-        std::sort(out.begin(), out.end(), [](const Adjacent& p, const Adjacent& q) { return p.cell < q.cell; });
         return;
       }
       std::array<int, D> off{};

@@ -28,7 +28,9 @@ class PairForce final : public Term<D> {
     const double inv_m = 1.0 / c.mass;
     auto v = dydt.v();
     scatter_add(n, std::span<double>(v.data(), std::size_t(v.size())), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
-      if (a_.selects_all() && b_.selects_all()) return accelerate(c, y, begin, end, out.data(), inv_m);
+      // Every pair, and the list's fixed images exact (positions never far outside the box at a
+      // build): the hand-written loop; otherwise the general one below, with the minimum image.
+      if (a_.selects_all() && b_.selects_all() && c.neighbours->exact_images()) return accelerate(c, y, begin, end, out.data(), inv_m);
       ColumnsMap<D> a(out.data(), D, Eigen::Index(n));
       for_each_pair(c, y, begin, end, [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
         const Vec<D> f = (e.force_over_r * inv_m) * r;
@@ -64,15 +66,6 @@ class PairForce final : public Term<D> {
   // (restrict, a local copy), so that nothing is reloaded per pair.
   void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* __restrict a, double inv_m) const {
     const NeighbourList<D>& nl = *c.neighbours;
-    if (!nl.exact_images()) {  // positions far outside the box at the build: the minimum image
-      for_each_pair(c, y, begin, end, [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
-        for (int k = 0; k < D; ++k) {
-          a[D * i + k] += e.force_over_r * inv_m * r[k];
-          a[D * j + k] -= e.force_over_r * inv_m * r[k];
-        }
-      });
-      return;
-    }
     const double* __restrict x = y.x().data();
     const Vec<D>* __restrict offset = nl.image_offsets();
     const P p = p_;
