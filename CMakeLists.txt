@@ -38,7 +38,9 @@ endif()
 
 # Warnings for every target of the project.
 add_library(spam_warnings INTERFACE)
-target_compile_options(spam_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# -Wno-psabi: the pair loops' four-lane vectors (core/simd.hpp) pass only into inlined functions,
+# so GCC's note that a 32-byte vector argument changes the ABI without AVX does not apply.
+target_compile_options(spam_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wno-psabi)
 
 add_subdirectory(core)
 add_subdirectory(md)

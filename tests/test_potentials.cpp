@@ -10,6 +10,7 @@
 #include <random>
 
 #include "spam/boundaries/walls.hpp"
+#include "spam/core/simd.hpp"
 #include "spam/core/system.hpp"
 #include "spam/md/gravity.hpp"
 #include "spam/md/harmonic_bonds.hpp"
@@ -147,6 +148,15 @@ BOOST_AUTO_TEST_CASE(lennard_jones_is_truncated_and_shifted) {
   for (const double r : {0.95, 1.1, 1.5, 2.0, 2.4}) check_pair_derivatives(lj, r);
 }
 
+// Eq. 45's core: phi(0) = A sigma^8, zero with its slope at sigma, and phi' = -dphi/dr.
+BOOST_AUTO_TEST_CASE(core_potential_values) {
+  const CorePotential p{1.0, 0.6};
+  BOOST_TEST(p.evaluate(0.0).energy == std::pow(0.36, 4), tt::tolerance(1e-15));
+  BOOST_TEST(p.evaluate(0.36).energy == 0.0);
+  BOOST_TEST(p.evaluate(0.36).force_over_r == 0.0);
+  for (const double r : {0.1, 0.3, 0.5, 0.59}) check_pair_derivatives(p, r);
+}
+
 // Eqs. 19 and 38: the Lucy weight integrates to one in D dimensions (Simpson's rule, 2000 panels,
 // error ~1e-13); it vanishes with its first two derivatives at h.
 BOOST_AUTO_TEST_CASE_TEMPLATE(lucy_is_normalised, T, Dims) {
@@ -190,6 +200,47 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(pair_forces_are_minus_the_energy_gradient, T, Dims
     s.add(std::make_unique<PairForce<D, LennardJones>>("lj", LennardJones(1.0, 0.8, 2.0)));
     check_term<D>(s, x);
   }
+}
+
+// The force loop's vector path (four partners a time, simd.hpp; taken on processors with AVX2)
+// and its plain path give the same accelerations: the same arithmetic per pair, the row sums in
+// another order (and fused multiply-adds). On a periodic jittered lattice whose rows are long
+// (LJ in 3D, ~20 listed partners) and short (Eq. 27 in 2D, ~4), with partners across the
+// periodic faces. Round-off of a sum of n terms of size |f r| is ~n eps max|f r|: 1e-12 of the
+// largest acceleration is ample for n < 100; a lost or doubled partner errs by its whole pair
+// force (LJ's is 0.04 even at the cutoff).
+template <int D, class P>
+void check_vector_path(const P& potential, double spacing, std::size_t side) {
+  if (!simd::avx2_supported()) {
+    BOOST_TEST_MESSAGE("no AVX2 on this processor: only the plain path runs");
+    return;
+  }
+  Box<D> box;
+  box.lo = Vec<D>::Constant(-0.5 * spacing);
+  box.hi = box.lo + Vec<D>::Constant(double(side) * spacing);
+  box.periodic.fill(true);
+  const Columns<D> x = jittered<D>(side, spacing, 5);
+  System<D> s(box, particles<D>(std::size_t(x.cols())), 1.0, 0.3);
+  s.add(std::make_unique<PairForce<D, P>>("pair", potential));
+  State<D> y(std::size_t(x.cols()), s.layout());
+  y.x() = x;
+  s.bind(y);
+  State<D> plain = y, vector = y;
+  simd::avx2() = false;
+  s.rates(0.0, y, plain);
+  simd::avx2() = true;
+  s.rates(0.0, y, vector);
+  const double scale = plain.v().cwiseAbs().maxCoeff(), worst = (plain.v() - vector.v()).cwiseAbs().maxCoeff();
+  BOOST_TEST_MESSAGE("D = " << D << ": vector - plain " << worst << " of " << scale);
+  BOOST_TEST(scale > 0.01);  // the configuration exercises the forces
+  BOOST_TEST(worst < 1e-12 * scale);
+}
+
+BOOST_AUTO_TEST_CASE(vector_and_plain_force_loops_agree) {
+  check_vector_path<3>(LennardJones(1.0, 1.0, 2.5), 1.1, 8);
+  check_vector_path<2>(HooverPolynomial{}, 1.0, 12);
+  check_vector_path<2>(CorePotential{1.0, 0.6}, 0.45, 14);
+  check_vector_path<1>(LennardJones(1.0, 0.3, 2.5), 0.3, 40);
 }
 
 BOOST_AUTO_TEST_CASE_TEMPLATE(one_body_and_bond_forces_are_minus_the_energy_gradient, T, Dims) {

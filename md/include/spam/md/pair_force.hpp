@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "spam/core/parallel.hpp"
+#include "spam/core/simd.hpp"
 #include "spam/core/term.hpp"
 #include "spam/md/pair_potentials.hpp"
 
@@ -30,7 +31,12 @@ class PairForce final : public Term<D> {
     scatter_add(n, std::span<double>(v.data(), std::size_t(v.size())), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
       // Every pair, and the list's fixed images exact (positions never far outside the box at a
       // build): the hand-written loop; otherwise the general one below, with the minimum image.
-      if (a_.selects_all() && b_.selects_all() && c.neighbours->exact_images()) return accelerate(c, y, begin, end, out.data(), inv_m);
+      if (a_.selects_all() && b_.selects_all() && c.neighbours->exact_images()) {
+        if constexpr (vectorisable) {
+          if (simd::avx2()) return accelerate_avx2(c, y, begin, end, out.data(), inv_m);
+        }
+        return accelerate<false>(c, y, begin, end, out.data(), inv_m);
+      }
       ColumnsMap<D> a(out.data(), D, Eigen::Index(n));
       for_each_pair(c, y, begin, end, [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
         const Vec<D> f = (e.force_over_r * inv_m) * r;
@@ -64,7 +70,16 @@ class PairForce final : public Term<D> {
   // i in [begin, end) and their partners, i's sum kept in registers, a partner's added at once.
   // Written on the list's arrays, with a, x and the potential's parameters known not to alias
   // (restrict, a local copy), so that nothing is reloaded per pair.
-  void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* __restrict a, double inv_m) const {
+  //
+  // Vectorised: a row's partners four at a time (simd.hpp), the force computed for all four and
+  // zeroed by a select beyond the cutoff (no branch to mispredict), the row's remainder as the
+  // plain loop does it. A pair's separation and force are computed as in the plain loop; i's
+  // sum is taken in four lanes. Long rows (3D Lennard-Jones, ~38 listed partners) gain 2x with
+  // AVX2; rows of ~4 (2D, Eq. 27) run as fast as the plain loop.
+  template <bool Vectorised>
+  [[gnu::always_inline]] void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* __restrict a,
+                                         double inv_m) const {
+    using simd::Double4;
     const NeighbourList<D>& nl = *c.neighbours;
     const double* __restrict x = y.x().data();
     const Vec<D>* __restrict offset = nl.image_offsets();
@@ -77,7 +92,33 @@ class PairForce final : public Term<D> {
         ai[k] = 0.0;
       }
       const auto row = nl.row(i);
-      for (std::size_t n = 0; n < row.size; ++n) {
+      std::size_t n = 0;
+      if constexpr (Vectorised) {
+        Double4 sum[D] = {};
+        for (; n + 4 <= row.size; n += 4) {
+          std::uint32_t j[4];
+          const Vec<D>* o[4];
+          for (int l = 0; l < 4; ++l) {
+            j[l] = row.j[n + l];
+            o[l] = &offset[row.image[n + l]];
+          }
+          Double4 r[D], r2 = {};
+          for (int k = 0; k < D; ++k) {
+            const Double4 xj = {x[D * j[0] + k], x[D * j[1] + k], x[D * j[2] + k], x[D * j[3] + k]};
+            const Double4 oj = {(*o[0])[k], (*o[1])[k], (*o[2])[k], (*o[3])[k]};
+            r[k] = (xi[k] - xj) + oj;
+            r2 += r[k] * r[k];
+          }
+          const Double4 f = r2 < rc2 ? p.force_over_r(r2) * inv_m : Double4{};
+          for (int k = 0; k < D; ++k) {
+            const Double4 fr = f * r[k];
+            sum[k] += fr;
+            for (int l = 0; l < 4; ++l) a[D * j[l] + k] -= fr[l];
+          }
+        }
+        for (int k = 0; k < D; ++k) ai[k] = simd::sum(sum[k]);
+      }
+      for (; n < row.size; ++n) {
         const std::size_t j = row.j[n];
         const Vec<D>& o = offset[row.image[n]];
         double r[D], r2 = 0.0;
@@ -86,7 +127,7 @@ class PairForce final : public Term<D> {
           r2 += r[k] * r[k];
         }
         if (r2 >= rc2) continue;  // ~30% of the list: skipping their stores pays for the branch
-        const double f = p.evaluate(r2).force_over_r * inv_m;
+        const double f = force_over_r(p, r2) * inv_m;
         for (int k = 0; k < D; ++k) {
           ai[k] += f * r[k];
           a[D * j + k] -= f * r[k];
@@ -95,6 +136,19 @@ class PairForce final : public Term<D> {
       for (int k = 0; k < D; ++k) a[D * i + k] += ai[k];
     }
   }
+  SPAM_TARGET_AVX2 void accelerate_avx2(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* a, double inv_m) const {
+    accelerate<true>(c, y, begin, end, a, inv_m);
+  }
+
+  // f(r2) below the cutoff: the potential's force_over_r where it has one, else from evaluate().
+  [[gnu::always_inline]] static double force_over_r(const P& p, double r2) {
+    if constexpr (vectorisable) {
+      return p.force_over_r(r2);
+    } else {
+      return p.evaluate(r2).force_over_r;
+    }
+  }
+  static constexpr bool vectorisable = requires(const P& p, simd::Double4 r2) { p.force_over_r(r2); };
 
   // Calls f(i, j, r_ij = x_i - x_j, pair) for every listed pair within the cutoff with i in
   // [begin, end).

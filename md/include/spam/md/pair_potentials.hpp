@@ -5,11 +5,15 @@
 //                           on i from j is f * (x_i - x_j)), and phi''(r), for the Laplacian of
 //                           the configurational temperature (Eq. 5),
 // and nothing else, so that the one pair loop (pair_force.hpp) inlines them (always_inline: a
-// lambda nested in the loop otherwise tips the compiler into a call per pair). Units: reduced
-// (the paper's m = 1, and each potential's own energy and length scale).
+// lambda nested in the loop otherwise tips the compiler into a call per pair). A potential whose
+// force needs nothing but arithmetic also has
+//   force_over_r(r2)        f alone, for r2 below the cutoff, on a double or on four lanes
+//                           (simd::Double4), which the force loop's vector path uses.
+// Units: reduced (the paper's m = 1, and each potential's own energy and length scale).
 #include <cmath>
 #include <numbers>
 
+#include "spam/core/simd.hpp"
 #include "spam/sph/lucy.hpp"
 
 namespace spam::md {
@@ -26,11 +30,16 @@ struct Pair {
 ///   -(dphi/dr)/r = 16 (s^7 - s^3),  phi'' = -16 (s^7 - s^3) + 4 r^2 (56 s^6 - 24 s^2).
 struct HooverPolynomial {
   double cutoff() const { return std::numbers::sqrt2; }
+  template <class T>
+  [[gnu::always_inline]] T force_over_r(T r2) const {
+    const T s = 2.0 - r2, s3 = s * s * s;
+    return 16.0 * (s3 * s3 * s - s3);
+  }
   [[gnu::always_inline]] Pair evaluate(double r2) const {
     if (r2 >= 2.0) return {};
-    const double s = 2.0 - r2, s2 = s * s, s3 = s2 * s, s4 = s2 * s2, s6 = s3 * s3, s7 = s6 * s, s8 = s4 * s4;
-    const double f = 16.0 * (s7 - s3);
-    return {s8 - 2.0 * s4, f, -f + 4.0 * r2 * (56.0 * s6 - 24.0 * s2)};
+    const double s = 2.0 - r2, s2 = s * s, s4 = s2 * s2, s6 = s4 * s2;
+    const double f = force_over_r(r2);
+    return {s4 * s4 - 2.0 * s4, f, -f + 4.0 * r2 * (56.0 * s6 - 24.0 * s2)};
   }
 };
 
@@ -54,11 +63,16 @@ struct LucyPotential {
 struct CorePotential {
   double A = 1.0, sigma = 0.6;
   double cutoff() const { return sigma; }
+  template <class T>
+  [[gnu::always_inline]] T force_over_r(T r2) const {
+    const T s = sigma * sigma - r2;
+    return 8.0 * A * (s * s * s);
+  }
   [[gnu::always_inline]] Pair evaluate(double r2) const {
     const double s = sigma * sigma - r2;
     if (s <= 0.0) return {};
-    const double s2 = s * s, s3 = s2 * s;
-    return {A * s2 * s2, 8.0 * A * s3, -8.0 * A * s3 + 48.0 * A * r2 * s2};
+    const double s2 = s * s, f = force_over_r(r2);
+    return {A * s2 * s2, f, -f + 48.0 * A * r2 * s2};
   }
 };
 
@@ -73,12 +87,16 @@ struct LennardJones {
     const double s6 = std::pow(sigma2 / r2, 3);
     return 4.0 * eps * (s6 * s6 - s6);
   }
+  template <class T>
+  [[gnu::always_inline]] T force_over_r(T r2) const {
+    const T inv = 1.0 / r2, s6 = sigma2 * sigma2 * sigma2 * inv * inv * inv;
+    return 24.0 * eps * inv * (2.0 * s6 * s6 - s6);
+  }
   [[gnu::always_inline]] Pair evaluate(double r2) const {
     if (r2 >= rc2) return {};
     const double inv = 1.0 / r2, s6 = sigma2 * sigma2 * sigma2 * inv * inv * inv, s12 = s6 * s6;
-    const double f = 24.0 * eps * inv * (2.0 * s12 - s6);
     // phi'' = 4 eps (156 s12 - 42 s6) / r^2
-    return {4.0 * eps * (s12 - s6) - shift, f, 4.0 * eps * inv * (156.0 * s12 - 42.0 * s6)};
+    return {4.0 * eps * (s12 - s6) - shift, force_over_r(r2), 4.0 * eps * inv * (156.0 * s12 - 42.0 * s6)};
   }
 };
 
