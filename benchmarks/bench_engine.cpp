@@ -1,6 +1,7 @@
-// Google Benchmark micro-benchmarks of the particle engine: the MD pair loop (Eq. 27), the SPAM
-// fluid term (Lucy, h = 3), a kernel evaluation, and the neighbour-list build, each on a 2D
-// configuration built through the case loader. Counters: particles/s (particle-steps per second
+// Google Benchmark micro-benchmarks of the particle engine: the MD pair loops (Eq. 27 in 2D, the
+// Lennard-Jones melt in 3D), the SPAM fluid term (Lucy, h = 3), a kernel evaluation, and the
+// neighbour-list build, each on a configuration built through the case loader (2D but for the
+// melt). Counters: particles/s (particle-steps per second
 // of one rate evaluation) and pairs/s (pair evaluations per second: pairs within the cutoff,
 // each once per pass of the half list). See README.md for the commands and figures.
 #include <benchmark/benchmark.h>
@@ -12,6 +13,7 @@
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
+#include "spam/core/simd.hpp"
 #include "spam/sph/kernels.hpp"
 
 using namespace spam;
@@ -84,6 +86,63 @@ void BM_pair_hoover(benchmark::State& st) {
   rates(st, s, std::sqrt(2.0), 1);
 }
 BENCHMARK(BM_pair_hoover)->Arg(70)->Arg(316)->Unit(benchmark::kMillisecond);
+
+// The LAMMPS Lennard-Jones melt's pair loop (benchmarks/lammps/lj3d.toml: 32000 atoms, fcc at
+// number density 0.8442, cutoff 2.5, skin 0.3), the lattice jiggled by 5% of its spacing: ~38
+// listed partners a particle (half list), 69% of them within the cutoff. Argument 1: the force
+// loop's vector path where the processor has AVX2 (as in a run), 0: the plain path.
+void BM_pair_lj3d(benchmark::State& st) {
+  simd::avx2() = st.range(0) == 1 && simd::avx2_supported();
+  const std::string text = R"(
+[case]
+name = "bench-lj3d"
+dimension = 3
+[particles]
+lattice = "fcc"
+cells = [20, 20, 20]
+density = 0.8442
+[box]
+periodic = [true, true, true]
+[[terms]]
+type = "pair"
+potential = "lennard_jones"
+epsilon = 1.0
+sigma = 1.0
+cutoff = 2.5
+[neighbour]
+skin = 0.3
+[integrator]
+type = "verlet"
+dt = 0.005
+[[stages]]
+name = "run"
+duration = 0.005
+thermo_interval = 0.005
+)";
+  Simulation<3> s = app::build_simulation<3>(CaseDocument::parse(text, "bench.toml").root());
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-0.05 * 1.1877, 0.05 * 1.1877);  // 5% of the nearest-neighbour distance
+  for (double& x : s.state.data().first(3 * s.state.particles())) x += u(rng);
+  s.system.begin_step(s.state);
+  State<3> f(s.state.particles(), s.state.layout());
+  for (auto _ : st) {
+    s.system.rates(0.0, s.state, f);
+    benchmark::DoNotOptimize(f.data().data());
+  }
+  const auto* nl = s.system.neighbours();
+  std::size_t within = 0;
+  const auto x = s.state.x();
+  for (std::size_t i = 0; i < s.state.particles(); ++i)
+    for (const std::uint32_t j : nl->neighbours(i))
+      if (s.system.box().minimum_image(Vec<3>(x.col(Eigen::Index(i)) - x.col(j))).norm() < 2.5) ++within;
+  const double evaluations = double(st.iterations());
+  st.counters["particles/s"] = benchmark::Counter(evaluations * double(s.state.particles()), benchmark::Counter::kIsRate);
+  st.counters["pairs/s"] = benchmark::Counter(evaluations * double(within), benchmark::Counter::kIsRate);
+  st.counters["listed/s"] = benchmark::Counter(evaluations * double(nl->pairs()), benchmark::Counter::kIsRate);
+  st.counters["neighbours"] = 2.0 * double(within) / double(s.state.particles());
+  simd::avx2() = simd::avx2_supported();
+}
+BENCHMARK(BM_pair_lj3d)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 // SPAM, P = rho^2/2, Lucy h = 3 at spacing 1 (~30 neighbours): a density pass and a force pass.
 void BM_spam_fluid(benchmark::State& st) {

@@ -6,13 +6,14 @@ sqrt(4/3)), one size at a time, each in its own process:
   md    the Hoover pair potential (Eq. 27), velocity Verlet, dt = 0.01, kT = 0.5 Maxwell start;
   spam  the SPAM fluid P = rho^2 / 2 with Lucy's kernel h = 3 (about 28 neighbours), RK4,
         dt = 0.05, a small random velocity;
-twice, for s and 3 s steps: the difference of the two runs' wall times (run.json wall_seconds)
-over 2 s N is the time per particle-step of the stepping alone, without the start-up, the
-first and last frames and the checkpoint that both runs share. Memory: the peak resident
-memory of the longer run's process (wait4's ru_maxrss), less that of a 64-particle run (the
-program and its libraries, about 57 MB), per particle; the peak includes the output buffers of
-the frames and the checkpoint. Writes a CSV and a log-log PNG of time per particle-step
-against N.
+each for s = max(--min-steps, --work / (N evaluations per step)) steps, so that every size
+goes through at least the same first steps from the lattice (the neighbour list's rebuild rate
+settles over them) and small sizes run long enough to time. Time per particle-step: the run's
+stepping alone (run.json loop_seconds: no start-up, first and last frames or checkpoint) over
+s N. Memory: the peak resident memory of the run's process (wait4's ru_maxrss), less that of a
+64-particle run (the program and its libraries, about 57 MB), per particle; the peak includes
+the output buffers of the frames and the checkpoint. Writes a CSV and a log-log PNG of time per
+particle-step against N.
 
   /usr/bin/python3 benchmarks/scaling.py [--spam-run build/bin/spam-run] [-o docs/scaling.png]
 """
@@ -86,18 +87,17 @@ def run_once(spam_run, kind, n, steps, scratch):
     return json.loads((out / "run.json").read_text()), usage.ru_maxrss
 
 
-def run(spam_run, kind, n, work, scratch, baseline_kb):
+def run(spam_run, kind, n, work, min_steps, scratch, baseline_kb):
     evaluations = 4 if SETTINGS[kind][0] == "rk4" else 1
     particles = n * (n if n % 2 == 0 else n + 1)
-    steps = max(5, int(work / (particles * evaluations)))
-    short, _ = run_once(spam_run, kind, n, steps, scratch)
-    long, peak_kb = run_once(spam_run, kind, n, 3 * steps, scratch)
-    seconds = long["wall_seconds"] - short["wall_seconds"]
+    steps = max(min_steps[kind], int(work / (particles * evaluations)))
+    result, peak_kb = run_once(spam_run, kind, n, steps, scratch)
     return {
         "kind": kind,
         "particles": particles,
-        "steps": f"{steps}/{3 * steps}",
-        "us_per_particle_step": 1e6 * seconds / (2 * steps * particles),
+        "steps": steps,
+        "neighbour_builds": result["neighbour_builds"],
+        "us_per_particle_step": 1e6 * result["loop_seconds"] / (steps * particles),
         "bytes_per_particle": (peak_kb - baseline_kb) * 1024.0 / particles,
         "peak_rss_mb": peak_kb / 1024.0,
     }
@@ -107,7 +107,8 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--spam-run", default="build/bin/spam-run")
     p.add_argument("--sizes", type=int, nargs="+", default=[32, 100, 316, 1000], help="lattice columns n (N ~ n^2)")
-    p.add_argument("--work", type=float, default=2e7, help="particle-evaluations of the shorter run (sets its steps)")
+    p.add_argument("--work", type=float, default=1e8, help="particle-evaluations of a run (sets its steps)")
+    p.add_argument("--min-steps", type=int, nargs=2, default=[100, 20], metavar=("MD", "SPAM"), help="fewest steps of a run")
     p.add_argument("-o", "--output", default="docs/scaling.png")
     args = p.parse_args()
 
@@ -116,8 +117,9 @@ def main():
         for kind in ("md", "spam"):
             baseline = run_once(args.spam_run, kind, 8, 10, Path(tmp))[1]
             for n in args.sizes:
-                r = run(args.spam_run, kind, n, args.work, Path(tmp), baseline)
-                print(f"{kind:4s} N = {r['particles']:8d}: {r['us_per_particle_step']:.3f} us per particle-step, "
+                r = run(args.spam_run, kind, n, args.work, dict(zip(("md", "spam"), args.min_steps)), Path(tmp), baseline)
+                print(f"{kind:4s} N = {r['particles']:8d}, {r['steps']} steps, {r['neighbour_builds']} builds: "
+                      f"{r['us_per_particle_step']:.3f} us per particle-step, "
                       f"{r['bytes_per_particle']:.0f} bytes per particle (peak {r['peak_rss_mb']:.0f} MB)", flush=True)
                 rows.append(r)
     output = Path(args.output)

@@ -126,6 +126,37 @@ BOOST_AUTO_TEST_CASE(begin_step_sorts_in_cell_order_and_keeps_ids_with_particles
   BOOST_TEST(sim.system.begin_step(sim.state).empty());  // nothing moved: no rebuild
 }
 
+// System::moved_at_most: an integrator's bound on its drift since begin_step() replaces the
+// mid-step pass over the particles only while "displacement at begin_step + drift" stays within
+// half the skin; past it, or unreported, or spent by one check, the pass runs and rebuilds.
+BOOST_AUTO_TEST_CASE(a_reported_drift_skips_the_neighbour_check_only_within_half_the_skin) {
+  Simulation<2> sim = gas(0.3, std::make_unique<VelocityVerlet<2>>(), 0.01, 1);
+  State<2> a = sim.state;
+  const auto builds = [&] { return sim.system.neighbours()->builds(); };
+  const auto move = [&](double dx) { sim.state.x()(0, 0) += dx; };  // particle 0 along x
+  sim.system.begin_step(sim.state);
+  const std::size_t b0 = builds();
+  move(0.05);  // within skin/2 = 0.15, reported: no rebuild
+  sim.system.moved_at_most(0.05);
+  sim.system.accelerations(0.0, sim.state, a);
+  BOOST_TEST(builds() == b0);
+  BOOST_TEST(sim.system.begin_step(sim.state).empty());  // 0.05 since the build (+ 0.05 growth): kept
+  move(0.11);  // 0.16 since the build, reported as 0.11 more: the bound 0.16 passes skin/2
+  sim.system.moved_at_most(0.11);
+  sim.system.accelerations(0.0, sim.state, a);
+  BOOST_TEST(builds() == b0 + 1);
+  sim.system.begin_step(sim.state);
+  move(0.2);  // unreported: the pass finds it
+  sim.system.accelerations(0.0, sim.state, a);
+  BOOST_TEST(builds() == b0 + 2);
+  sim.system.begin_step(sim.state);
+  sim.system.moved_at_most(0.0);
+  sim.system.accelerations(0.0, sim.state, a);  // the bound is spent here ...
+  move(0.2);
+  sim.system.accelerations(0.0, sim.state, a);  // ... so this check is the pass, and rebuilds
+  BOOST_TEST(builds() == b0 + 3);
+}
+
 // RK4, Gear (which permutes its Nordsieck history) and Verlet (its stored accelerations) with re-sorting every few steps agree with
 // the same runs without any rebuild. The tolerance 1e-9 is round-off (changed summation order)
 // amplified by the gas's chaos over 200 steps; a mis-permuted particle would be off by O(0.1).

@@ -82,7 +82,7 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
 
   NeighbourList<D> nl(cutoff, skin);
   nl.build(box, ConstColumnsMap<D>(x.data(), D, x.cols()));
-  BOOST_TEST(!nl.needs_rebuild(box, ConstColumnsMap<D>(x.data(), D, x.cols())));
+  BOOST_TEST(!nl.needs_rebuild(ConstColumnsMap<D>(x.data(), D, x.cols())));
   // At the build the list holds exactly the pairs within cutoff + skin.
   const Pairs all = brute_force<D>(box, x, cutoff + skin);
   BOOST_TEST(listed<D>(nl, box, x, cutoff + skin) == all);
@@ -114,12 +114,12 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
   }
   if (periodic) BOOST_TEST(crossed > 0);
   const auto map = [](const Columns<D>& c) { return ConstColumnsMap<D>(c.data(), D, c.cols()); };
-  BOOST_TEST(!nl.needs_rebuild(box, map(moved)));
+  BOOST_TEST(!nl.needs_rebuild(map(moved)));
   BOOST_TEST(listed<D>(nl, box, moved, cutoff) == brute_force<D>(box, moved, cutoff));
 
   // Wrapped back into the box (as the run loop does at a rebuild), the pairs' fixed images no
   // longer hold: the list must ask to be rebuilt, and the rebuild is right.
-  BOOST_TEST(nl.needs_rebuild(box, map(wrapped)) == (crossed > 0));
+  BOOST_TEST(nl.needs_rebuild(map(wrapped)) == (crossed > 0));
   nl.build(box, map(wrapped));
   BOOST_TEST(listed<D>(nl, box, wrapped, cutoff + skin) == brute_force<D>(box, wrapped, cutoff + skin));
 
@@ -132,7 +132,7 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
   Vec<D> jump = Vec<D>::Zero();
   jump[0] = 0.6 * skin;
   moved.col(0) += jump;
-  BOOST_TEST(nl.needs_rebuild(box, map(moved)));
+  BOOST_TEST(nl.needs_rebuild(map(moved)));
   nl.build(box, map(moved));
   BOOST_TEST(listed<D>(nl, box, moved, cutoff + skin) == brute_force<D>(box, moved, cutoff + skin));
 }

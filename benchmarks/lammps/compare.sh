@@ -3,12 +3,13 @@
 # the same machine and prints atom-steps/s per core for each and the ratio spam / LAMMPS.
 #   1. hoover2d: 5000 particles of Hoover's Eq. 27, periodic triangular lattice, kT = 0.5,
 #      velocity Verlet dt = 0.01, skin 0.3 (hoover2d.toml / in.hoover2d + a 10000-point table);
+#      and the same at 10^6 particles (1000 x 1000 rows; once each, BIG_STEPS steps);
 #   2. lj3d: the LAMMPS bench/in.lj melt (32000 atoms, fcc 0.8442, kT 1.44; lj3d.toml / in.lj),
 #      LAMMPS with the benchmark's rebuild every 20 steps unchecked, and checked every step as
 #      spam does.
 # LAMMPS is a peer to measure against, never a dependency of spam.
 #
-# Usage: benchmarks/lammps/compare.sh [REPS (2)] [HOOVER_STEPS (2000)] [LJ_STEPS (200)]
+# Usage: benchmarks/lammps/compare.sh [REPS (2)] [HOOVER_STEPS (2000)] [LJ_STEPS (200)] [BIG_STEPS (200; 0 skips)]
 # Environment: SPAM_RUN (default build/bin/spam-run), LMP (default lmp), OUT (default a mktemp dir).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -16,6 +17,7 @@ root=$(cd "$here/../.." && pwd)
 reps=${1:-2}
 hsteps=${2:-2000}
 ljsteps=${3:-200}
+bigsteps=${4:-200}
 spam=${SPAM_RUN:-$root/build/bin/spam-run}
 lmp=${LMP:-lmp}
 
@@ -45,11 +47,12 @@ lmp_energy() { # first and last TotEng of the thermo table (column 5 of in.hoove
 }
 lmp_field() { grep -m1 "$2" "$1" | sed -E 's/.*= *//'; }
 
-spam_run() { # spam_run TAG STEPS [CASE DT THERMO]
-  local case=${3:-$here/hoover2d.toml} step=${4:-$dt} thermo=${5:-2.0}  # rows as LAMMPS's: every 200 steps
-  "$spam" "$case" -o "$out/$1" --force -q --threads 1 \
-      --set "stages.0.duration=$(awk -v n="$2" -v dt="$step" 'BEGIN { printf "%.10g", n * dt }')" \
-      --set "stages.0.thermo_interval=$thermo" > "$out/$1.out" 2>&1
+spam_run() { # spam_run TAG STEPS [CASE DT THERMO [--set KEY=VALUE...]]
+  local tag=$1 steps=$2 case=${3:-$here/hoover2d.toml} step=${4:-$dt} thermo=${5:-2.0}  # rows as LAMMPS's: every 200 steps
+  shift $(($# < 5 ? $# : 5))
+  "$spam" "$case" -o "$out/$tag" --force -q --threads 1 \
+      --set "stages.0.duration=$(awk -v n="$steps" -v dt="$step" 'BEGIN { printf "%.10g", n * dt }')" \
+      --set "stages.0.thermo_interval=$thermo" "$@" > "$out/$tag.out" 2>&1
 }
 
 echo "# spam vs LAMMPS, one thread each, $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, load: $(cut -d' ' -f1-3 /proc/loadavg)"
@@ -87,6 +90,24 @@ done
 echo "LAMMPS version: $(head -1 "$out/lmp-hoover-1.log")"
 awk -v s="$s_sum" -v l="$l_sum" -v n="$reps" 'BEGIN {
   printf "hoover2d mean: spam %.4g, LAMMPS %.4g atom-steps/s per core; spam / LAMMPS = %.3f (target >= 2)\n", s/n, l/n, s/l }'
+
+if ((bigsteps > 0)); then
+  echo
+  echo "## hoover2d at 10^6 particles (1000 columns x 1000 rows), $bigsteps steps of dt = $dt, once each"
+  OMP_NUM_THREADS=1 spam_run spam-hoover-big "$bigsteps" "$here/hoover2d.toml" "$dt" "$(awk -v n="$bigsteps" -v dt="$dt" 'BEGIN { printf "%.10g", n * dt }')" \
+      --set particles.columns=1000 --set particles.rows=1000 --set "box.hi=[1000.0, 866.0254037844386]"
+  j=$out/spam-hoover-big/run.json
+  s_big=$(json "$j" loop_particle_steps_per_second)
+  printf '%-6s %12.4g atom-steps/s, loop %.3f s, neighbour builds %s, %s particles\n' spam "$s_big" "$(json "$j" loop_seconds)" \
+    "$(json "$j" neighbour_builds)" "$(json "$j" particles)"
+  log=$out/lmp-hoover-big.log
+  (cd "$out" && OMP_NUM_THREADS=1 "$lmp" -in "$here/in.hoover2d" -var steps "$bigsteps" -var thermo "$bigsteps" -var nx 1000 -var ny 500 \
+      -var table "$out/hoover.table" -log "$log" -screen none)
+  l_big=$(lmp_rate "$log")
+  printf '%-6s %12.4g atom-steps/s, loop %.3f s, neighbour builds %s\n' lammps "$l_big" "$(awk '/^Loop time of/ { print $4 }' "$log")" \
+    "$(lmp_field "$log" 'Neighbor list builds')"
+  awk -v s="$s_big" -v l="$l_big" 'BEGIN { printf "hoover2d 10^6: spam / LAMMPS = %.3f\n", s/l }'
+fi
 
 echo
 echo "## lj3d: LAMMPS bench/in.lj, 32000 atoms, $ljsteps steps of dt = 0.005 (spam: lj3d.toml)"

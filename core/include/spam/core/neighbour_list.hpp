@@ -81,10 +81,9 @@ class NeighbourList {
     const int threads = thread_count(n);
     parts_.resize(std::size_t(threads));
     start_.assign(n + 1, 0);
-    int far = 0;
-#pragma omp parallel num_threads(threads) reduction(| : far)
-    {
-      const int t = omp_get_thread_num();
+    // Thread t's chunk of the rows; returns 1 if a pair is more than one period off.
+    const auto list_rows = [&](int t) {
+      int far = 0;
       const auto [begin, end] = chunk(n, t, threads);
       Part& mine = parts_[std::size_t(t)];
       mine.used = 0;
@@ -134,6 +133,14 @@ class NeighbourList {
         if (!std::is_sorted(mine.j.begin() + std::ptrdiff_t(first), mine.j.begin() + std::ptrdiff_t(mine.used))) sort_row(mine, first);
         start_[i + 1] = mine.used - first;
       }
+      return far;
+    };
+    int far = 0;
+    if (threads == 1) {  // no OpenMP region for one thread (parallel.hpp)
+      far = list_rows(0);
+    } else {
+#pragma omp parallel num_threads(threads) reduction(| : far)
+      far |= list_rows(omp_get_thread_num());
     }
     std::partial_sum(start_.begin(), start_.end(), start_.begin());
     if (threads == 1) {  // the one part is the list: swapped in, the old list kept as scratch
@@ -195,38 +202,32 @@ class NeighbourList {
   }
 
   /// The largest distance a particle has moved since the build (infinite if never built for
-  /// this many particles, or if a particle was wrapped across a periodic face since).
-  double max_displacement(const Box<D>& box, ConstColumnsMap<D> x) const {
+  /// this many particles; a particle wrapped across a periodic face since counts a period).
+  double max_displacement(ConstColumnsMap<D> x) const {
     if (x_at_build_.cols() != x.cols() || builds_ == 0) return std::numeric_limits<double>::infinity();
-    // One branch-free pass over the plain differences, with each axis' largest |d|: more than
-    // half a periodic length means a particle was wrapped into the box since the build, which
-    // the fixed pair images (for_each_neighbour) do not follow, so the list is stale.
+    // One branch-free pass over the plain differences. A particle wrapped into the box since the
+    // build (the fixed pair images of for_each_neighbour do not follow it) has moved by a period,
+    // at least 2 (cutoff + skin) (check_box), so it too asks for a rebuild.
     // On the threads: a maximum is exact, so the same for any count.
     const double* p = x.data();
     const double* q = x_at_build_.data();
-    const std::size_t n = std::size_t(x.cols());
-    double d2 = 0.0;
-    double largest[D] = {};
-#pragma omp parallel for schedule(static) num_threads(thread_count(n)) reduction(max : d2, largest[:D])
-    for (std::size_t i = 0; i < n; ++i) {
-      double s = 0.0;
-      for (int a = 0; a < D; ++a) {
-        const double d = p[D * i + a] - q[D * i + a];
-        s += d * d;
-        const double m = std::abs(d);
-        largest[a] = m > largest[a] ? m : largest[a];
+    return std::sqrt(parallel_max(std::size_t(x.cols()), [&](std::size_t begin, std::size_t end) {
+      double d2 = 0.0;
+      for (std::size_t i = begin; i < end; ++i) {
+        double s = 0.0;
+        for (int a = 0; a < D; ++a) {
+          const double d = p[D * i + a] - q[D * i + a];
+          s += d * d;
+        }
+        d2 = s > d2 ? s : d2;
       }
-      d2 = s > d2 ? s : d2;
-    }
-    for (int a = 0; a < D; ++a) {
-      if (box.periodic[a] && largest[a] > 0.5 * box.length()[a]) return std::numeric_limits<double>::infinity();
-    }
-    return std::sqrt(d2);
+      return d2;
+    }));
   }
 
   /// True if the list was never built for these particles, if a particle has moved more than
   /// half the skin since the build, or if one was wrapped across a periodic face.
-  bool needs_rebuild(const Box<D>& box, ConstColumnsMap<D> x) const { return max_displacement(box, x) > 0.5 * skin_; }
+  bool needs_rebuild(ConstColumnsMap<D> x) const { return max_displacement(x) > 0.5 * skin_; }
 
   /// The permutation that puts particles in cell order (stable): new index k is old perm[k].
   std::vector<std::size_t> cell_order(const Box<D>& box, ConstColumnsMap<D> x) const {

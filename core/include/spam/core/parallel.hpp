@@ -7,7 +7,9 @@
 // writes into the output itself), then adds the copies into the output in thread order. For a
 // fixed thread count every sum is therefore taken in the same order in every run: results are
 // bitwise repeatable. Another thread count splits the sums differently: results then agree to
-// round-off. With one thread the loop is the serial loop, unchanged.
+// round-off. With one thread the loop is the serial loop, unchanged, and no OpenMP region is
+// entered (GCC's runtime wakes its team through a system call at every region, even a team of
+// one: twice a step, that was 2-3% of a 5000-particle MD run).
 #include <omp.h>
 
 #include <algorithm>
@@ -89,6 +91,22 @@ double parallel_sum(std::size_t n, Part&& part) {
   double s = 0.0;
   for (const double x : sums) s += x;
   return s;
+}
+
+/// The largest of part(begin, end) over every thread's chunk of the particles [0, n) (part
+/// returns at least 0): a maximum is exact, so the same for any thread count.
+template <class Part>
+double parallel_max(std::size_t n, Part&& part) {
+  const int threads = thread_count(n);
+  if (threads == 1) return part(std::size_t{0}, n);
+  std::vector<double> largest(std::size_t(threads), 0.0);
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    const auto [begin, end] = chunk(n, t, threads);
+    largest[std::size_t(t)] = part(begin, end);
+  }
+  return *std::max_element(largest.begin(), largest.end());
 }
 
 /// f(i) for every i in [0, n), spread over the threads (f writes to i's own data only).

@@ -63,8 +63,14 @@ class System {
 
   /// f(t, y): dx/dt = v, then every active term's contribution.
   void rates(double t, const State<D>& y, State<D>& dydt) {
-    refresh_neighbours(y);
     dydt.x() = y.v();
+    accelerations(t, y, dydt);
+  }
+
+  /// rates() but for dx/dt, which is left as it was: for an integrator that uses only dv/dt (and
+  /// so admits no term that changes dx/dt), the pass that copies v is saved.
+  void accelerations(double t, const State<D>& y, State<D>& dydt) {
+    refresh_neighbours(y);
     std::fill(dydt.data().begin() + std::ptrdiff_t(D * y.particles()), dydt.data().end(), 0.0);  // after dx/dt
     Context<D> c = context(t);
     auto e = terms_.begin();
@@ -191,10 +197,11 @@ class System {
   /// locality, never the correctness of the list).
   std::vector<std::size_t> begin_step(State<D>& y) {
     if (!neighbours_) return {};
-    const double d = neighbours_->max_displacement(box_, std::as_const(y).x());
+    const double d = neighbours_->max_displacement(std::as_const(y).x());
     const double growth = std::isfinite(d) ? std::max(d - last_displacement_, 0.0) : 0.0;
     if (!unsorted_rebuild_ && d + growth <= 0.5 * neighbours_->skin()) {
       last_displacement_ = d;
+      at_begin_ = d;
       return {};
     }
     auto x = y.x();
@@ -204,9 +211,19 @@ class System {
     reorder(perm);
     neighbours_->build(box_, std::as_const(y).x());
     last_displacement_ = 0.0;
+    at_begin_ = 0.0;
     unsorted_rebuild_ = false;
     ++sorts_;
     return perm;
+  }
+
+  /// An integrator that has moved every particle by at most `most` since begin_step() (Verlet's
+  /// drift) says so: the neighbour check of the coming rate evaluation is then the bound
+  /// "displacement at begin_step() + most", and only where it passes half the skin a pass over
+  /// the particles. Once per begin_step(), for that one check; every other check is the pass.
+  void moved_at_most(double most) {
+    if (at_begin_) bound_ = *at_begin_ + most;
+    at_begin_.reset();
   }
 
   /// Reorders the particle bookkeeping and every term's per-particle data (new k = old perm[k]),
@@ -236,6 +253,8 @@ class System {
     evaluations_ = r.u64("rate evaluations");
     sorts_ = r.u64("sorts");
     last_displacement_ = r.f64("displacement since the neighbour build");
+    at_begin_.reset();
+    bound_.reset();
     unsorted_rebuild_ = r.boolean("unsorted rebuild");
     if (r.boolean("neighbour list") != bool(neighbours_)) r.fail("the case and the checkpoint disagree on the neighbour list");
     if (!neighbours_) return;
@@ -286,6 +305,8 @@ class System {
     for (Entry& e : terms_) e.term->permute(parent);
     unsorted_rebuild_ = true;  // the list (built for another count) is rebuilt when next used
     last_displacement_ = 0.0;
+    at_begin_.reset();
+    bound_.reset();
     remapped_.assign(parent.begin(), parent.end());
   }
   /// The parent map of the last remap() (empty if none since the last call), for the run loop
@@ -325,7 +346,10 @@ class System {
   }
   // Within a step (e.g. between RK4 stages) the list is rebuilt without reordering if needed.
   void refresh_neighbours(const State<D>& y) {
-    if (neighbours_ && neighbours_->needs_rebuild(box_, y.x())) neighbours_->build(box_, y.x());
+    if (!neighbours_) return;
+    const std::optional<double> bound = std::exchange(bound_, std::nullopt);
+    if (bound && *bound <= 0.5 * neighbours_->skin()) return;  // no particle can have moved half the skin
+    if (neighbours_->needs_rebuild(y.x())) neighbours_->build(box_, y.x());
   }
 
   Box<D> box_;
@@ -337,6 +361,8 @@ class System {
   std::size_t evaluations_ = 0;
   std::size_t sorts_ = 0;
   double last_displacement_ = 0.0;  // largest displacement since the build, at the last step
+  std::optional<double> at_begin_;  // the displacement at begin_step(), until moved_at_most() takes it
+  std::optional<double> bound_;     // moved_at_most()'s bound, for the next neighbour check only
   bool unsorted_rebuild_ = false;   // the box changed or the particles were remapped: rebuild and sort at the next step
   bool needs_forces_ = false;
   std::vector<std::size_t> remapped_;

@@ -3,10 +3,12 @@
 // global error O(dt^2). Only for Hamiltonian models: accelerations may depend on positions alone
 // and the state may hold nothing but x and v.
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "spam/core/integrator.hpp"
+#include "spam/core/parallel.hpp"
 
 namespace spam {
 
@@ -32,13 +34,19 @@ class VelocityVerlet final : public Integrator<D> {
     s.rates(t, y, a_);
   }
 
+  // Kick and drift in one pass over the particles, which also finds the longest drift (so that
+  // the neighbour list's check is a bound, System::moved_at_most), the forces, the second kick.
+  // The state is x then v (check() admits no other variables); a_'s dv/dt part holds the
+  // accelerations.
   void step(System<D>& s, State<D>& y, double t, double dt) override {
-    auto x = y.x();
-    auto v = y.v();
-    v += 0.5 * dt * a_.v();  // dv/dt part of the rates holds the accelerations
-    x += dt * v;
-    s.rates(t + dt, y, a_);
-    v += 0.5 * dt * a_.v();
+    const std::size_t n = y.particles(), m = D * n;
+    double* const x = y.data().data();
+    double* const v = x + m;
+    const double* const a = a_.data().data() + m;
+    s.moved_at_most(kick_drift(x, v, a, n, dt));
+    s.accelerations(t + dt, y, a_);
+    const double h = 0.5 * dt;
+    parallel_for(m, [&](std::size_t k) { v[k] += h * a[k]; });
   }
 
   void permute(std::span<const std::size_t> perm) override { a_.permute(perm); }
@@ -55,6 +63,27 @@ class VelocityVerlet final : public Integrator<D> {
   }
 
  private:
+  // v += dt/2 a, x += dt v for n particles; returns the longest drift |dt v| (a maximum: the
+  // same for any thread count).
+  static double kick_drift(double* __restrict x, double* __restrict v, const double* __restrict a, std::size_t n, double dt) {
+    const double h = 0.5 * dt;
+    return std::sqrt(parallel_max(n, [=](std::size_t begin, std::size_t end) {
+      double longest2 = 0.0;
+      for (std::size_t i = begin; i < end; ++i) {
+        double d2 = 0.0;
+        for (int k = 0; k < D; ++k) {
+          const std::size_t c = D * i + std::size_t(k);
+          v[c] += h * a[c];
+          const double dx = dt * v[c];
+          x[c] += dx;
+          d2 += dx * dx;
+        }
+        longest2 = d2 > longest2 ? d2 : longest2;
+      }
+      return longest2;
+    }));
+  }
+
   State<D> a_;  // rates at the current state: a_.v() are the accelerations
 };
 
