@@ -233,7 +233,9 @@ class NeighbourList {
   std::vector<std::size_t> cell_order(const Box<D>& box, ConstColumnsMap<D> x) const {
     const Grid grid = make_grid(box, x);
     const std::size_t n = std::size_t(x.cols());
-    std::vector<std::uint32_t> cell(n), start(grid.cells + 1, 0);
+    static thread_local std::vector<std::uint32_t> cell, start;  // kept between calls, as in State::permute
+    cell.resize(n);
+    start.assign(grid.cells + 1, 0);
     for (std::size_t i = 0; i < n; ++i) ++start[(cell[i] = grid.cell_of(box, x.col(Eigen::Index(i)))) + 1];
     std::partial_sum(start.begin(), start.end(), start.begin());
     std::vector<std::size_t> perm(n);  // a counting sort: stable
@@ -385,7 +387,9 @@ class NeighbourList {
     std::size_t used = 0;
     void reserve(std::size_t more) {  // room for `more` entries after the used ones
       if (j.size() >= used + more) return;
-      j.resize(2 * (used + more));
+      // A quarter to spare, not double: the list (and its swapped-out twin) is most of an MD
+      // run's memory, and it grows little once the list settles.
+      j.resize(used + more + (used + more) / 4);
       image.resize(j.size());
     }
   };

@@ -75,38 +75,35 @@ void scatter_add(std::size_t n, std::span<double> output, ScatterScratch& scratc
   }
 }
 
-/// sum over the particles [0, n) of part(begin, end) over every thread's chunk, added in thread
-/// order: bitwise repeatable for a fixed thread count.
-template <class Part>
-double parallel_sum(std::size_t n, Part&& part) {
+/// part(begin, end) on every thread's chunk of the particles [0, n), the results combined in
+/// thread order: bitwise repeatable for a fixed thread count.
+template <class Part, class Combine>
+double parallel_reduce(std::size_t n, Part&& part, Combine&& combine) {
   const int threads = thread_count(n);
   if (threads == 1) return part(std::size_t{0}, n);
-  std::vector<double> sums(std::size_t(threads), 0.0);
+  std::vector<double> parts(std::size_t(threads), 0.0);
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
     const auto [begin, end] = chunk(n, t, threads);
-    sums[std::size_t(t)] = part(begin, end);
+    parts[std::size_t(t)] = part(begin, end);
   }
-  double s = 0.0;
-  for (const double x : sums) s += x;
-  return s;
+  double r = parts[0];
+  for (std::size_t t = 1; t < parts.size(); ++t) r = combine(r, parts[t]);
+  return r;
 }
 
-/// The largest of part(begin, end) over every thread's chunk of the particles [0, n) (part
-/// returns at least 0): a maximum is exact, so the same for any thread count.
+/// The sum over the particles [0, n) of part(begin, end) over every thread's chunk.
+template <class Part>
+double parallel_sum(std::size_t n, Part&& part) {
+  return parallel_reduce(n, part, [](double a, double b) { return a + b; });
+}
+
+/// The largest of part(begin, end) over every thread's chunk: a maximum is exact, so the same
+/// for any thread count.
 template <class Part>
 double parallel_max(std::size_t n, Part&& part) {
-  const int threads = thread_count(n);
-  if (threads == 1) return part(std::size_t{0}, n);
-  std::vector<double> largest(std::size_t(threads), 0.0);
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = omp_get_thread_num();
-    const auto [begin, end] = chunk(n, t, threads);
-    largest[std::size_t(t)] = part(begin, end);
-  }
-  return *std::max_element(largest.begin(), largest.end());
+  return parallel_reduce(n, part, [](double a, double b) { return std::max(a, b); });
 }
 
 /// f(i) for every i in [0, n), spread over the threads (f writes to i's own data only).

@@ -29,10 +29,15 @@ struct Particles {
     return std::size_t(it - group_names.begin());
   }
 
+  /// New particle k is old particle perm[k]. The copies of the old order are kept between calls
+  /// (one set per thread), as in State::permute.
   void permute(std::span<const std::size_t> perm) {
-    const auto old_id = id;
-    const auto old_group = group;
-    const auto old_mass = mass;
+    static thread_local decltype(id) old_id;
+    static thread_local decltype(group) old_group;
+    static thread_local decltype(mass) old_mass;
+    old_id.assign(id.begin(), id.end());
+    old_group.assign(group.begin(), group.end());
+    old_mass.assign(mass.begin(), mass.end());
     for (std::size_t k = 0; k < perm.size(); ++k) {
       id[k] = old_id[perm[k]];
       group[k] = old_group[perm[k]];

@@ -64,8 +64,12 @@ class State {
   std::size_t global_index(std::string_view name) const { return index_of(layout_.globals, name, "global"); }
 
   /// Reorders the particles: new particle k is old particle perm[k]. Globals are untouched.
+  /// The copy of the old order is kept between calls (one per thread): a re-sort every few
+  /// steps neither maps fresh pages (costly: at 10^6 particles the page faults halved the speed
+  /// of a run) nor leaves the heap ever larger by freeing and re-allocating blocks of tens of MB.
   void permute(std::span<const std::size_t> perm) {
-    std::vector<double> old(y_);
+    static thread_local std::vector<double> old;
+    old.assign(y_.begin(), y_.end());
     for (std::size_t k = 0; k < n_; ++k) {
       const std::size_t i = perm[k];
       for (int a = 0; a < D; ++a) {
