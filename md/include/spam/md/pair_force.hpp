@@ -74,8 +74,8 @@ class PairForce final : public Term<D> {
   // Vectorised: a row's partners four at a time (simd.hpp), the force computed for all four and
   // zeroed by a select beyond the cutoff (no branch to mispredict), the row's remainder as the
   // plain loop does it. A pair's separation and force are computed as in the plain loop; i's
-  // sum is taken in four lanes. Long rows (3D Lennard-Jones, ~38 listed partners) gain 2x with
-  // AVX2; rows of ~4 (2D, Eq. 27) run as fast as the plain loop.
+  // sum is taken in four lanes. With AVX2, long rows (3D Lennard-Jones, ~38 listed partners) run
+  // 1.6x the plain loop; rows of ~4 (2D, Eq. 27) a few per cent faster.
   template <bool Vectorised>
   [[gnu::always_inline]] void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* __restrict a,
                                          double inv_m) const {
