@@ -79,10 +79,12 @@ struct CorePotential {
 /// Lennard-Jones, truncated at rc and shifted to vanish there:
 ///   phi(r < rc) = 4 eps [(sigma/r)^12 - (sigma/r)^6] - phi_LJ(rc).
 struct LennardJones {
-  LennardJones(double epsilon, double sigma, double rc)
-      : eps(epsilon), sigma2(sigma * sigma), rc2(rc * rc), shift(raw(rc * rc)) {}
-  double eps, sigma2, rc2, shift;
-  double cutoff() const { return std::sqrt(rc2); }
+  LennardJones(double epsilon, double sigma, double cut)
+      : eps(epsilon), sigma2(sigma * sigma), rc(cut), rc2(cut * cut), shift(raw(cut * cut)) {}
+  double eps, sigma2, rc, rc2, shift;
+  // rc itself, so that the force loop's test (r^2 < cutoff()^2) is evaluate()'s (r^2 < rc2) to
+  // the last bit: force_over_r, which the loop calls, has no test of its own.
+  double cutoff() const { return rc; }
   double raw(double r2) const {
     const double s6 = std::pow(sigma2 / r2, 3);
     return 4.0 * eps * (s6 * s6 - s6);
