@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "spam/core/neighbour_list.hpp"
+#include "spam/core/simd.hpp"
 #include "spam/core/system.hpp"
 
 using namespace spam;
@@ -88,13 +89,20 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
   BOOST_TEST(listed<D>(nl, box, x, cutoff + skin) == all);
   BOOST_TEST(all.size() > n / 4);  // the test is not vacuous
   {
-    // In cell order (as runs keep them) the build scans runs of cells at once: the same pairs.
+    // In cell order (as runs keep them) the build gathers each cell's candidates from runs of
+    // cells, four at a time on the AVX2 path: the same pairs, on either path.
     const std::vector<std::size_t> perm = nl.cell_order(box, ConstColumnsMap<D>(x.data(), D, x.cols()));
     Columns<D> sorted(D, x.cols());
     for (std::size_t k = 0; k < perm.size(); ++k) sorted.col(Eigen::Index(k)) = x.col(Eigen::Index(perm[k]));
-    NeighbourList<D> in_order(cutoff, skin);
-    in_order.build(box, ConstColumnsMap<D>(sorted.data(), D, sorted.cols()));
-    BOOST_TEST(listed<D>(in_order, box, sorted, cutoff + skin) == brute_force<D>(box, sorted, cutoff + skin));
+    const bool had = simd::avx2();
+    for (const bool vector : {false, true}) {
+      if (vector && !simd::avx2_supported()) continue;
+      simd::avx2() = vector;
+      NeighbourList<D> in_order(cutoff, skin);
+      in_order.build(box, ConstColumnsMap<D>(sorted.data(), D, sorted.cols()));
+      BOOST_TEST(listed<D>(in_order, box, sorted, cutoff + skin) == brute_force<D>(box, sorted, cutoff + skin), "vector path " << vector);
+    }
+    simd::avx2() = had;
   }
 
   // Move every particle by less than skin/2, drifting outwards so that many leave the box on

@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <span>
@@ -20,6 +21,7 @@
 
 #include "spam/core/box.hpp"
 #include "spam/core/parallel.hpp"
+#include "spam/core/simd.hpp"
 #include "spam/core/vec.hpp"
 
 namespace spam {
@@ -65,9 +67,14 @@ class NeighbourList {
       ++cell_start_[cell_[i] + 1];
     }
     std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
-    members_.resize(n);
-    fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) members_[fill_[cell_[i]]++] = std::uint32_t(i);
+    // In cell order, inside the box, the members are the identity (a stable sort of sorted
+    // cells): list_in_order() needs no members_.
+    const bool direct = inside && ordered;
+    if (!direct) {
+      members_.resize(n);
+      fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+      for (std::size_t i = 0; i < n; ++i) members_[fill_[cell_[i]]++] = std::uint32_t(i);
+    }
     box_ = box;
     for (std::size_t code = 0; code < offset_.size(); ++code) {
       for (int a = 0; a < D; ++a) {
@@ -82,6 +89,7 @@ class NeighbourList {
     parts_.resize(std::size_t(threads));
     start_.assign(n + 1, 0);
     int far = 0;
+    const bool vector = simd::avx2();
     // A region even for a team of one (unlike the per-step loops, parallel.hpp): the runtime's
     // system call, once a build, costs nothing here, and the loop ran 7% slower as a lambda
     // called without the region.
@@ -91,13 +99,20 @@ class NeighbourList {
       const auto [begin, end] = chunk(n, t, threads);
       Part& mine = parts_[std::size_t(t)];
       mine.used = 0;
+      if (direct) {
+        if (vector) {
+          list_in_order_avx2(grid, x.data(), begin, end, mine, r2);
+        } else {
+          list_in_order<false>(grid, x.data(), begin, end, mine, r2);
+        }
+      }
       std::vector<Adjacent> around;
       std::uint32_t stencil_of = std::numeric_limits<std::uint32_t>::max();
-      for (std::size_t i = begin; i < end; ++i) {
+      for (std::size_t i = direct ? end : begin; i < end; ++i) {
         const Vec<D> xi = x.col(Eigen::Index(i));
         const std::size_t first = mine.used;
-        // Particles are kept in cell order, so consecutive ones mostly share their stencil.
-        if (cell_[i] != stencil_of) grid.stencil(stencil_of = cell_[i], around, inside && ordered);
+        // Consecutive particles mostly share their cell, and so their stencil.
+        if (cell_[i] != stencil_of) grid.stencil(stencil_of = cell_[i], around, false);
         for (std::size_t k = 0; k < around.size(); ++k) {
           const Adjacent& c = around[k];
           // A cell's members (and a run's, in cell order) are in increasing order: skip those up
@@ -133,7 +148,6 @@ class NeighbourList {
           }
           mine.used += hits;
         }
-        // In cell order (after a re-sort) the stencil's cells already give increasing j.
         if (!std::is_sorted(mine.j.begin() + std::ptrdiff_t(first), mine.j.begin() + std::ptrdiff_t(mine.used))) sort_row(mine, first);
         start_[i + 1] = mine.used - first;
       }
@@ -382,10 +396,12 @@ class NeighbourList {
     std::vector<std::uint8_t> image;
     std::size_t used = 0;
     void reserve(std::size_t more) {  // room for `more` entries after the used ones
-      if (j.size() >= used + more) return;
-      // A quarter to spare, not double: the list (and its swapped-out twin) is most of an MD
-      // run's memory, and it grows little once the list settles.
-      j.resize(used + more + (used + more) / 4);
+      if (j.size() < used + more) [[unlikely]] grow(used + more);
+    }
+    // A quarter to spare, not double: the list (and its swapped-out twin) is most of an MD run's
+    // memory, and it grows little once the list settles.
+    [[gnu::noinline]] void grow(std::size_t size) {
+      j.resize(size + size / 4);
       image.resize(j.size());
     }
   };
@@ -402,6 +418,117 @@ class NeighbourList {
       if (d[a] + offset_[std::size_t(k << (2 * a))][a] != r[a]) far = 1;  // not one period: the bits differ
     }
     return std::uint8_t(code);
+  }
+
+  // The candidates of one cell's particles, while in cell order: the members of its stencil with
+  // indices above the cell's first, in increasing order, their positions (one array an axis,
+  // shifted by the image offset so that x_i - position is the pair's separation), indices and
+  // image codes. Three slots of padding, far away, past the count.
+  struct Candidates {
+    std::array<std::vector<double>, D> x;
+    std::vector<std::uint32_t> j;
+    std::vector<std::uint8_t> image;
+    std::size_t count = 0;
+    bool ascending = true;  // j non-decreasing (not so where a periodic axis of two cells gives a cell twice)
+  };
+
+  // The rows of particles begin..end-1 while all are in cell order and inside the box: a run of
+  // cells then holds the indices from its first member to its last (a block of positions), so
+  // each cell's candidates are gathered once for all its particles. The stencil's runs are in
+  // increasing cell order, so rows come out in increasing j, but for a periodic axis of two
+  // cells (one cell twice in the stencil, in two images; at most one of them near): those rows
+  // are sorted.
+  template <bool Vectorised>
+  void list_in_order(const Grid& grid, const double* x, std::size_t begin, std::size_t end, Part& mine, double r2) {
+    Candidates c;
+    std::vector<Adjacent> around;
+    std::uint32_t stencil_of = std::numeric_limits<std::uint32_t>::max();
+    std::size_t from = 0;  // c's first candidate above i
+    for (std::size_t i = begin; i < end; ++i) {
+      if (cell_[i] != stencil_of) {
+        grid.stencil(stencil_of = cell_[i], around, true);
+        gather(around, x, std::uint32_t(i), c);
+        from = 0;
+      }
+      while (from < c.count && c.j[from] <= i) ++from;
+      mine.reserve(c.count - from + 3);  // + 3: the vector path writes whole groups of four
+      Vec<D> xi;
+      for (int a = 0; a < D; ++a) xi[a] = x[D * i + a];
+      std::uint32_t* const out = mine.j.data() + mine.used;
+      std::uint8_t* const images = mine.image.data() + mine.used;
+      std::size_t hits = 0;
+      if constexpr (Vectorised) {
+        // Four candidates at a time: their squared distances in one vector, the near ones packed
+        // by the comparison's bits (simd::compress); the padding is never near.
+        using simd::Double4;
+        const Double4 r2v = {r2, r2, r2, r2};
+        for (std::size_t k = from; k < c.count; k += 4) {
+          Double4 d2 = {};
+          for (int a = 0; a < D; ++a) {
+            Double4 q;
+            std::memcpy(&q, c.x[std::size_t(a)].data() + k, sizeof q);
+            const Double4 d = xi[a] - q;
+            d2 += d * d;
+          }
+          const unsigned bits = simd::lanes(d2 < r2v);
+          simd::compress(bits, c.image.data() + k, images + hits);
+          hits += simd::compress(bits, c.j.data() + k, out + hits);
+        }
+      } else {
+        // Every candidate is written and kept if near (no branch: most are not).
+        for (std::size_t k = from; k < c.count; ++k) {
+          double d2 = 0.0;
+          for (int a = 0; a < D; ++a) {
+            const double d = xi[a] - c.x[std::size_t(a)][k];
+            d2 += d * d;
+          }
+          out[hits] = c.j[k];
+          images[hits] = c.image[k];
+          hits += d2 < r2;
+        }
+      }
+      mine.used += hits;
+      if (!c.ascending) sort_row(mine, mine.used - hits);
+      start_[i + 1] = hits;
+    }
+  }
+  SPAM_TARGET_AVX2 [[gnu::flatten]] void list_in_order_avx2(const Grid& grid, const double* x, std::size_t begin, std::size_t end,
+                                                            Part& mine, double r2) {
+    list_in_order<true>(grid, x, begin, end, mine, r2);
+  }
+
+  // The candidates (above `first`, the cell's first particle) of a stencil, into c.
+  [[gnu::noinline]] void gather(const std::vector<Adjacent>& around, const double* x, std::uint32_t first, Candidates& c) const {
+    std::size_t count = 0;
+    for (const Adjacent& a : around) count += cell_start_[a.cell + a.cells] - std::min(cell_start_[a.cell + a.cells], std::max(cell_start_[a.cell], first + 1));
+    if (c.j.size() < count + 3) {  // grown, never shrunk: once the sizes settle, no allocation
+      for (auto& axis : c.x) axis.resize(2 * count + 3);
+      c.j.resize(2 * count + 3);
+      c.image.resize(2 * count + 3);
+    }
+    std::array<double* __restrict, D> to;
+    for (int b = 0; b < D; ++b) to[std::size_t(b)] = c.x[std::size_t(b)].data();
+    std::uint32_t* __restrict const to_j = c.j.data();
+    std::uint8_t* __restrict const to_image = c.image.data();
+    std::size_t k = 0;
+    c.ascending = true;
+    for (const Adjacent& a : around) {
+      const std::uint32_t lo = std::max(cell_start_[a.cell], first + 1), hi = cell_start_[a.cell + a.cells];
+      const Vec<D> offset = offset_[a.image];
+      const std::uint8_t image = a.image;
+      c.ascending = c.ascending && (k == 0 || lo >= hi || lo >= to_j[k - 1]);
+      for (std::uint32_t j = lo; j < hi; ++j, ++k) {
+        for (int b = 0; b < D; ++b) to[std::size_t(b)][k] = x[D * j + b] - offset[b];
+        to_j[k] = j;
+        to_image[k] = image;
+      }
+    }
+    for (; k < count + 3; ++k) {  // the padding: far from any particle, and never listed
+      for (auto& axis : c.x) axis[k] = 1e150;
+      c.j[k] = 0;
+      c.image[k] = 0;
+    }
+    c.count = count;
   }
 
   // Sorts the last row (from `first` on) of a part by j, its images alongside.

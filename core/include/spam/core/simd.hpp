@@ -10,6 +10,12 @@
 // source. Results of the two differ in round-off only (the order of a few sums; fused
 // multiply-adds), and each is bitwise repeatable.
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
 
 namespace spam::simd {
 
@@ -30,6 +36,58 @@ inline bool& avx2() {
   static bool on = avx2_supported();
   return on;
 }
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+namespace detail {
+// The byte shuffle (pshufb control) that packs the entries of size W whose bits are set.
+template <int W>
+SPAM_TARGET_AVX2 inline __m128i compress_bytes(unsigned bits) {
+  struct Table {
+    alignas(16) std::uint8_t b[16][16];
+  };
+  static constexpr Table table = [] {
+    Table t{};
+    for (unsigned m = 0; m < 16; ++m) {
+      int n = 0;
+      for (int k = 0; k < 4; ++k) {
+        if (!(m >> k & 1u)) continue;
+        for (int w = 0; w < W; ++w) t.b[m][W * n + w] = std::uint8_t(W * k + w);
+        ++n;
+      }
+      for (int q = W * n; q < 16; ++q) t.b[m][q] = 0x80;  // the rest zero
+    }
+    return t;
+  }();
+  return _mm_load_si128(reinterpret_cast<const __m128i*>(table.b[bits]));
+}
+}  // namespace detail
+
+// Single instructions with no vector-extension spelling. They inline only into AVX2 code: a
+// template that calls them is instantiated inside a SPAM_TARGET_AVX2 function marked
+// [[gnu::flatten]] (always_inline would be refused in the template's own, baseline, context).
+
+/// The lanes of a comparison's result (all bits set where true) as four bits, lane k at bit k.
+SPAM_TARGET_AVX2 inline unsigned lanes(const Double4& mask) { return unsigned(_mm256_movemask_pd(__m256d(mask))); }
+
+/// {a0 + a1, b0 + b1, a2 + a3, b2 + b3}.
+SPAM_TARGET_AVX2 inline Double4 pair_sums(const Double4& a, const Double4& b) { return Double4(_mm256_hadd_pd(__m256d(a), __m256d(b))); }
+
+/// Packs the entries k of in[0..3] whose bit k is set in `bits` to out[0], out[1], ... (in
+/// order), and returns their count: four 32-bit entries, or four bytes. All four slots of out
+/// are written (those past the count are scratch, so the caller leaves room).
+SPAM_TARGET_AVX2 inline unsigned compress(unsigned bits, const std::uint32_t* in, std::uint32_t* out) {
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
+                   _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(in)), detail::compress_bytes<4>(bits)));
+  return unsigned(__builtin_popcount(bits));
+}
+SPAM_TARGET_AVX2 inline unsigned compress(unsigned bits, const std::uint8_t* in, std::uint8_t* out) {
+  std::uint32_t four;
+  std::memcpy(&four, in, 4);
+  four = std::uint32_t(_mm_cvtsi128_si32(_mm_shuffle_epi8(_mm_cvtsi32_si128(int(four)), detail::compress_bytes<1>(bits))));
+  std::memcpy(out, &four, 4);
+  return unsigned(__builtin_popcount(bits));
+}
+#endif
 
 /// The sum of the four lanes, in a fixed order.
 [[gnu::always_inline]] inline double sum(const Double4& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
