@@ -88,6 +88,7 @@ class NeighbourList {
     const int threads = thread_count(n);
     parts_.resize(std::size_t(threads));
     start_.assign(n + 1, 0);
+    wraps_.resize(n);
     int far = 0;
     const bool vector = simd::avx2();
     // A region even for a team of one (unlike the per-step loops, parallel.hpp): the runtime's
@@ -150,6 +151,7 @@ class NeighbourList {
         }
         if (!std::is_sorted(mine.j.begin() + std::ptrdiff_t(first), mine.j.begin() + std::ptrdiff_t(mine.used))) sort_row(mine, first);
         start_[i + 1] = mine.used - first;
+        wraps_[i] = std::any_of(mine.image.begin() + std::ptrdiff_t(first), mine.image.begin() + std::ptrdiff_t(mine.used), [](std::uint8_t code) { return code != 0; });
       }
     }
     std::partial_sum(start_.begin(), start_.end(), start_.begin());
@@ -176,12 +178,15 @@ class NeighbourList {
   /// Row i of the list as arrays, for hand-written pair loops: its neighbours j and their image
   /// codes, whose offsets (image_offsets) x_i - x_j + offset makes the separation, while
   /// exact_images() holds (else the minimum image of x_i - x_j is the separation).
+  /// `wraps` is false where every image code of the row is 0 (no pair across a periodic face),
+  /// so that a loop may leave the offsets out.
   struct Row {
     const std::uint32_t* j;
     const std::uint8_t* image;
     std::size_t size;
+    bool wraps;
   };
-  Row row(std::size_t i) const { return {index_.data() + start_[i], image_.data() + start_[i], start_[i + 1] - start_[i]}; }
+  Row row(std::size_t i) const { return {index_.data() + start_[i], image_.data() + start_[i], start_[i + 1] - start_[i], wraps_[i] != 0}; }
   const Vec<D>* image_offsets() const { return offset_.data(); }
   bool exact_images() const { return exact_images_; }
 
@@ -430,6 +435,7 @@ class NeighbourList {
     std::vector<std::uint8_t> image;
     std::size_t count = 0;
     bool ascending = true;  // j non-decreasing (not so where a periodic axis of two cells gives a cell twice)
+    bool wraps = false;     // some candidate seen across a periodic face (a nonzero image code)
   };
 
   // The rows of particles begin..end-1 while all are in cell order and inside the box: a run of
@@ -490,6 +496,7 @@ class NeighbourList {
       mine.used += hits;
       if (!c.ascending) sort_row(mine, mine.used - hits);
       start_[i + 1] = hits;
+      wraps_[i] = c.wraps;
     }
   }
   SPAM_TARGET_AVX2 [[gnu::flatten]] void list_in_order_avx2(const Grid& grid, const double* x, std::size_t begin, std::size_t end,
@@ -512,8 +519,10 @@ class NeighbourList {
     std::uint8_t* __restrict const to_image = c.image.data();
     std::size_t k = 0;
     c.ascending = true;
+    c.wraps = false;
     for (const Adjacent& a : around) {
       const std::uint32_t lo = std::max(cell_start_[a.cell], first + 1), hi = cell_start_[a.cell + a.cells];
+      c.wraps = c.wraps || (lo < hi && a.image != 0);
       const Vec<D> offset = offset_[a.image];
       const std::uint8_t image = a.image;
       c.ascending = c.ascending && (k == 0 || lo >= hi || lo >= to_j[k - 1]);
@@ -546,6 +555,7 @@ class NeighbourList {
   std::vector<std::size_t> start_{0};
   std::vector<std::uint32_t> index_;
   std::vector<std::uint8_t> image_;                  // the image code of each listed pair
+  std::vector<std::uint8_t> wraps_;                  // per row: some code nonzero (Row::wraps)
   std::array<Vec<D>, std::size_t(1) << (2 * D)> offset_{};  // the offset each code adds to x_i - x_j
   bool exact_images_ = true;
   Box<D> box_;

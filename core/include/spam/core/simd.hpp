@@ -89,6 +89,33 @@ SPAM_TARGET_AVX2 inline unsigned compress(unsigned bits, const std::uint8_t* in,
 }
 #endif
 
+using Double2 = double __attribute__((vector_size(16)));
+
+/// Four (x, y) pairs p[0..3] as the vectors of their x and of their y: four 16-byte loads and
+/// four shuffles, where building each vector lane by lane takes eight loads.
+[[gnu::always_inline]] inline void load_pairs(const double* const (&p)[4], Double4& x, Double4& y) {
+  Double2 q[4];
+  for (int l = 0; l < 4; ++l) std::memcpy(&q[l], p[l], sizeof q[l]);
+  const Double4 a = __builtin_shufflevector(q[0], q[2], 0, 1, 2, 3);  // x0 y0 x2 y2
+  const Double4 b = __builtin_shufflevector(q[1], q[3], 0, 1, 2, 3);  // x1 y1 x3 y3
+  x = __builtin_shufflevector(a, b, 0, 4, 2, 6);
+  y = __builtin_shufflevector(a, b, 1, 5, 3, 7);
+}
+
+/// p[l] -= (x[l], y[l]) for the four pairs, each one 16-byte load and store (the p[l] distinct).
+[[gnu::always_inline]] inline void subtract_pairs(double* const (&p)[4], const Double4& x, const Double4& y) {
+  const Double4 a = __builtin_shufflevector(x, y, 0, 4, 2, 6);  // x0 y0 x2 y2
+  const Double4 b = __builtin_shufflevector(x, y, 1, 5, 3, 7);  // x1 y1 x3 y3
+  const Double2 d[4] = {__builtin_shufflevector(a, a, 0, 1), __builtin_shufflevector(b, b, 0, 1), __builtin_shufflevector(a, a, 2, 3),
+                        __builtin_shufflevector(b, b, 2, 3)};
+  for (int l = 0; l < 4; ++l) {
+    Double2 q;
+    std::memcpy(&q, p[l], sizeof q);
+    q -= d[l];
+    std::memcpy(p[l], &q, sizeof q);
+  }
+}
+
 /// The sum of the four lanes, in a fixed order.
 [[gnu::always_inline]] inline double sum(const Double4& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
 

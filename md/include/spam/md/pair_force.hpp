@@ -74,8 +74,11 @@ class PairForce final : public Term<D> {
   // Vectorised: a row's partners four at a time (simd.hpp), the force computed for all four and
   // zeroed by a select beyond the cutoff (no branch to mispredict), the row's remainder as the
   // plain loop does it. A pair's separation and force are computed as in the plain loop; i's
-  // sum is taken in four lanes. With AVX2, long rows (3D Lennard-Jones, ~38 listed partners) run
+  // sum is taken in four lanes. In 2D a partner's position and acceleration move as one 16-byte
+  // pair (simd::load_pairs). With AVX2, long rows (3D Lennard-Jones, ~38 listed partners) run
   // 1.6x the plain loop; rows of ~4 (2D, Eq. 27) a few per cent faster.
+  //
+  // Rows with no pair across a periodic face (most, NeighbourList::Row::wraps) add no offsets.
   template <bool Vectorised>
   [[gnu::always_inline]] void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* __restrict a,
                                          double inv_m) const {
@@ -96,36 +99,51 @@ class PairForce final : public Term<D> {
       if constexpr (Vectorised) {
         Double4 sum[D] = {};
         for (; n + 4 <= row.size; n += 4) {
-          std::uint32_t j[4];
-          const Vec<D>* o[4];
-          for (int l = 0; l < 4; ++l) {
-            j[l] = row.j[n + l];
-            o[l] = &offset[row.image[n + l]];
-          }
+          std::size_t j[4];
+          for (int l = 0; l < 4; ++l) j[l] = row.j[n + l];
           Double4 r[D], r2 = {};
-          for (int k = 0; k < D; ++k) {
-            const Double4 xj = {x[D * j[0] + k], x[D * j[1] + k], x[D * j[2] + k], x[D * j[3] + k]};
-            const Double4 oj = {(*o[0])[k], (*o[1])[k], (*o[2])[k], (*o[3])[k]};
-            r[k] = (xi[k] - xj) + oj;
-            r2 += r[k] * r[k];
+          if constexpr (D == 2) {  // each partner's (x, y) in one load
+            const double* const at[4] = {x + 2 * j[0], x + 2 * j[1], x + 2 * j[2], x + 2 * j[3]};
+            Double4 xj[2];
+            simd::load_pairs(at, xj[0], xj[1]);
+            for (int k = 0; k < D; ++k) r[k] = xi[k] - xj[k];
+          } else {
+            for (int k = 0; k < D; ++k) {
+              const Double4 xj = {x[D * j[0] + k], x[D * j[1] + k], x[D * j[2] + k], x[D * j[3] + k]};
+              r[k] = xi[k] - xj;
+            }
           }
+          if (row.wraps) {  // else every offset is 0 (adding it would change no bit)
+            const Vec<D>* o[4];
+            for (int l = 0; l < 4; ++l) o[l] = &offset[row.image[n + l]];
+            for (int k = 0; k < D; ++k) r[k] += Double4{(*o[0])[k], (*o[1])[k], (*o[2])[k], (*o[3])[k]};
+          }
+          for (int k = 0; k < D; ++k) r2 += r[k] * r[k];
           const Double4 f = r2 < rc2 ? p.force_over_r(r2) * inv_m : Double4{};
+          Double4 fr[D];
           for (int k = 0; k < D; ++k) {
-            const Double4 fr = f * r[k];
-            sum[k] += fr;
-            for (int l = 0; l < 4; ++l) a[D * j[l] + k] -= fr[l];
+            fr[k] = f * r[k];
+            sum[k] += fr[k];
+          }
+          if constexpr (D == 2) {
+            double* const aj[4] = {a + 2 * j[0], a + 2 * j[1], a + 2 * j[2], a + 2 * j[3]};
+            simd::subtract_pairs(aj, fr[0], fr[1]);
+          } else {
+            for (int k = 0; k < D; ++k)
+              for (int l = 0; l < 4; ++l) a[D * j[l] + k] -= fr[k][l];
           }
         }
         for (int k = 0; k < D; ++k) ai[k] = simd::sum(sum[k]);
       }
       for (; n < row.size; ++n) {
         const std::size_t j = row.j[n];
-        const Vec<D>& o = offset[row.image[n]];
         double r[D], r2 = 0.0;
-        for (int k = 0; k < D; ++k) {
-          r[k] = (xi[k] - x[D * j + k]) + o[k];
-          r2 += r[k] * r[k];
+        for (int k = 0; k < D; ++k) r[k] = xi[k] - x[D * j + k];
+        if (row.wraps) {
+          const Vec<D>& o = offset[row.image[n]];
+          for (int k = 0; k < D; ++k) r[k] += o[k];
         }
+        for (int k = 0; k < D; ++k) r2 += r[k] * r[k];
         if (r2 >= rc2) continue;  // ~30% of the list: skipping their stores pays for the branch
         const double f = force_over_r(p, r2) * inv_m;
         for (int k = 0; k < D; ++k) {
