@@ -226,17 +226,36 @@ class NeighbourList {
     // On the threads: a maximum is exact, so the same for any count.
     const double* p = x.data();
     const double* q = x_at_build_.data();
-    return std::sqrt(parallel_max(std::size_t(x.cols()), [&](std::size_t begin, std::size_t end) {
-      double d2 = 0.0;
-      for (std::size_t i = begin; i < end; ++i) {
-        double s = 0.0;
-        for (int a = 0; a < D; ++a) {
-          const double d = p[D * i + a] - q[D * i + a];
-          s += d * d;
-        }
-        d2 = s > d2 ? s : d2;
+    const auto squared = [&](std::size_t i) {
+      double s = 0.0;
+      for (int a = 0; a < D; ++a) {
+        const double d = p[D * i + a] - q[D * i + a];
+        s += d * d;
       }
-      return d2;
+      return s;
+    };
+    return std::sqrt(parallel_max(std::size_t(x.cols()), [&](std::size_t begin, std::size_t end) {
+      return simd::fastest([&] {
+        if constexpr (D == 2) {  // four particles in two vectors (simd::pair_sums)
+          using simd::Double4;
+          Double4 m = {};
+          std::size_t i = begin;
+          for (; i + 4 <= end; i += 4) {
+            Double4 d[2];
+            for (std::size_t h = 0; h < 2; ++h) {
+              Double4 a, b;
+              std::memcpy(&a, p + 2 * i + 4 * h, sizeof a);
+              std::memcpy(&b, q + 2 * i + 4 * h, sizeof b);
+              d[h] = a - b;
+            }
+            const Double4 s = simd::pair_sums(d[0] * d[0], d[1] * d[1]);
+            m = s > m ? s : m;
+          }
+          return std::max(simd::max_lane(m), max_over(i, end, squared));
+        } else {
+          return max_over(begin, end, squared);
+        }
+      });
     }));
   }
 

@@ -106,6 +106,27 @@ double parallel_max(std::size_t n, Part&& part) {
   return parallel_reduce(n, part, [](double a, double b) { return std::max(a, b); });
 }
 
+/// The largest of f(i) (and 0) for i in [begin, end), each f(i) called once, in increasing i.
+/// Four running maxima, so that one comparison need not wait for the one before (a single
+/// running maximum is a chain of dependent instructions, about 4 cycles an element). A NaN f(i)
+/// never wins, as with one maximum. The result is exact: the same for any chunking.
+template <class F>
+[[gnu::always_inline]] inline double max_over(std::size_t begin, std::size_t end, F&& f) {
+  double m[4] = {};
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) {
+    for (std::size_t l = 0; l < 4; ++l) {
+      const double v = f(i + l);
+      m[l] = v > m[l] ? v : m[l];
+    }
+  }
+  for (; i < end; ++i) {
+    const double v = f(i);
+    m[0] = v > m[0] ? v : m[0];
+  }
+  return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+}
+
 /// f(i) for every i in [0, n), spread over the threads (f writes to i's own data only).
 template <class F>
 void parallel_for(std::size_t n, F&& f) {

@@ -8,6 +8,7 @@
 #include <optional>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <numeric>
 #include <string>
@@ -18,6 +19,7 @@
 #include "spam/core/diagnostic.hpp"
 #include "spam/core/integrator.hpp"
 #include "spam/core/parallel.hpp"
+#include "spam/core/simd.hpp"
 #include "spam/core/step_operation.hpp"
 
 namespace spam {
@@ -169,12 +171,20 @@ long first_non_finite(const State<D>& y) {
   // One branch-free pass first: v - v is 0 for a finite v and NaN otherwise, and a sum with a
   // NaN in it is NaN. Eight independent sums keep the adders busy.
   const double probe = parallel_sum(d.size(), [&](std::size_t begin, std::size_t end) {
-    std::array<double, 8> part{};
-    std::size_t m = begin;
-    for (; m + 8 <= end; m += 8)
-      for (std::size_t l = 0; l < 8; ++l) part[l] += d[m + l] - d[m + l];
-    for (; m < end; ++m) part[0] += d[m] - d[m];
-    return std::accumulate(part.begin(), part.end(), 0.0);
+    return simd::fastest([&] {
+      simd::Double4 part[2] = {};
+      std::size_t m = begin;
+      for (; m + 8 <= end; m += 8) {
+        for (std::size_t l = 0; l < 2; ++l) {
+          simd::Double4 q;
+          std::memcpy(&q, d.data() + m + 4 * l, sizeof q);
+          part[l] += q - q;
+        }
+      }
+      double rest = 0.0;
+      for (; m < end; ++m) rest += d[m] - d[m];
+      return simd::sum(part[0] + part[1]) + rest;
+    });
   });
   if (std::isfinite(probe)) return -1;
   for (std::size_t k = 0; k < 2 * D * y.particles(); ++k) {

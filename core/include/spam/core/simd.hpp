@@ -69,9 +69,6 @@ SPAM_TARGET_AVX2 inline __m128i compress_bytes(unsigned bits) {
 /// The lanes of a comparison's result (all bits set where true) as four bits, lane k at bit k.
 SPAM_TARGET_AVX2 inline unsigned lanes(const Double4& mask) { return unsigned(_mm256_movemask_pd(__m256d(mask))); }
 
-/// {a0 + a1, b0 + b1, a2 + a3, b2 + b3}.
-SPAM_TARGET_AVX2 inline Double4 pair_sums(const Double4& a, const Double4& b) { return Double4(_mm256_hadd_pd(__m256d(a), __m256d(b))); }
-
 /// Packs the entries k of in[0..3] whose bit k is set in `bits` to out[0], out[1], ... (in
 /// order), and returns their count: four 32-bit entries, or four bytes. All four slots of out
 /// are written (those past the count are scratch, so the caller leaves room).
@@ -114,6 +111,32 @@ using Double2 = double __attribute__((vector_size(16)));
     q -= d[l];
     std::memcpy(p[l], &q, sizeof q);
   }
+}
+
+/// f() compiled for AVX2: f is inlined into this AVX2 function (flatten), so that the loops in
+/// it are vectorised four doubles wide. For streaming passes over the particles written as
+/// plain loops; the lanes keep each sum's order, so the results are those of f() as it is.
+template <class F>
+SPAM_TARGET_AVX2 [[gnu::flatten]] inline auto call_avx2(F& f) {
+  return f();
+}
+/// call_avx2(f) while avx2() is on, else f().
+template <class F>
+inline auto fastest(F&& f) {
+  return avx2() ? call_avx2(f) : f();
+}
+
+/// {a0 + a1, a2 + a3, b0 + b1, b2 + b3}: of the squares of four (x, y) pairs held in a and b,
+/// the four squared lengths, in order.
+[[gnu::always_inline]] inline Double4 pair_sums(const Double4& a, const Double4& b) {
+  return __builtin_shufflevector(a, b, 0, 2, 4, 6) + __builtin_shufflevector(a, b, 1, 3, 5, 7);
+}
+
+/// The largest lane (lanes that are NaN never win), and 0 if none is above it.
+[[gnu::always_inline]] inline double max_lane(const Double4& m) {
+  double r = 0.0;
+  for (int l = 0; l < 4; ++l) r = m[l] > r ? m[l] : r;
+  return r;
 }
 
 /// The sum of the four lanes, in a fixed order.

@@ -4,11 +4,13 @@
 // and the state may hold nothing but x and v.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
 #include "spam/core/integrator.hpp"
 #include "spam/core/parallel.hpp"
+#include "spam/core/simd.hpp"
 
 namespace spam {
 
@@ -67,20 +69,45 @@ class VelocityVerlet final : public Integrator<D> {
   // same for any thread count).
   static double kick_drift(double* __restrict x, double* __restrict v, const double* __restrict a, std::size_t n, double dt) {
     const double h = 0.5 * dt;
-    return std::sqrt(parallel_max(n, [=](std::size_t begin, std::size_t end) {
-      double longest2 = 0.0;
-      for (std::size_t i = begin; i < end; ++i) {
-        double d2 = 0.0;
-        for (int k = 0; k < D; ++k) {
-          const std::size_t c = D * i + std::size_t(k);
-          v[c] += h * a[c];
-          const double dx = dt * v[c];
-          x[c] += dx;
-          d2 += dx * dx;
-        }
-        longest2 = d2 > longest2 ? d2 : longest2;
+    const auto one = [=](std::size_t i) {
+      double d2 = 0.0;
+      for (int k = 0; k < D; ++k) {
+        const std::size_t c = D * i + std::size_t(k);
+        v[c] += h * a[c];
+        const double dx = dt * v[c];
+        x[c] += dx;
+        d2 += dx * dx;
       }
-      return longest2;
+      return d2;
+    };
+    return std::sqrt(parallel_max(n, [=](std::size_t begin, std::size_t end) {
+      return simd::fastest([=] {
+        if constexpr (D == 2) {  // four particles in two vectors (simd::pair_sums)
+          using simd::Double4;
+          Double4 longest = {};
+          std::size_t i = begin;
+          for (; i + 4 <= end; i += 4) {
+            Double4 dx[2];
+            for (std::size_t half = 0; half < 2; ++half) {
+              const std::size_t c = 2 * i + 4 * half;
+              Double4 xc, vc, ac;
+              std::memcpy(&xc, x + c, sizeof xc);
+              std::memcpy(&vc, v + c, sizeof vc);
+              std::memcpy(&ac, a + c, sizeof ac);
+              vc += h * ac;
+              dx[half] = dt * vc;
+              xc += dx[half];
+              std::memcpy(x + c, &xc, sizeof xc);
+              std::memcpy(v + c, &vc, sizeof vc);
+            }
+            const Double4 d2 = simd::pair_sums(dx[0] * dx[0], dx[1] * dx[1]);
+            longest = d2 > longest ? d2 : longest;
+          }
+          return std::max(simd::max_lane(longest), max_over(i, end, one));
+        } else {
+          return max_over(begin, end, one);
+        }
+      });
     }));
   }
 
