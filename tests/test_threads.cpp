@@ -120,3 +120,34 @@ BOOST_AUTO_TEST_CASE(the_neighbour_list_is_the_same_for_any_thread_count) {
   }
   BOOST_TEST(same);
 }
+
+// Chunks balanced by pairs (parallel.hpp's balanced_chunk, used by every scatter_add over a
+// neighbour list): contiguous, covering every particle once, and each thread's work (a particle
+// plus its pairs) within one particle's work of an equal share, on rows as uneven as a free
+// expansion's (a dense block and an empty rest).
+BOOST_AUTO_TEST_CASE(chunks_balanced_by_pairs_split_the_work_evenly) {
+  const std::size_t n = 1000;
+  std::vector<std::size_t> rows(n + 1, 0);
+  std::size_t heaviest = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t pairs = i < 300 ? 40 + i % 7 : i % 3;  // dense first, then sparse
+    rows[i + 1] = rows[i] + pairs;
+    heaviest = std::max(heaviest, pairs + 1);
+  }
+  const double total = double(rows[n] + n);
+  for (const int threads : {1, 2, 3, 7}) {
+    std::size_t next = 0;
+    for (int t = 0; t < threads; ++t) {
+      const auto [begin, end] = balanced_chunk(rows, t, threads);
+      BOOST_TEST(begin == next);
+      BOOST_TEST(end >= begin);
+      next = end;
+      const double work = double(rows[end] + end) - double(rows[begin] + begin);
+      BOOST_TEST(std::abs(work - total / threads) <= double(heaviest), "thread " << t << " of " << threads << ": work " << work);
+    }
+    BOOST_TEST(next == n);
+  }
+  // Equal chunks would give the first of two threads over 90% of the work: far from balanced.
+  const auto [b0, e0] = chunk(n, 0, 2);
+  BOOST_TEST(double(rows[e0] + e0 - rows[b0] - b0) > 0.7 * total);
+}

@@ -188,6 +188,9 @@ class NeighbourList {
   };
   Row row(std::size_t i) const { return {index_.data() + start_[i], image_.data() + start_[i], start_[i + 1] - start_[i], wraps_[i] != 0}; }
   const Vec<D>* image_offsets() const { return offset_.data(); }
+  /// Where each row starts in the list (n + 1 entries, the last the pair count): the pairs
+  /// before particle i, for balancing threads by pairs (parallel.hpp's balanced_chunk).
+  std::span<const std::size_t> row_starts() const { return start_; }
   bool exact_images() const { return exact_images_; }
 
   /// f(j, r) for every listed neighbour j of particle i, with r = x_i - x_j their minimum-image

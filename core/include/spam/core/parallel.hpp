@@ -43,14 +43,36 @@ inline std::pair<std::size_t, std::size_t> chunk(std::size_t n, int t, int threa
   return {begin, begin + q + (k < r ? 1 : 0)};
 }
 
+/// Thread t's share of [0, n) balanced by work: `rows` holds n + 1 prefix sums (rows[i] the pairs
+/// listed before particle i, NeighbourList::row_starts()), and a particle's work is taken as one
+/// plus its pairs. The boundaries fall where the work passes t / threads of its total, so that a
+/// scene of uneven density (a free expansion) gives each thread about the same number of pairs.
+/// Contiguous and fixed for a fixed count and list.
+inline std::pair<std::size_t, std::size_t> balanced_chunk(std::span<const std::size_t> rows, int t, int threads) {
+  const std::size_t n = rows.size() - 1, total = rows[n] + n;
+  const auto boundary = [&](int k) {  // the first i whose work before it reaches k / threads of the total
+    if (k >= threads) return n;
+    const std::size_t target = total / std::size_t(threads) * std::size_t(k) + total % std::size_t(threads) * std::size_t(k) / std::size_t(threads);
+    std::size_t lo = 0, hi = n;
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (rows[mid] + mid < target) lo = mid + 1; else hi = mid;
+    }
+    return lo;
+  };
+  return {boundary(t), boundary(t + 1)};
+}
+
 /// Private copies of an output, kept between calls so that they are allocated once.
 using ScatterScratch = std::vector<std::vector<double>>;
 
 /// Runs body(begin, end, out) on every thread's chunk of the particles [0, n), where `out` is
 /// `output` itself for thread 0 and a zeroed copy of it for the others, then adds the copies into
-/// `output` in thread order. body may write to any element of its `out`.
+/// `output` in thread order. body may write to any element of its `out`. The chunks are
+/// balanced by the pairs of a neighbour list's rows (`rows`, n + 1 prefix sums: balanced_chunk),
+/// or equal in particles where `rows` is empty.
 template <class Body>
-void scatter_add(std::size_t n, std::span<double> output, ScatterScratch& scratch, Body&& body) {
+void scatter_add(std::size_t n, std::span<double> output, ScatterScratch& scratch, Body&& body, std::span<const std::size_t> rows = {}) {
   const int threads = thread_count(n);
   if (threads == 1) {
     body(std::size_t{0}, n, output);
@@ -60,7 +82,7 @@ void scatter_add(std::size_t n, std::span<double> output, ScatterScratch& scratc
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
-    const auto [begin, end] = chunk(n, t, threads);
+    const auto [begin, end] = rows.size() == n + 1 ? balanced_chunk(rows, t, threads) : chunk(n, t, threads);
     if (t == 0) {
       body(begin, end, output);
     } else {

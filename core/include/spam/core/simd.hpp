@@ -8,7 +8,8 @@
 // function marked SPAM_TARGET_AVX2, called while avx2() is true (the processor has it), and in a
 // plain one for the others. This is how GROMACS and NumPy pick their kernels at run time, with one
 // source. Results of the two differ in round-off only (the order of a few sums; fused
-// multiply-adds), and each is bitwise repeatable.
+// multiply-adds), and each is bitwise repeatable. A few single instructions with no vector
+// spelling (a comparison's lane bits, a byte shuffle) are wrapped below for the neighbour build.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>

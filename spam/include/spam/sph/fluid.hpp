@@ -261,7 +261,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
           const Vec<D> g = -f * r;
           G(i) += mass(j) * g * (image_velocity(wall, v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
         });
-      });
+      }, c.neighbours->row_starts());
       parallel_for(n, [&](std::size_t i) { gradv_[i] /= rho_[i]; });
     }
     R_.resize(n);
@@ -346,7 +346,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         const Tensor R_o = tension(elastic_o);
         apply(i, interact(i, s_o, T_o, image_velocity(wall, v.col(Eigen::Index(j))), rho_[j], c2_o, R_o, !R_o.isZero(0.0), r, f), 1.0, mass(j));
       });
-    });
+    }, c.neighbours->row_starts());
     if (!m_.gravity.empty()) dydt.v().colwise() += g_;
     if (m_.solid) {
       // The Jaumann rate of S from L = (grad v)^T (gradv_ holds d v_b / d x_a at (a, b)); a
@@ -519,7 +519,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         out[j] += mass(i) * wij;
       });
       for_images(c, y, begin, end, [&](std::size_t i, std::size_t j, const Wall&, const Vec<D>& r, double) { out[i] += mass(j) * w_.value(r.norm()); });
-    });
+    }, c.neighbours->row_starts());
   }
 
  private:
