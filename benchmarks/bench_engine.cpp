@@ -159,14 +159,22 @@ void BM_spam_fluid_25(benchmark::State& st) {
 }
 BENCHMARK(BM_spam_fluid_25)->Arg(70)->Arg(316)->Unit(benchmark::kMillisecond);
 
-// The neighbour build alone (cell list + half list), cutoff 3 + skin 0.3.
+// The neighbour build alone (cell list + half list), cutoff 3 + skin 0.3 (SPAM's h = 3), or
+// sqrt 2 + 0.3 (Eq. 27's MD): second argument 1 with the particles in cell order, as a run's
+// rebuilds see them (the run loop re-sorts at each), 0 in the lattice's row order (the general
+// path, cell by cell). Third argument: 1 for Eq. 27's radius, 0 for SPAM's.
 void BM_neighbour_build(benchmark::State& st) {
   Simulation<2> s = configuration(int(st.range(0)), 1.0, "[[terms]]\ntype = \"spam\"\nh = 3.0\n[terms.eos]\ntype = \"polytrope\"");
-  NeighbourList<2> list(3.0, 0.3);
+  NeighbourList<2> list(st.range(2) ? std::sqrt(2.0) : 3.0, 0.3);
+  if (st.range(1)) {
+    const std::vector<std::size_t> perm = list.cell_order(s.system.box(), std::as_const(s.state).x());
+    s.state.permute(perm);
+  }
   for (auto _ : st) list.build(s.system.box(), std::as_const(s.state).x());
   st.counters["particles/s"] = benchmark::Counter(double(st.iterations()) * double(s.state.particles()), benchmark::Counter::kIsRate);
+  st.counters["listed"] = double(list.pairs()) / double(s.state.particles());
 }
-BENCHMARK(BM_neighbour_build)->Arg(70)->Arg(316)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_neighbour_build)->ArgsProduct({{70, 316}, {1, 0}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 // One kernel value and slope, over a sweep of distances.
 template <class K>

@@ -107,6 +107,7 @@ class NeighbourList {
           list_in_order<false>(grid, x.data(), begin, end, mine, r2);
         }
       }
+      // The general path, cell by cell through members_ (no rows left to it in cell order).
       std::vector<Adjacent> around;
       std::uint32_t stencil_of = std::numeric_limits<std::uint32_t>::max();
       for (std::size_t i = direct ? end : begin; i < end; ++i) {
@@ -239,22 +240,15 @@ class NeighbourList {
     };
     return std::sqrt(parallel_max(std::size_t(x.cols()), [&](std::size_t begin, std::size_t end) {
       return simd::fastest([&] {
-        if constexpr (D == 2) {  // four particles in two vectors (simd::pair_sums)
-          using simd::Double4;
-          Double4 m = {};
-          std::size_t i = begin;
-          for (; i + 4 <= end; i += 4) {
-            Double4 d[2];
+        if constexpr (D == 2) {
+          return max_over_fours(begin, end, [&](std::size_t i, simd::Double4 (&d)[2]) {
             for (std::size_t h = 0; h < 2; ++h) {
-              Double4 a, b;
+              simd::Double4 a, b;
               std::memcpy(&a, p + 2 * i + 4 * h, sizeof a);
               std::memcpy(&b, q + 2 * i + 4 * h, sizeof b);
               d[h] = a - b;
             }
-            const Double4 s = simd::pair_sums(d[0] * d[0], d[1] * d[1]);
-            m = s > m ? s : m;
-          }
-          return std::max(simd::max_lane(m), max_over(i, end, squared));
+          }, squared);
         } else {
           return max_over(begin, end, squared);
         }

@@ -18,6 +18,8 @@
 #include <utility>
 #include <vector>
 
+#include "spam/core/simd.hpp"
+
 namespace spam {
 
 /// The fewest particles a thread is given: below it a loop uses fewer threads, since a parallel
@@ -147,6 +149,22 @@ template <class F>
     m[0] = v > m[0] ? v : m[0];
   }
   return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+}
+
+/// max_over for 2D vectors, four particles at a time: four(i, d) writes the (x, y) of particles
+/// i..i+3 into d[0] and d[1] (two simd::Double4), whose squared lengths are compared lane by lane;
+/// one(i), max_over's f, does the rest. The same maximum as max_over(begin, end, one).
+template <class Four, class One>
+[[gnu::always_inline]] inline double max_over_fours(std::size_t begin, std::size_t end, Four&& four, One&& one) {
+  simd::Double4 m = {};
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) {
+    simd::Double4 d[2];
+    four(i, d);
+    const simd::Double4 s = simd::pair_sums(d[0] * d[0], d[1] * d[1]);
+    m = s > m ? s : m;
+  }
+  return std::max(simd::max_lane(m), max_over(i, end, one));
 }
 
 /// f(i) for every i in [0, n), spread over the threads (f writes to i's own data only).

@@ -82,15 +82,11 @@ class VelocityVerlet final : public Integrator<D> {
     };
     return std::sqrt(parallel_max(n, [=](std::size_t begin, std::size_t end) {
       return simd::fastest([=] {
-        if constexpr (D == 2) {  // four particles in two vectors (simd::pair_sums)
-          using simd::Double4;
-          Double4 longest = {};
-          std::size_t i = begin;
-          for (; i + 4 <= end; i += 4) {
-            Double4 dx[2];
+        if constexpr (D == 2) {  // four particles in two vectors
+          return max_over_fours(begin, end, [=](std::size_t i, simd::Double4 (&dx)[2]) {
             for (std::size_t half = 0; half < 2; ++half) {
               const std::size_t c = 2 * i + 4 * half;
-              Double4 xc, vc, ac;
+              simd::Double4 xc, vc, ac;
               std::memcpy(&xc, x + c, sizeof xc);
               std::memcpy(&vc, v + c, sizeof vc);
               std::memcpy(&ac, a + c, sizeof ac);
@@ -100,10 +96,7 @@ class VelocityVerlet final : public Integrator<D> {
               std::memcpy(x + c, &xc, sizeof xc);
               std::memcpy(v + c, &vc, sizeof vc);
             }
-            const Double4 d2 = simd::pair_sums(dx[0] * dx[0], dx[1] * dx[1]);
-            longest = d2 > longest ? d2 : longest;
-          }
-          return std::max(simd::max_lane(longest), max_over(i, end, one));
+          }, one);
         } else {
           return max_over(begin, end, one);
         }

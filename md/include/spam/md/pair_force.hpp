@@ -74,9 +74,9 @@ class PairForce final : public Term<D> {
   // Vectorised: a row's partners four at a time (simd.hpp), the force computed for all four and
   // zeroed by a select beyond the cutoff (no branch to mispredict), the row's remainder as the
   // plain loop does it. A pair's separation and force are computed as in the plain loop; i's
-  // sum is taken in four lanes. In 2D a partner's position and acceleration move as one 16-byte
-  // pair (simd::load_pairs). With AVX2, long rows (3D Lennard-Jones, ~38 listed partners) run
-  // 1.6x the plain loop; rows of ~4 (2D, Eq. 27) a few per cent faster.
+  // sum is taken in four lanes. With AVX2, long rows (3D Lennard-Jones, ~38 listed partners) run
+  // 1.6x the plain loop. In 2D a partner's position and acceleration move as one 16-byte pair
+  // (simd::load_pairs, subtract_pairs): Eq. 27's short rows (~5 listed) gained 7% by it.
   //
   // Rows with no pair across a periodic face (most, NeighbourList::Row::wraps) add no offsets.
   template <bool Vectorised>
