@@ -517,7 +517,11 @@ class NeighbourList {
   }
   SPAM_TARGET_AVX2 [[gnu::flatten]] void list_in_order_avx2(const Grid& grid, const double* x, std::size_t begin, std::size_t end,
                                                             Part& mine, double r2) {
+#if SPAM_X86_SIMD
     list_in_order<true>(grid, x, begin, end, mine, r2);
+#else  // no AVX2 elsewhere (avx2() is off): the plain loop
+    list_in_order<false>(grid, x, begin, end, mine, r2);
+#endif
   }
 
   // The candidates (above `first`, the cell's first particle) of a stencil, into c.

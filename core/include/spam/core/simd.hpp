@@ -23,10 +23,12 @@ namespace spam::simd {
 using Double4 = double __attribute__((vector_size(32)));
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define SPAM_X86_SIMD 1  // the instruction wrappers below (lanes, compress) exist
 #define SPAM_TARGET_AVX2 __attribute__((target("avx2,fma")))
 /// The processor runs AVX2 and FMA instructions (checked once).
 inline bool avx2_supported() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
 #else
+#define SPAM_X86_SIMD 0
 #define SPAM_TARGET_AVX2
 inline bool avx2_supported() { return false; }
 #endif
