@@ -118,7 +118,8 @@ using Double2 = double __attribute__((vector_size(16)));
 
 /// f() compiled for AVX2: f is inlined into this AVX2 function (flatten), so that the loops in
 /// it are vectorised four doubles wide. For streaming passes over the particles written as
-/// plain loops; the lanes keep each sum's order, so the results are those of f() as it is.
+/// plain loops. The lanes keep each sum's order; fused multiply-adds change the round-off, so the
+/// results agree with f()'s to round-off (and are bitwise repeatable each).
 template <class F>
 SPAM_TARGET_AVX2 [[gnu::flatten]] inline auto call_avx2(F& f) {
   return f();
