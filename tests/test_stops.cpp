@@ -15,13 +15,17 @@ using namespace spam;
 
 namespace {
 
-// A free particle that turns the velocity of particle 1 into NaN after time 1.
+// A free particle that turns the velocity of particle 1 into NaN after time `after`.
 class Poison final : public Term<1> {
  public:
+  explicit Poison(double after = 1.0) : after_(after) {}
   std::string_view name() const override { return "poison"; }
   void add_rates(const Context<1>& c, const State<1>&, State<1>& dydt) const override {
-    if (c.time > 1.0) dydt.v()(0, 1) = std::numeric_limits<double>::quiet_NaN();
+    if (c.time > after_) dydt.v()(0, 1) = std::numeric_limits<double>::quiet_NaN();
   }
+
+ private:
+  double after_;
 };
 
 // Anti-friction dv/dt = +v: energy grows like exp(2t).
@@ -42,7 +46,8 @@ struct Frames : Observer<1> {
   std::vector<std::uint64_t> steps;
 };
 
-Simulation<1> three_particles(std::unique_ptr<Term<1>> term, double dt, std::uint64_t steps) {
+Simulation<1> three_particles(std::unique_ptr<Term<1>> term, double dt, std::uint64_t steps,
+                              std::unique_ptr<Integrator<1>> method = std::make_unique<RungeKutta4<1>>()) {
   Particles p;
   p.group_names = {"all"};
   for (int i = 0; i < 3; ++i) {
@@ -52,7 +57,7 @@ Simulation<1> three_particles(std::unique_ptr<Term<1>> term, double dt, std::uin
   Box<1> box;
   box.lo[0] = -10.0;
   box.hi[0] = 10.0;
-  Simulation<1> sim(System<1>(box, p, 1.0, 0.3), std::make_unique<RungeKutta4<1>>());
+  Simulation<1> sim(System<1>(box, p, 1.0, 0.3), std::move(method));
   sim.system.add(std::move(term));
   sim.state = State<1>(3, sim.system.layout());
   sim.state.x() << -1.0, 0.0, 1.0;
@@ -75,6 +80,23 @@ BOOST_AUTO_TEST_CASE(non_finite_values_stop_the_run_after_the_last_good_frame) {
   BOOST_TEST(!r.stop->hint.empty());
   BOOST_TEST(std::isfinite(f.last_v(0, 1)));  // the frame written last is the good one
   BOOST_TEST(f.last_x(0, 2) == 1.0 + 1.0, boost::test_tools::tolerance(1e-12));  // the state at t = 1
+}
+
+// Verlet writes each step beside the state it started from and checks the new values in its
+// second kick (Integrator::advance): the same stop, with the state before the step as its frame.
+BOOST_AUTO_TEST_CASE(verlet_finds_non_finite_values_itself_and_keeps_the_state_before_the_step) {
+  // The acceleration at the end of step 11 (t = 1.1) is the first taken after t = 1.05.
+  Simulation<1> sim = three_particles(std::make_unique<Poison>(1.05), 0.1, 100, std::make_unique<VelocityVerlet<1>>());
+  Frames f;
+  const RunResult r = run(sim, f);
+  BOOST_REQUIRE(r.stop);
+  BOOST_TEST(r.stop->reason.find("non-finite") != std::string::npos);
+  BOOST_TEST(r.stop->particle == 11);
+  BOOST_TEST(r.stop->step == 11u);
+  BOOST_TEST(std::isfinite(f.last_v(0, 1)));
+  // Free particles: Verlet is exact, and the last good frame is the state at t = 1.
+  BOOST_TEST(f.last_x(0, 2) == 1.0 + 1.0, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(f.last_x(0, 0) == -1.0 + 0.5, boost::test_tools::tolerance(1e-12));
 }
 
 BOOST_AUTO_TEST_CASE(an_energy_blow_up_past_the_limit_stops_the_run) {

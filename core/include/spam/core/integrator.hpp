@@ -23,6 +23,16 @@ class Integrator {
   /// (Re)starts the method at (t, y) with step dt: at the start of every stage.
   virtual void start(System<D>&, const State<D>&, double /*t*/, double /*dt*/) {}
   virtual void step(System<D>& s, State<D>& y, double t, double dt) = 0;
+  /// The run loop's step: step() that also leaves the state it started from in `before` (to be
+  /// written as the last good frame if this step fails), and says whether it has found the new y
+  /// finite in passing (true: every entry is finite; false: not known, the caller checks). This
+  /// default copies y and knows nothing; a method that writes a whole new state anyway (Verlet)
+  /// can write it beside the old one and check it as it goes, sparing two passes over memory.
+  virtual bool advance(System<D>& s, State<D>& y, State<D>& before, double t, double dt) {
+    before = y;
+    step(s, y, t, dt);
+    return false;
+  }
   /// Particles were reordered (new k = old perm[k]): reorder any per-particle history.
   virtual void permute(std::span<const std::size_t>) {}
   /// A step operation changed y between steps; `rates_changed` is false when f is known to be

@@ -261,7 +261,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
     at.start_kinetic = start.kinetic;
   }
 
-  State<D> good = sim.state;  // the state before the current step
+  State<D> good = sim.state;  // the state before the current step (Integrator::advance)
   const double energy_scale = std::max(std::abs(at.start_total), at.start_kinetic);
   const auto id = [&](long index) { return index < 0 ? std::int64_t(-1) : sim.system.particles().id[std::size_t(index)]; };
   const auto stop = [&](Stop s, const State<D>* last_good) {
@@ -300,8 +300,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
         detail::permute_all(sim, perm);
         sim.integrator->sync(sim.system, sim.state, sim.time, false);
       }
-      good = sim.state;
-      sim.integrator->step(sim.system, sim.state, sim.time, stage.dt);
+      const bool finite = sim.integrator->advance(sim.system, sim.state, good, sim.time, stage.dt);
       ++sim.step;
       at.done = k;
       // Time from the step count, not by summing dt, so that rows of runs with different dt
@@ -315,7 +314,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       }
       if (const auto parents = sim.system.take_remap(); !parents.empty()) detail::permute_all(sim, parents);  // rezoned
       if (any) sim.integrator->sync(sim.system, sim.state, sim.time, changed);
-      if (const long bad = detail::first_non_finite(sim.state); bad >= 0) {
+      if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); bad >= 0) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
       }
       if (const auto v = sim.system.violation(sim.time, sim.state)) {

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "spam/core/integrator.hpp"
 #include "spam/core/parallel.hpp"
@@ -40,15 +41,21 @@ class VelocityVerlet final : public Integrator<D> {
   // the neighbour list's check is a bound, System::moved_at_most), the forces, the second kick.
   // The state is x then v (check() admits no other variables); a_'s dv/dt part holds the
   // accelerations.
-  void step(System<D>& s, State<D>& y, double t, double dt) override {
+  void step(System<D>& s, State<D>& y, double t, double dt) override { advance(s, y, before_, t, dt); }
+
+  // The same step, written from `before` (y's values, handed over by a swap) into y: no copy of
+  // the state is made, and the second kick checks the new x and v for non-finite values.
+  bool advance(System<D>& s, State<D>& y, State<D>& before, double t, double dt) override {
+    std::swap(y, before);
+    if (!y.same_shape(before)) y = before;  // the first step, or after a rezoning
     const std::size_t n = y.particles(), m = D * n;
     double* const x = y.data().data();
     double* const v = x + m;
+    const double* const x0 = before.data().data();
     const double* const a = a_.data().data() + m;
-    s.moved_at_most(kick_drift(x, v, a, n, dt));
+    s.moved_at_most(kick_drift(x, v, x0, x0 + m, a, n, dt));
     s.accelerations(t + dt, y, a_);
-    const double h = 0.5 * dt;
-    parallel_for(m, [&](std::size_t k) { v[k] += h * a[k]; });
+    return std::isfinite(kick_and_probe(x, v, a, n, 0.5 * dt));
   }
 
   void permute(std::span<const std::size_t> perm) override { a_.permute(perm); }
@@ -65,17 +72,18 @@ class VelocityVerlet final : public Integrator<D> {
   }
 
  private:
-  // v += dt/2 a, x += dt v for n particles; returns the longest drift |dt v| (a maximum: the
-  // same for any thread count).
-  static double kick_drift(double* __restrict x, double* __restrict v, const double* __restrict a, std::size_t n, double dt) {
+  // v = v0 + dt/2 a, x = x0 + dt v for n particles (x, v and x0, v0 distinct); returns the
+  // longest drift |dt v| (a maximum: the same for any thread count).
+  static double kick_drift(double* __restrict x, double* __restrict v, const double* __restrict x0, const double* __restrict v0,
+                           const double* __restrict a, std::size_t n, double dt) {
     const double h = 0.5 * dt;
     const auto one = [=](std::size_t i) {
       double d2 = 0.0;
       for (int k = 0; k < D; ++k) {
         const std::size_t c = D * i + std::size_t(k);
-        v[c] += h * a[c];
+        v[c] = v0[c] + h * a[c];
         const double dx = dt * v[c];
-        x[c] += dx;
+        x[c] = x0[c] + dx;
         d2 += dx * dx;
       }
       return d2;
@@ -87,8 +95,8 @@ class VelocityVerlet final : public Integrator<D> {
             for (std::size_t half = 0; half < 2; ++half) {
               const std::size_t c = 2 * i + 4 * half;
               simd::Double4 xc, vc, ac;
-              std::memcpy(&xc, x + c, sizeof xc);
-              std::memcpy(&vc, v + c, sizeof vc);
+              std::memcpy(&xc, x0 + c, sizeof xc);
+              std::memcpy(&vc, v0 + c, sizeof vc);
               std::memcpy(&ac, a + c, sizeof ac);
               vc += h * ac;
               dx[half] = dt * vc;
@@ -104,7 +112,34 @@ class VelocityVerlet final : public Integrator<D> {
     }));
   }
 
-  State<D> a_;  // rates at the current state: a_.v() are the accelerations
+  // v += h a for n particles; returns the sum of (x - x) + (v - v) over the new values: 0 when
+  // every x and v is finite, NaN otherwise (a NaN or an infinity gives NaN, and stays NaN).
+  static double kick_and_probe(const double* __restrict x, double* __restrict v, const double* __restrict a, std::size_t n, double h) {
+    return parallel_sum(n, [=](std::size_t begin, std::size_t end) {
+      return simd::fastest([=] {
+        simd::Double4 probe = {};
+        std::size_t c = D * begin;
+        for (; c + 4 <= D * end; c += 4) {
+          simd::Double4 xc, vc, ac;
+          std::memcpy(&xc, x + c, sizeof xc);
+          std::memcpy(&vc, v + c, sizeof vc);
+          std::memcpy(&ac, a + c, sizeof ac);
+          vc += h * ac;
+          std::memcpy(v + c, &vc, sizeof vc);
+          probe += (xc - xc) + (vc - vc);
+        }
+        double rest = 0.0;
+        for (; c < D * end; ++c) {
+          v[c] += h * a[c];
+          rest += (x[c] - x[c]) + (v[c] - v[c]);
+        }
+        return simd::sum(probe) + rest;
+      });
+    });
+  }
+
+  State<D> a_;       // rates at the current state: a_.v() are the accelerations
+  State<D> before_;  // step()'s other buffer (advance()'s caller keeps its own)
 };
 
 }  // namespace spam
