@@ -240,6 +240,7 @@ BOOST_AUTO_TEST_CASE(vector_and_plain_force_loops_agree) {
   check_vector_path<3>(LennardJones(1.0, 1.0, 2.5), 1.1, 8);
   check_vector_path<2>(HooverPolynomial{}, 1.0, 12);
   check_vector_path<2>(CorePotential{1.0, 0.6}, 0.45, 14);
+  check_vector_path<2>(LucyPotential<2>(1.7), 0.5, 12);  // ~25 listed partners a particle: long rows, as in the free expansion
   check_vector_path<1>(LennardJones(1.0, 0.3, 2.5), 0.3, 40);
 }
 

@@ -87,6 +87,7 @@ class NeighbourList {
     const double r2 = list_radius() * list_radius();
     const int threads = thread_count(n);
     parts_.resize(std::size_t(threads));
+    share_threads(grid, n, threads, direct);
     start_.assign(n + 1, 0);
     wraps_.resize(n);
     int far = 0;
@@ -97,7 +98,7 @@ class NeighbourList {
 #pragma omp parallel num_threads(threads) reduction(| : far)
     {
       const int t = omp_get_thread_num();
-      const auto [begin, end] = chunk(n, t, threads);
+      const std::size_t begin = bounds_[std::size_t(t)], end = bounds_[std::size_t(t) + 1];
       Part& mine = parts_[std::size_t(t)];
       mine.used = 0;
       if (direct) {
@@ -165,7 +166,7 @@ class NeighbourList {
       index_.resize(start_[n]);
       image_.resize(start_[n]);
       for (int t = 0; t < threads; ++t) {
-        const std::size_t begin = chunk(n, t, threads).first;
+        const std::size_t begin = bounds_[std::size_t(t)];
         const Part& p = parts_[std::size_t(t)];
         std::copy_n(p.j.begin(), p.used, index_.begin() + std::ptrdiff_t(start_[begin]));
         std::copy_n(p.image.begin(), p.used, image_.begin() + std::ptrdiff_t(start_[begin]));
@@ -390,6 +391,31 @@ class NeighbourList {
     }
   };
 
+  // The threads' shares of the particles, bounds_[t] to bounds_[t + 1]. In cell order, whole
+  // cells balanced by their work: a cell of k members gathers the candidates of its stencil
+  // (about 3^D k where the density is smooth) and each member tests them, so its work is taken
+  // as k (k + 2). Equal particle counts gave the dense half of a free expansion twice the
+  // other thread's work. Otherwise (not in cell order) equal particle counts. The list itself
+  // does not depend on the shares.
+  void share_threads(const Grid& grid, std::size_t n, int threads, bool direct) {
+    bounds_.assign(std::size_t(threads) + 1, n);
+    for (int t = 0; t < threads; ++t) bounds_[std::size_t(t)] = chunk(n, t, threads).first;
+    if (!direct || threads == 1) return;
+    const auto work = [&](std::size_t c) {
+      const std::uint64_t k = cell_start_[c + 1] - cell_start_[c];
+      return k * (k + 2);
+    };
+    std::uint64_t total = 0;
+    for (std::size_t c = 0; c < grid.cells; ++c) total += work(c);
+    std::uint64_t before = 0;
+    int t = 1;
+    for (std::size_t c = 0; c < grid.cells && t < threads; ++c) {
+      while (t < threads && before * std::uint64_t(threads) >= total * std::uint64_t(t)) bounds_[std::size_t(t++)] = cell_start_[c];
+      before += work(c);
+    }
+    for (; t < threads; ++t) bounds_[std::size_t(t)] = n;
+  }
+
   Grid make_grid(const Box<D>& box, ConstColumnsMap<D> x) const {
     Grid g;
     const double r = list_radius();
@@ -582,6 +608,7 @@ class NeighbourList {
   // Build scratch, kept so that a build allocates nothing once the sizes settle.
   std::vector<std::uint32_t> cell_, cell_start_, members_, fill_;
   std::vector<Part> parts_;
+  std::vector<std::size_t> bounds_;  // the threads' shares of the particles (share_threads)
   Columns<D> x_at_build_;
   std::size_t builds_ = 0;
 };

@@ -101,15 +101,17 @@ void scatter_add(std::size_t n, std::span<double> output, ScatterScratch& scratc
 
 /// part(begin, end) on every thread's chunk of the particles [0, n), the results combined in
 /// thread order: bitwise repeatable for a fixed thread count.
+/// As in scatter_add, `rows` (n + 1 prefix sums of a neighbour list's pairs) balances the chunks
+/// by pairs; without it they hold equal numbers of particles.
 template <class Part, class Combine>
-double parallel_reduce(std::size_t n, Part&& part, Combine&& combine) {
+double parallel_reduce(std::size_t n, Part&& part, Combine&& combine, std::span<const std::size_t> rows = {}) {
   const int threads = thread_count(n);
   if (threads == 1) return part(std::size_t{0}, n);
   std::vector<double> parts(std::size_t(threads), 0.0);
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
-    const auto [begin, end] = chunk(n, t, threads);
+    const auto [begin, end] = rows.size() == n + 1 ? balanced_chunk(rows, t, threads) : chunk(n, t, threads);
     parts[std::size_t(t)] = part(begin, end);
   }
   double r = parts[0];
@@ -117,10 +119,11 @@ double parallel_reduce(std::size_t n, Part&& part, Combine&& combine) {
   return r;
 }
 
-/// The sum over the particles [0, n) of part(begin, end) over every thread's chunk.
+/// The sum over the particles [0, n) of part(begin, end) over every thread's chunk (balanced by
+/// `rows` if given, as in parallel_reduce).
 template <class Part>
-double parallel_sum(std::size_t n, Part&& part) {
-  return parallel_reduce(n, part, [](double a, double b) { return a + b; });
+double parallel_sum(std::size_t n, Part&& part, std::span<const std::size_t> rows = {}) {
+  return parallel_reduce(n, part, [](double a, double b) { return a + b; }, rows);
 }
 
 /// The largest of part(begin, end) over every thread's chunk: a maximum is exact, so the same

@@ -9,7 +9,8 @@
 // plain one for the others. This is how GROMACS and NumPy pick their kernels at run time, with one
 // source. Results of the two differ in round-off only (the order of a few sums; fused
 // multiply-adds), and each is bitwise repeatable. A few single instructions with no vector
-// spelling (a comparison's lane bits, a byte shuffle) are wrapped below for the neighbour build.
+// spelling (a comparison's lane bits, a byte shuffle, a square root) are wrapped below for the neighbour build.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -87,7 +88,13 @@ SPAM_TARGET_AVX2 inline unsigned compress(unsigned bits, const std::uint8_t* in,
   std::memcpy(out, &four, 4);
   return unsigned(__builtin_popcount(bits));
 }
+/// The lanes' square roots (one instruction).
+SPAM_TARGET_AVX2 inline Double4 sqrt(const Double4& x) { return Double4(_mm256_sqrt_pd(__m256d(x))); }
+#else
+inline Double4 sqrt(const Double4& x) { return Double4{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])}; }
 #endif
+/// sqrt for one double, so that a formula templated on double or Double4 reads the same.
+inline double sqrt(double x) { return std::sqrt(x); }
 
 using Double2 = double __attribute__((vector_size(16)));
 

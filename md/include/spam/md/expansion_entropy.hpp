@@ -21,10 +21,12 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "spam/core/diagnostic.hpp"
+#include "spam/core/parallel.hpp"
 #include "spam/md/pair_potentials.hpp"
 #include "spam/sph/grid.hpp"
 
@@ -63,34 +65,52 @@ class ExpansionEntropy final : public Diagnostic<D> {
     const auto x = y.x();
     const auto v = y.v();
     const double m = s.mass(), w0 = m * w_.value(0.0);
-    // Pass 1: density, flow momentum, lab kinetic energy density and potential share per particle.
-    std::vector<double> rho(n, w0), ek(n), u(n, 0.0);
-    Columns<D> p(D, Eigen::Index(n));
+    // Pass 1, on the threads: density, flow momentum, lab kinetic energy density and potential
+    // share per particle, in one block [rho | ek | u | p (D a particle)], each starting from the
+    // particle's own (self) term. scatter_add balances the threads by the list's pairs and adds
+    // their copies in a fixed order: bitwise repeatable for a thread count.
+    std::vector<double> sums(std::size_t(3 + D) * n, 0.0);
+    const std::span<const double> rho(sums.data(), n), ek(sums.data() + n, n), u(sums.data() + 2 * n, n);
+    const auto p = [&](std::size_t i) { return Eigen::Map<const Vec<D>>(sums.data() + 3 * n + D * i); };
     for (std::size_t i = 0; i < n; ++i) {
-      p.col(Eigen::Index(i)) = w0 * v.col(Eigen::Index(i));
-      ek[i] = w0 * 0.5 * v.col(Eigen::Index(i)).squaredNorm();
+      sums[i] = w0;
+      sums[n + i] = w0 * 0.5 * v.col(Eigen::Index(i)).squaredNorm();
+      for (int a = 0; a < D; ++a) sums[3 * n + D * i + std::size_t(a)] = w0 * v(a, Eigen::Index(i));
     }
-    for_pairs(s, y, nl, [&](std::size_t i, std::size_t j, double r) {
-      const double wij = m * w_.value(r), phi = potential_.w.value(r);
-      rho[i] += wij, rho[j] += wij;
-      p.col(Eigen::Index(i)) += wij * v.col(Eigen::Index(j));
-      p.col(Eigen::Index(j)) += wij * v.col(Eigen::Index(i));
-      ek[i] += wij * 0.5 * v.col(Eigen::Index(j)).squaredNorm();
-      ek[j] += wij * 0.5 * v.col(Eigen::Index(i)).squaredNorm();
-      u[i] += 0.5 * phi, u[j] += 0.5 * phi;
-    });
+    const double h = w_.range();
+    scatter_add(n, std::span<double>(sums), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
+      double* const rho_o = out.data();
+      double* const ek_o = rho_o + n;
+      double* const u_o = ek_o + n;
+      double* const p_o = u_o + n;
+      for (std::size_t i = begin; i < end; ++i) {
+        for (const std::uint32_t j : nl.neighbours(i)) {
+          const double r = s.box().minimum_image(Vec<D>(x.col(Eigen::Index(i)) - x.col(j))).norm();
+          if (r >= h) continue;
+          const double wij = m * w_.value(r), phi = potential_.w.value(r);
+          rho_o[i] += wij, rho_o[j] += wij;
+          for (int a = 0; a < D; ++a) {
+            p_o[D * i + std::size_t(a)] += wij * v(a, j);
+            p_o[D * j + std::size_t(a)] += wij * v(a, Eigen::Index(i));
+          }
+          ek_o[i] += wij * 0.5 * v.col(j).squaredNorm();
+          ek_o[j] += wij * 0.5 * v.col(Eigen::Index(i)).squaredNorm();
+          u_o[i] += 0.5 * phi, u_o[j] += 0.5 * phi;
+        }
+      }
+    }, nl.row_starts());
     double sp = 0.0, sl = 0.0;
     std::size_t np = 0, nl_count = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const double others = (rho[i] - w0) / m;  // number density of the other particles
       if (others <= 0.0) continue;
-      const double flow = 0.5 * (p.col(Eigen::Index(i)) / rho[i]).squaredNorm();
+      const double flow = 0.5 * (p(i) / rho[i]).squaredNorm();
       const double e = u[i] + ek[i] / rho[i] - flow, e_lab = u[i] + ek[i] / rho[i];
       if (e > 0.0) sp += std::log(e / others), ++np;
       if (e_lab > 0.0) sl += std::log(e_lab / others), ++nl_count;
     }
     // Cells: interpolated density, momentum, kinetic energy and potential share.
-    const auto g = sph::interpolate<D>(s.box(), sph::grid_over<D>(s.box(), cells_), w_, m, x, v, {u});
+    const auto g = sph::interpolate<D>(s.box(), sph::grid_over<D>(s.box(), cells_), w_, m, x, v, {std::vector<double>(u.begin(), u.end())});
     double sc = 0.0, mass_sum = 0.0;
     for (std::size_t c = 0; c < g.grid.points(); ++c) {
       const double r = g.density[c];
@@ -107,21 +127,10 @@ class ExpansionEntropy final : public Diagnostic<D> {
   }
 
  private:
-  template <class F>
-  void for_pairs(System<D>& s, const State<D>& y, const NeighbourList<D>& nl, F&& f) const {
-    const auto x = y.x();
-    const double h = w_.range();
-    for (std::size_t i = 0; i < y.particles(); ++i) {
-      for (const std::uint32_t j : nl.neighbours(i)) {
-        const double r = s.box().minimum_image(Vec<D>(x.col(Eigen::Index(i)) - x.col(j))).norm();
-        if (r < h) f(i, j, r);
-      }
-    }
-  }
-
   sph::Lucy<D> w_;
   LucyPotential<D> potential_;
   std::array<std::size_t, D> cells_;
+  mutable ScatterScratch scratch_;  // the threads' copies of pass 1's sums
   std::array<double, 3> start_{};
   bool have_start_ = false;
 };

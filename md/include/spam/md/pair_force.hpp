@@ -51,7 +51,7 @@ class PairForce final : public Term<D> {
       double u = 0.0;
       for_each_pair(c, y, begin, end, [&](std::size_t, std::uint32_t, const Vec<D>&, const Pair& e) { u += e.energy; });
       return u;
-    });
+    }, c.neighbours->row_starts());
   }
 
   /// grad_i^2 phi(r_ij) = phi'' + (D - 1) phi'/r, the same for both particles.
@@ -75,7 +75,8 @@ class PairForce final : public Term<D> {
   // zeroed by a select beyond the cutoff (no branch to mispredict), the row's remainder as the
   // plain loop does it. A pair's separation and force are computed as in the plain loop; i's
   // sum is taken in four lanes. With AVX2, long rows (3D Lennard-Jones, ~38 listed partners) run
-  // 1.6x the plain loop. In 2D a partner's position and acceleration move as one 16-byte pair
+  // 1.6x the plain loop; Lucy's (the free expansion, ~150 listed at density 4), whose plain loop
+  // branches unpredictably on the cutoff in an irregular gas, take the square root four at a time. In 2D a partner's position and acceleration move as one 16-byte pair
   // (simd::load_pairs, subtract_pairs): Eq. 27's short rows (~5 listed) gained 7% by it.
   //
   // Rows with no pair across a periodic face (most, NeighbourList::Row::wraps) add no offsets.
@@ -154,7 +155,8 @@ class PairForce final : public Term<D> {
       for (int k = 0; k < D; ++k) a[D * i + k] += ai[k];
     }
   }
-  SPAM_TARGET_AVX2 void accelerate_avx2(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* a, double inv_m) const {
+  // flatten: so that the potential's AVX2-only instructions (simd::sqrt) inline here.
+  SPAM_TARGET_AVX2 [[gnu::flatten]] void accelerate_avx2(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* a, double inv_m) const {
     accelerate<true>(c, y, begin, end, a, inv_m);
   }
 

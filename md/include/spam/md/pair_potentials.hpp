@@ -47,12 +47,20 @@ struct HooverPolynomial {
 /// P = rho^2/2 and m = 1 MD with this potential is SPAM (Eq. 33).
 template <int D>
 struct LucyPotential {
-  explicit LucyPotential(double h) : w(h) {}
+  explicit LucyPotential(double h) : w(h), inv_h(1.0 / h), k(12.0 * sph::Lucy<D>::normalisation(h) / (h * h)) {}
   sph::Lucy<D> w;
+  double inv_h, k;  // 1 / h, and 12 C_D / h^2
   double cutoff() const { return w.range(); }
+  /// -(dphi/dr) / r = 12 C_D (1 - r/h)^2 / h^2 below the cutoff (Lucy::minus_derivative_over_r,
+  /// with 1/h multiplied rather than divided: the pair loop's per-pair cost is a square root).
+  template <class T>
+  [[gnu::always_inline]] T force_over_r(T r2) const {
+    const T s = 1.0 - simd::sqrt(r2) * inv_h;
+    return k * (s * s);
+  }
   [[gnu::always_inline]] Pair evaluate(double r2) const {
     const double r = std::sqrt(r2);
-    return {w.value(r), w.minus_derivative_over_r(r), w.second_derivative(r)};
+    return {w.value(r), r < w.range() ? force_over_r(r2) : 0.0, w.second_derivative(r)};
   }
 };
 
