@@ -155,22 +155,24 @@ class NeighbourList {
         start_[i + 1] = mine.used - first;
         wraps_[i] = std::any_of(mine.image.begin() + std::ptrdiff_t(first), mine.image.begin() + std::ptrdiff_t(mine.used), [](std::uint8_t code) { return code != 0; });
       }
+      if (threads > 1) {  // the parts joined in order, each thread copying its own
+#pragma omp barrier
+#pragma omp single
+        {
+          std::partial_sum(start_.begin(), start_.end(), start_.begin());
+          index_.resize(start_[n]);
+          image_.resize(start_[n]);
+        }
+        std::copy_n(mine.j.begin(), mine.used, index_.begin() + std::ptrdiff_t(start_[begin]));
+        std::copy_n(mine.image.begin(), mine.used, image_.begin() + std::ptrdiff_t(start_[begin]));
+      }
     }
-    std::partial_sum(start_.begin(), start_.end(), start_.begin());
     if (threads == 1) {  // the one part is the list: swapped in, the old list kept as scratch
+      std::partial_sum(start_.begin(), start_.end(), start_.begin());
       parts_[0].j.resize(start_[n]);
       parts_[0].image.resize(start_[n]);
       index_.swap(parts_[0].j);
       image_.swap(parts_[0].image);
-    } else {
-      index_.resize(start_[n]);
-      image_.resize(start_[n]);
-      for (int t = 0; t < threads; ++t) {
-        const std::size_t begin = bounds_[std::size_t(t)];
-        const Part& p = parts_[std::size_t(t)];
-        std::copy_n(p.j.begin(), p.used, index_.begin() + std::ptrdiff_t(start_[begin]));
-        std::copy_n(p.image.begin(), p.used, image_.begin() + std::ptrdiff_t(start_[begin]));
-      }
     }
     exact_images_ = far == 0;
     x_at_build_ = x;
@@ -438,7 +440,9 @@ class NeighbourList {
   }
 
   // A thread's share of the list while it is built: the first `used` entries of j and image.
-  struct Part {
+  // One cache line each: the threads update their `used` at every particle, and two parts in
+  // one line made the cores pass it back and forth (the 2-thread build ran slower than 1).
+  struct alignas(64) Part {
     std::vector<std::uint32_t> j;
     std::vector<std::uint8_t> image;
     std::size_t used = 0;
