@@ -10,6 +10,18 @@
 
 namespace spam {
 
+namespace detail {
+/// out = in, on the threads.
+inline void copy(std::span<double> out, std::span<const double> in) {
+  parallel_for(out.size(), [&](std::size_t k) { out[k] = in[k]; });
+}
+/// out = a + s * b, elementwise over whole state vectors.
+// Element by element, on the threads (each element computed alone: the same bits for any count).
+inline void axpy(std::span<double> out, std::span<const double> a, double s, std::span<const double> b) {
+  parallel_for(out.size(), [&](std::size_t k) { out[k] = a[k] + s * b[k]; });
+}
+}  // namespace detail
+
 template <int D>
 class Integrator {
  public:
@@ -29,7 +41,11 @@ class Integrator {
   /// default copies y and knows nothing; a method that writes a whole new state anyway (Verlet)
   /// can write it beside the old one and check it as it goes, sparing two passes over memory.
   virtual bool advance(System<D>& s, State<D>& y, State<D>& before, double t, double dt) {
-    before = y;
+    if (before.same_shape(y)) {
+      detail::copy(before.data(), y.data());
+    } else {
+      before = y;
+    }
     step(s, y, t, dt);
     return false;
   }
@@ -43,13 +59,5 @@ class Integrator {
   virtual void save(ArchiveWriter&) const {}
   virtual void load(ArchiveReader&, const State<D>& /*y*/) {}
 };
-
-namespace detail {
-/// out = a + s * b, elementwise over whole state vectors.
-// Element by element, on the threads (each element computed alone: the same bits for any count).
-inline void axpy(std::span<double> out, std::span<const double> a, double s, std::span<const double> b) {
-  parallel_for(out.size(), [&](std::size_t k) { out[k] = a[k] + s * b[k]; });
-}
-}  // namespace detail
 
 }  // namespace spam

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "spam/core/archive.hpp"
+#include "spam/core/parallel.hpp"
 #include "spam/core/term.hpp"
 
 namespace spam {
@@ -63,7 +64,9 @@ class System {
 
   /// f(t, y): dx/dt = v, then every active term's contribution.
   void rates(double t, const State<D>& y, State<D>& dydt) {
-    dydt.x() = y.v();
+    const double* const v = y.v().data();
+    double* const dx = dydt.x().data();
+    parallel_for(std::size_t(D) * y.particles(), [=](std::size_t k) { dx[k] = v[k]; });
     accelerations(t, y, dydt);
   }
 
@@ -71,7 +74,8 @@ class System {
   /// so admits no term that changes dx/dt), the pass that copies v is saved.
   void accelerations(double t, const State<D>& y, State<D>& dydt) {
     refresh_neighbours(y);
-    std::fill(dydt.data().begin() + std::ptrdiff_t(D * y.particles()), dydt.data().end(), 0.0);  // after dx/dt
+    const std::span<double> after_dx = dydt.data().subspan(std::size_t(D) * y.particles());
+    parallel_for(after_dx.size(), [=](std::size_t k) { after_dx[k] = 0.0; });
     Context<D> c = context(t);
     auto e = terms_.begin();
     for (; e != terms_.end() && phase(*e->term) == 0; ++e) {
