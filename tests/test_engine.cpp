@@ -157,6 +157,28 @@ BOOST_AUTO_TEST_CASE(a_reported_drift_skips_the_neighbour_check_only_within_half
   BOOST_TEST(builds() == b0 + 3);
 }
 
+// Verlet measures the displacement since the neighbour build in its second kick, for the next
+// step's check (System::measured_displacement): at every step, across rebuilds and re-sorts,
+// bit for bit the value of the list's own pass, so that the list is rebuilt at the same steps.
+BOOST_AUTO_TEST_CASE(verlet_measures_the_displacement_as_the_neighbour_list_does) {
+  Simulation<2> sim = gas(0.3, std::make_unique<VelocityVerlet<2>>(), 0.01, 1);
+  sim.system.begin_step(sim.state);
+  sim.integrator->start(sim.system, sim.state, 0.0, 0.01);
+  State<2> before;
+  const std::size_t b0 = sim.system.neighbours()->builds();
+  for (int k = 0; k < 300; ++k) {
+    if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) sim.integrator->permute(perm);
+    BOOST_TEST(!sim.system.pending_displacement());  // begin_step() takes it
+    BOOST_REQUIRE(sim.integrator->advance(sim.system, sim.state, before, 0.01 * k, 0.01));
+    const std::optional<double> d = sim.system.pending_displacement();
+    BOOST_REQUIRE(d);
+    BOOST_TEST(*d == sim.system.neighbours()->max_displacement(std::as_const(sim.state).x()));  // exact
+  }
+  BOOST_TEST(sim.system.neighbours()->builds() > b0 + 5);  // the check spanned several builds
+  sim.system.forget_displacement();
+  BOOST_TEST(!sim.system.pending_displacement());
+}
+
 // RK4, Gear (which permutes its Nordsieck history) and Verlet (its stored accelerations) with re-sorting every few steps agree with
 // the same runs without any rebuild. The tolerance 1e-9 is round-off (changed summation order)
 // amplified by the gas's chaos over 200 steps; a mis-permuted particle would be off by O(0.1).

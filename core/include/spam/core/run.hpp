@@ -313,7 +313,10 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
         any = true;
       }
       if (const auto parents = sim.system.take_remap(); !parents.empty()) detail::permute_all(sim, parents);  // rezoned
-      if (any) sim.integrator->sync(sim.system, sim.state, sim.time, changed);
+      if (any) {
+        sim.system.forget_displacement();  // an operation may have moved particles
+        sim.integrator->sync(sim.system, sim.state, sim.time, changed);
+      }
       if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); bad >= 0) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
       }

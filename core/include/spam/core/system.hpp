@@ -140,6 +140,7 @@ class System {
     for (const Entry& e : terms_) {
       if (e.active) changed = e.term->after_step(c, y) || changed;
     }
+    if (changed) measured_.reset();
     return changed;
   }
 
@@ -201,7 +202,8 @@ class System {
   /// locality, never the correctness of the list).
   std::vector<std::size_t> begin_step(State<D>& y) {
     if (!neighbours_) return {};
-    const double d = neighbours_->max_displacement(std::as_const(y).x());
+    const std::optional<double> measured = std::exchange(measured_, std::nullopt);
+    const double d = measured ? *measured : neighbours_->max_displacement(std::as_const(y).x());
     const double growth = std::isfinite(d) ? std::max(d - last_displacement_, 0.0) : 0.0;
     if (!unsorted_rebuild_ && d + growth <= 0.5 * neighbours_->skin()) {
       last_displacement_ = d;
@@ -228,6 +230,21 @@ class System {
   void moved_at_most(double most) {
     if (at_begin_) bound_ = *at_begin_ + most;
     at_begin_.reset();
+  }
+
+  /// An integrator whose last pass of the step reads every position anyway (Verlet's second
+  /// kick) measures there the largest displacement since the neighbour build, from
+  /// build_positions(), exactly as NeighbourList::max_displacement() would, and hands it to the
+  /// next begin_step(), which then makes no pass of its own. Whatever moves particles in
+  /// between (a projection, a step operation) makes the run loop call forget_displacement().
+  void measured_displacement(double d) { measured_ = d; }
+  void forget_displacement() { measured_.reset(); }
+  std::optional<double> pending_displacement() const { return measured_; }
+  /// The positions of the last neighbour build (D per particle), or null if there is none for
+  /// n particles (then begin_step() measures for itself).
+  const double* build_positions(std::size_t n) const {
+    if (!neighbours_ || neighbours_->builds() == 0 || std::size_t(neighbours_->reference_positions().cols()) != n) return nullptr;
+    return neighbours_->reference_positions().data();
   }
 
   /// Reorders the particle bookkeeping and every term's per-particle data (new k = old perm[k]),
@@ -259,6 +276,7 @@ class System {
     last_displacement_ = r.f64("displacement since the neighbour build");
     at_begin_.reset();
     bound_.reset();
+    measured_.reset();
     unsorted_rebuild_ = r.boolean("unsorted rebuild");
     if (r.boolean("neighbour list") != bool(neighbours_)) r.fail("the case and the checkpoint disagree on the neighbour list");
     if (!neighbours_) return;
@@ -311,6 +329,7 @@ class System {
     last_displacement_ = 0.0;
     at_begin_.reset();
     bound_.reset();
+    measured_.reset();
     remapped_.assign(parent.begin(), parent.end());
   }
   /// The parent map of the last remap() (empty if none since the last call), for the run loop
@@ -367,6 +386,7 @@ class System {
   double last_displacement_ = 0.0;  // largest displacement since the build, at the last step
   std::optional<double> at_begin_;  // the displacement at begin_step(), until moved_at_most() takes it
   std::optional<double> bound_;     // moved_at_most()'s bound, for the next neighbour check only
+  std::optional<double> measured_;  // measured_displacement(), for the next begin_step() only
   bool unsorted_rebuild_ = false;   // the box changed or the particles were remapped: rebuild and sort at the next step
   bool needs_forces_ = false;
   std::vector<std::size_t> remapped_;

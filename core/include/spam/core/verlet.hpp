@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -44,7 +45,9 @@ class VelocityVerlet final : public Integrator<D> {
   void step(System<D>& s, State<D>& y, double t, double dt) override { advance(s, y, before_, t, dt); }
 
   // The same step, written from `before` (y's values, handed over by a swap) into y: no copy of
-  // the state is made, and the second kick checks the new x and v for non-finite values.
+  // the state is made. The second kick checks the new x and v for non-finite values and measures
+  // the displacement since the neighbour build for the next step's check
+  // (System::measured_displacement), so that neither needs a pass of its own.
   bool advance(System<D>& s, State<D>& y, State<D>& before, double t, double dt) override {
     std::swap(y, before);
     if (!y.same_shape(before)) y = before;  // the first step, or after a rezoning
@@ -55,7 +58,11 @@ class VelocityVerlet final : public Integrator<D> {
     const double* const a = a_.data().data() + m;
     s.moved_at_most(kick_drift(x, v, x0, x0 + m, a, n, dt));
     s.accelerations(t + dt, y, a_);
-    return std::isfinite(kick_and_probe(x, v, a, n, 0.5 * dt));
+    const double* const built = s.build_positions(n);  // after accelerations(): it may rebuild
+    const double d2 = kick_and_measure(x, v, a, built ? built : x, n, 0.5 * dt);
+    if (!std::isfinite(d2)) return false;
+    if (built) s.measured_displacement(std::sqrt(d2));
+    return true;
   }
 
   void permute(std::span<const std::size_t> perm) override { a_.permute(perm); }
@@ -112,28 +119,46 @@ class VelocityVerlet final : public Integrator<D> {
     }));
   }
 
-  // v += h a for n particles; returns the sum of (x - x) + (v - v) over the new values: 0 when
-  // every x and v is finite, NaN otherwise (a NaN or an infinity gives NaN, and stays NaN).
-  static double kick_and_probe(const double* __restrict x, double* __restrict v, const double* __restrict a, std::size_t n, double h) {
-    return parallel_sum(n, [=](std::size_t begin, std::size_t end) {
+  // v += h a for n particles; returns the largest squared displacement |x - built|^2 (computed
+  // as NeighbourList::max_displacement does: the same bits), or infinity if some new x or v is
+  // not finite: a chunk's sum of (x - x) + (v - v) is 0 when all are finite, NaN otherwise.
+  static double kick_and_measure(const double* __restrict x, double* __restrict v, const double* __restrict a, const double* built,
+                                 std::size_t n, double h) {
+    const auto one = [=](std::size_t i, double& probe) {
+      double d2 = 0.0;
+      for (int k = 0; k < D; ++k) {
+        const std::size_t c = D * i + std::size_t(k);
+        v[c] += h * a[c];
+        probe += (x[c] - x[c]) + (v[c] - v[c]);
+        const double d = x[c] - built[c];
+        d2 += d * d;
+      }
+      return d2;
+    };
+    return parallel_max(n, [=](std::size_t begin, std::size_t end) {
       return simd::fastest([=] {
-        simd::Double4 probe = {};
-        std::size_t c = D * begin;
-        for (; c + 4 <= D * end; c += 4) {
-          simd::Double4 xc, vc, ac;
-          std::memcpy(&xc, x + c, sizeof xc);
-          std::memcpy(&vc, v + c, sizeof vc);
-          std::memcpy(&ac, a + c, sizeof ac);
-          vc += h * ac;
-          std::memcpy(v + c, &vc, sizeof vc);
-          probe += (xc - xc) + (vc - vc);
+        double probe = 0.0, d2 = 0.0;
+        if constexpr (D == 2) {  // four particles in two vectors
+          simd::Double4 probes = {};
+          d2 = max_over_fours(begin, end, [&](std::size_t i, simd::Double4 (&d)[2]) {
+            for (std::size_t half = 0; half < 2; ++half) {
+              const std::size_t c = 2 * i + 4 * half;
+              simd::Double4 xc, vc, ac, bc;
+              std::memcpy(&xc, x + c, sizeof xc);
+              std::memcpy(&vc, v + c, sizeof vc);
+              std::memcpy(&ac, a + c, sizeof ac);
+              std::memcpy(&bc, built + c, sizeof bc);
+              vc += h * ac;
+              std::memcpy(v + c, &vc, sizeof vc);
+              probes += (xc - xc) + (vc - vc);
+              d[half] = xc - bc;
+            }
+          }, [&](std::size_t i) { return one(i, probe); });
+          probe += simd::sum(probes);
+        } else {
+          d2 = max_over(begin, end, [&](std::size_t i) { return one(i, probe); });
         }
-        double rest = 0.0;
-        for (; c < D * end; ++c) {
-          v[c] += h * a[c];
-          rest += (x[c] - x[c]) + (v[c] - v[c]);
-        }
-        return simd::sum(probe) + rest;
+        return std::isfinite(probe) ? d2 : std::numeric_limits<double>::infinity();
       });
     });
   }
