@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "spam/core/parallel.hpp"
 #include "spam/core/vec.hpp"
 
 namespace spam {
@@ -67,17 +68,21 @@ class State {
   /// The copy of the old order is kept between calls (one per thread): a re-sort every few
   /// steps neither maps fresh pages (costly: at 10^6 particles the page faults halved the speed
   /// of a run) nor leaves the heap ever larger by freeing and re-allocating blocks of tens of MB.
+  /// On the threads (each entry moved alone: the same result for any count).
   void permute(std::span<const std::size_t> perm) {
-    static thread_local std::vector<double> old;
-    old.assign(y_.begin(), y_.end());
-    for (std::size_t k = 0; k < n_; ++k) {
+    static thread_local std::vector<double> scratch;
+    std::vector<double>& old = scratch;  // this thread's copy, named before the threads start
+    old.resize(y_.size());
+    double* const y = y_.data();
+    parallel_for(y_.size(), [&](std::size_t k) { old[k] = y[k]; });
+    parallel_for(n_, [&](std::size_t k) {
       const std::size_t i = perm[k];
       for (int a = 0; a < D; ++a) {
-        y_[D * k + a] = old[D * i + a];
-        y_[D * n_ + D * k + a] = old[D * n_ + D * i + a];
+        y[D * k + a] = old[D * i + a];
+        y[D * n_ + D * k + a] = old[D * n_ + D * i + a];
       }
-      for (std::size_t f = 0; f < layout_.fields.size(); ++f) y_[field_offset(f) + k] = old[field_offset(f) + i];
-    }
+      for (std::size_t f = 0; f < layout_.fields.size(); ++f) y[field_offset(f) + k] = old[field_offset(f) + i];
+    });
   }
 
  private:

@@ -211,7 +211,7 @@ class System {
       return {};
     }
     auto x = y.x();
-    for (Eigen::Index i = 0; i < x.cols(); ++i) x.col(i) = box_.wrap(x.col(i));
+    parallel_for(std::size_t(x.cols()), [&](std::size_t i) { x.col(Eigen::Index(i)) = box_.wrap(x.col(Eigen::Index(i))); });
     std::vector<std::size_t> perm = neighbours_->cell_order(box_, std::as_const(y).x());
     y.permute(perm);
     reorder(perm);
