@@ -396,9 +396,9 @@ class NeighbourList {
   // The threads' shares of the particles, bounds_[t] to bounds_[t + 1]. In cell order, whole
   // cells balanced by their work: a cell of k members gathers the candidates of its stencil
   // (about 3^D k where the density is smooth) and each member tests them, so its work is taken
-  // as k (k + 2). Equal particle counts gave the dense half of a free expansion twice the
-  // other thread's work. Otherwise (not in cell order) equal particle counts. The list itself
-  // does not depend on the shares.
+  // as k (k + 2), so that a scene of uneven density (a free expansion) gives each thread about
+  // the same work, as balanced_chunk does for the pair loops. Otherwise (not in cell order)
+  // equal particle counts. The list itself does not depend on the shares.
   void share_threads(const Grid& grid, std::size_t n, int threads, bool direct) {
     bounds_.assign(std::size_t(threads) + 1, n);
     for (int t = 0; t < threads; ++t) bounds_[std::size_t(t)] = chunk(n, t, threads).first;
