@@ -11,10 +11,6 @@
 namespace spam {
 
 namespace detail {
-/// out = in, on the threads.
-inline void copy(std::span<double> out, std::span<const double> in) {
-  parallel_for(out.size(), [&](std::size_t k) { out[k] = in[k]; });
-}
 /// out = a + s * b, elementwise over whole state vectors.
 // Element by element, on the threads (each element computed alone: the same bits for any count).
 inline void axpy(std::span<double> out, std::span<const double> a, double s, std::span<const double> b) {
@@ -42,7 +38,7 @@ class Integrator {
   /// can write it beside the old one and check it as it goes, sparing two passes over memory.
   virtual bool advance(System<D>& s, State<D>& y, State<D>& before, double t, double dt) {
     if (before.same_shape(y)) {
-      detail::copy(before.data(), y.data());
+      parallel_copy(before.data(), y.data());
     } else {
       before = y;
     }

@@ -182,4 +182,11 @@ void parallel_for(std::size_t n, F&& f) {
   for (std::size_t i = 0; i < n; ++i) f(i);
 }
 
+/// out = in (of the same size), on the threads.
+inline void parallel_copy(std::span<double> out, std::span<const double> in) {
+  double* const o = out.data();
+  const double* const i = in.data();
+  parallel_for(out.size(), [=](std::size_t k) { o[k] = i[k]; });
+}
+
 }  // namespace spam

@@ -9,7 +9,8 @@
 // plain one for the others. This is how GROMACS and NumPy pick their kernels at run time, with one
 // source. Results of the two differ in round-off only (the order of a few sums; fused
 // multiply-adds), and each is bitwise repeatable. A few single instructions with no vector
-// spelling (a comparison's lane bits, a byte shuffle, a square root) are wrapped below for the neighbour build.
+// spelling (a comparison's lane bits and a byte shuffle for the neighbour build, a square root for
+// the pair loop) are wrapped below.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -24,7 +25,7 @@ namespace spam::simd {
 using Double4 = double __attribute__((vector_size(32)));
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define SPAM_X86_SIMD 1  // the instruction wrappers below (lanes, compress) exist
+#define SPAM_X86_SIMD 1  // the instruction wrappers below (lanes, compress, sqrt) exist
 #define SPAM_TARGET_AVX2 __attribute__((target("avx2,fma")))
 /// The processor runs AVX2 and FMA instructions (checked once).
 inline bool avx2_supported() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }

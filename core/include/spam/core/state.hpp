@@ -73,8 +73,8 @@ class State {
     static thread_local std::vector<double> scratch;
     std::vector<double>& old = scratch;  // this thread's copy, named before the threads start
     old.resize(y_.size());
+    parallel_copy(old, y_);
     double* const y = y_.data();
-    parallel_for(y_.size(), [&](std::size_t k) { old[k] = y[k]; });
     parallel_for(n_, [&](std::size_t k) {
       const std::size_t i = perm[k];
       for (int a = 0; a < D; ++a) {

@@ -64,9 +64,8 @@ class System {
 
   /// f(t, y): dx/dt = v, then every active term's contribution.
   void rates(double t, const State<D>& y, State<D>& dydt) {
-    const double* const v = y.v().data();
-    double* const dx = dydt.x().data();
-    parallel_for(std::size_t(D) * y.particles(), [=](std::size_t k) { dx[k] = v[k]; });
+    const std::size_t m = std::size_t(D) * y.particles();
+    parallel_copy(dydt.data().subspan(0, m), y.data().subspan(m, m));  // dx/dt = v
     accelerations(t, y, dydt);
   }
 

@@ -76,7 +76,8 @@ class PairForce final : public Term<D> {
   // plain loop does it. A pair's separation and force are computed as in the plain loop; i's
   // sum is taken in four lanes. With AVX2, long rows (3D Lennard-Jones, ~38 listed partners) run
   // 1.6x the plain loop; Lucy's (the free expansion, ~150 listed at density 4), whose plain loop
-  // branches unpredictably on the cutoff in an irregular gas, take the square root four at a time. In 2D a partner's position and acceleration move as one 16-byte pair
+  // branches unpredictably on the cutoff in an irregular gas, take the square root four at a
+  // time. In 2D a partner's position and acceleration move as one 16-byte pair
   // (simd::load_pairs, subtract_pairs): Eq. 27's short rows (~5 listed) gained 7% by it.
   //
   // Rows with no pair across a periodic face (most, NeighbourList::Row::wraps) add no offsets.
