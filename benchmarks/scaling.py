@@ -15,7 +15,7 @@ s N. Memory: the peak resident memory of the run's process (wait4's ru_maxrss), 
 the output buffers of the frames and the checkpoint. Writes a CSV and a log-log PNG of time per
 particle-step against N.
 
-  /usr/bin/python3 benchmarks/scaling.py [--spam-run build/bin/spam-run] [-o docs/scaling.png]
+  /usr/bin/python3 benchmarks/scaling.py [--spam-run build/bin/spam-run] [--kinds md spam] [-o docs/scaling.png]
 """
 import argparse
 import csv
@@ -109,12 +109,13 @@ def main():
     p.add_argument("--sizes", type=int, nargs="+", default=[32, 100, 316, 1000], help="lattice columns n (N ~ n^2)")
     p.add_argument("--work", type=float, default=1e8, help="particle-evaluations of a run (sets its steps)")
     p.add_argument("--min-steps", type=int, nargs=2, default=[100, 20], metavar=("MD", "SPAM"), help="fewest steps of a run")
+    p.add_argument("--kinds", nargs="+", choices=("md", "spam"), default=["md", "spam"], help="which scenes to run")
     p.add_argument("-o", "--output", default="docs/scaling.png")
     args = p.parse_args()
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for kind in ("md", "spam"):
+        for kind in args.kinds:
             baseline = run_once(args.spam_run, kind, 8, 10, Path(tmp))[1]
             for n in args.sizes:
                 r = run(args.spam_run, kind, n, args.work, dict(zip(("md", "spam"), args.min_steps)), Path(tmp), baseline)
@@ -132,6 +133,8 @@ def main():
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 3.6))
     for kind, marker in (("md", "o"), ("spam", "s")):
         sel = [r for r in rows if r["kind"] == kind]
+        if not sel:
+            continue
         n = [r["particles"] for r in sel]
         t = [r["us_per_particle_step"] for r in sel]
         ax.loglog(n, t, marker=marker, label=kind.upper())

@@ -61,7 +61,7 @@ class NeighbourList {
     bool ordered = true;  // the particles in cell order: a run of cells holds increasing indices
     for (std::size_t i = 0; i < n; ++i) {
       const Vec<D> xi = x.col(Eigen::Index(i));
-      for (int a = 0; a < D; ++a) inside = inside && (!box.periodic[a] || (xi[a] >= box.lo[a] && xi[a] < box.hi[a]));
+      inside = inside && in_box(box, xi);
       cell_[i] = grid.cell_of(box, xi);
       ordered = ordered && (i == 0 || cell_[i - 1] <= cell_[i]);
       ++cell_start_[cell_[i] + 1];
@@ -75,6 +75,59 @@ class NeighbourList {
       fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
       for (std::size_t i = 0; i < n; ++i) members_[fill_[cell_[i]]++] = std::uint32_t(i);
     }
+    list(box, grid, x, inside, direct);
+  }
+
+  /// cell_order() and build() in one: the particles' cells are found once, for the sort and the
+  /// list. reorder(perm) must put every per-particle array, positions included, in the order
+  /// perm (new k = old perm[k]) and return the positions so reordered, on which the list is
+  /// built. Returns perm, valid until the next call.
+  template <class Reorder>
+  std::span<const std::size_t> sort_and_build(const Box<D>& box, ConstColumnsMap<D> x, Reorder&& reorder) {
+    check_box(box);
+    const std::size_t n = std::size_t(x.cols());
+    const Grid grid = make_grid(box, x);
+    fill_.resize(n);  // each particle's cell, in the old order
+    cell_start_.assign(grid.cells + 1, 0);
+    bool inside = true;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec<D> xi = x.col(Eigen::Index(i));
+      inside = inside && in_box(box, xi);
+      ++cell_start_[(fill_[i] = grid.cell_of(box, xi)) + 1];
+    }
+    std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+    perm_.resize(n);  // a counting sort: stable
+    cell_.resize(n);
+    members_.assign(cell_start_.begin(), cell_start_.end() - 1);  // where each cell's next member goes
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t k = members_[fill_[i]]++;
+      perm_[k] = i;
+      cell_[k] = fill_[i];
+    }
+    if (!inside) {  // the general path's members: in cell order, the identity
+      members_.resize(n);
+      std::iota(members_.begin(), members_.end(), std::uint32_t{0});
+    }
+    const ConstColumnsMap<D> sorted = reorder(std::span<const std::size_t>(perm_));
+    if (std::size_t(sorted.cols()) != n) throw std::logic_error("NeighbourList::sort_and_build: reorder changed the particle count");
+    list(box, grid, sorted, inside, inside);
+    return perm_;
+  }
+
+ private:
+  struct Grid;
+
+  // On the periodic axes, inside the box.
+  static bool in_box(const Box<D>& box, const Vec<D>& x) {
+    bool in = true;
+    for (int a = 0; a < D; ++a) in = in && (!box.periodic[a] || (x[a] >= box.lo[a] && x[a] < box.hi[a]));
+    return in;
+  }
+
+  // The list from the binning in cell_, cell_start_ (and members_ unless `direct`: the particles
+  // in cell order and inside the box).
+  void list(const Box<D>& box, const Grid& grid, ConstColumnsMap<D> x, bool inside, bool direct) {
+    const std::size_t n = std::size_t(x.cols());
     box_ = box;
     for (std::size_t code = 0; code < offset_.size(); ++code) {
       for (int a = 0; a < D; ++a) {
@@ -88,7 +141,8 @@ class NeighbourList {
     const int threads = thread_count(n);
     parts_.resize(std::size_t(threads));
     share_threads(grid, n, threads, direct);
-    start_.assign(n + 1, 0);
+    start_.resize(n + 1);  // every entry is written below: rows end where their part has got to
+    start_[0] = 0;
     wraps_.resize(n);
     int far = 0;
     const bool vector = simd::avx2();
@@ -152,23 +206,30 @@ class NeighbourList {
           mine.used += hits;
         }
         if (!std::is_sorted(mine.j.begin() + std::ptrdiff_t(first), mine.j.begin() + std::ptrdiff_t(mine.used))) sort_row(mine, first);
-        start_[i + 1] = mine.used - first;
+        start_[i + 1] = mine.used;
         wraps_[i] = std::any_of(mine.image.begin() + std::ptrdiff_t(first), mine.image.begin() + std::ptrdiff_t(mine.used), [](std::uint8_t code) { return code != 0; });
       }
+      // start_[i + 1] holds the entries of i's part up to and including row i: the part's
+      // offset in the whole list (the entries of the parts before it) is added to its rows.
       if (threads > 1) {  // the parts joined in order, each thread copying its own
 #pragma omp barrier
+        std::size_t offset = 0;
+        for (int s = 0; s < t; ++s) offset += parts_[std::size_t(s)].used;
+        if (offset > 0) {
+          for (std::size_t i = begin; i < end; ++i) start_[i + 1] += offset;
+        }
 #pragma omp single
         {
-          std::partial_sum(start_.begin(), start_.end(), start_.begin());
-          index_.resize(start_[n]);
-          image_.resize(start_[n]);
-        }
-        std::copy_n(mine.j.begin(), mine.used, index_.begin() + std::ptrdiff_t(start_[begin]));
-        std::copy_n(mine.image.begin(), mine.used, image_.begin() + std::ptrdiff_t(start_[begin]));
+          std::size_t total = 0;
+          for (const Part& p : parts_) total += p.used;
+          index_.resize(total);
+          image_.resize(total);
+        }  // (the single's barrier: the list has its size)
+        std::copy_n(mine.j.begin(), mine.used, index_.begin() + std::ptrdiff_t(offset));
+        std::copy_n(mine.image.begin(), mine.used, image_.begin() + std::ptrdiff_t(offset));
       }
     }
     if (threads == 1) {  // the one part is the list: swapped in, the old list kept as scratch
-      std::partial_sum(start_.begin(), start_.end(), start_.begin());
       parts_[0].j.resize(start_[n]);
       parts_[0].image.resize(start_[n]);
       index_.swap(parts_[0].j);
@@ -178,6 +239,8 @@ class NeighbourList {
     x_at_build_ = x;
     ++builds_;
   }
+
+ public:
 
   /// Row i of the list as arrays, for hand-written pair loops: its neighbours j and their image
   /// codes, whose offsets (image_offsets) x_i - x_j + offset makes the separation, while
@@ -541,7 +604,7 @@ class NeighbourList {
       }
       mine.used += hits;
       if (!c.ascending) sort_row(mine, mine.used - hits);
-      start_[i + 1] = hits;
+      start_[i + 1] = mine.used;
       wraps_[i] = c.wraps;
     }
   }
@@ -610,9 +673,10 @@ class NeighbourList {
   bool exact_images_ = true;
   Box<D> box_;
   // Build scratch, kept so that a build allocates nothing once the sizes settle.
-  std::vector<std::uint32_t> cell_, cell_start_, members_, fill_;
+  std::vector<std::uint32_t> cell_, cell_start_, members_, fill_;  // sort_and_build: fill_ the old order's cells
   std::vector<Part> parts_;
   std::vector<std::size_t> bounds_;  // the threads' shares of the particles (share_threads)
+  std::vector<std::size_t> perm_;  // sort_and_build()'s permutation
   Columns<D> x_at_build_;
   std::size_t builds_ = 0;
 };

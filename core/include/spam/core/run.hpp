@@ -160,7 +160,7 @@ ThermoRow measure(Simulation<D>& sim) {
 
 namespace detail {
 template <int D>
-void permute_all(Simulation<D>& sim, const std::vector<std::size_t>& perm) {
+void permute_all(Simulation<D>& sim, std::span<const std::size_t> perm) {
   sim.integrator->permute(perm);
   for (auto& d : sim.diagnostics) d->permute(perm);
 }

@@ -65,16 +65,18 @@ class State {
   std::size_t global_index(std::string_view name) const { return index_of(layout_.globals, name, "global"); }
 
   /// Reorders the particles: new particle k is old particle perm[k]. Globals are untouched.
-  /// The copy of the old order is kept between calls (one per thread): a re-sort every few
-  /// steps neither maps fresh pages (costly: at 10^6 particles the page faults halved the speed
-  /// of a run) nor leaves the heap ever larger by freeing and re-allocating blocks of tens of MB.
-  /// On the threads (each entry moved alone: the same result for any count).
+  /// Written into a second buffer, which is then swapped in: the old order becomes the buffer
+  /// of the next call (one per thread, kept between calls), so that a re-sort every few steps
+  /// neither copies the state first nor maps fresh pages (costly: at 10^6 particles the page
+  /// faults halved the speed of a run), nor leaves the heap ever larger by freeing and
+  /// re-allocating blocks of tens of MB. On the threads (each entry moved alone: the same result
+  /// for any count).
   void permute(std::span<const std::size_t> perm) {
     static thread_local std::vector<double> scratch;
-    std::vector<double>& old = scratch;  // this thread's copy, named before the threads start
-    old.resize(y_.size());
-    parallel_copy(old, y_);
-    double* const y = y_.data();
+    std::vector<double>& out = scratch;  // this thread's buffer, named before the threads start
+    out.resize(y_.size());
+    const double* const old = y_.data();
+    double* const y = out.data();
     parallel_for(n_, [&](std::size_t k) {
       const std::size_t i = perm[k];
       for (int a = 0; a < D; ++a) {
@@ -83,6 +85,9 @@ class State {
       }
       for (std::size_t f = 0; f < layout_.fields.size(); ++f) y[field_offset(f) + k] = old[field_offset(f) + i];
     });
+    const std::size_t g = layout_.globals.size();
+    std::copy(y_.end() - std::ptrdiff_t(g), y_.end(), out.end() - std::ptrdiff_t(g));
+    y_.swap(out);
   }
 
  private:

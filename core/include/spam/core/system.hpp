@@ -70,11 +70,14 @@ class System {
   }
 
   /// rates() but for dx/dt, which is left as it was: for an integrator that uses only dv/dt (and
-  /// so admits no term that changes dx/dt), the pass that copies v is saved.
-  void accelerations(double t, const State<D>& y, State<D>& dydt) {
+  /// so admits no term that changes dx/dt), the pass that copies v is saved. With `cleared`, the
+  /// caller has set the rest of dydt to 0 itself (in a pass over it that it made anyway).
+  void accelerations(double t, const State<D>& y, State<D>& dydt, bool cleared = false) {
     refresh_neighbours(y);
-    const std::span<double> after_dx = dydt.data().subspan(std::size_t(D) * y.particles());
-    parallel_for(after_dx.size(), [=](std::size_t k) { after_dx[k] = 0.0; });
+    if (!cleared) {
+      const std::span<double> after_dx = dydt.data().subspan(std::size_t(D) * y.particles());
+      parallel_for(after_dx.size(), [=](std::size_t k) { after_dx[k] = 0.0; });
+    }
     Context<D> c = context(t);
     auto e = terms_.begin();
     for (; e != terms_.end() && phase(*e->term) == 0; ++e) {
@@ -190,8 +193,8 @@ class System {
 
   /// At the start of a step: if the neighbour list is stale, or would go stale within the
   /// coming step, wrap periodic positions, put the particles in cell order and rebuild. Returns
-  /// the permutation applied (empty if none), which the caller passes on to an integrator that
-  /// keeps per-particle history.
+  /// the permutation applied (empty if none; held by the neighbour list until its next sort),
+  /// which the caller passes on to an integrator that keeps per-particle history.
   ///
   /// The look-ahead: if the largest displacement since the build, plus its growth over the last
   /// step (the displacement the coming step will likely reach), exceeds half the skin, rebuild
@@ -199,7 +202,7 @@ class System {
   /// skin; where one does not, the list is rebuilt mid-step without reordering, and the
   /// particles are re-sorted at the next rebuild due here (cell order only serves the memory
   /// locality, never the correctness of the list).
-  std::vector<std::size_t> begin_step(State<D>& y) {
+  std::span<const std::size_t> begin_step(State<D>& y) {
     if (!neighbours_) return {};
     const std::optional<double> measured = std::exchange(measured_, std::nullopt);
     const double d = measured ? *measured : neighbours_->max_displacement(std::as_const(y).x());
@@ -211,10 +214,11 @@ class System {
     }
     auto x = y.x();
     parallel_for(std::size_t(x.cols()), [&](std::size_t i) { x.col(Eigen::Index(i)) = box_.wrap(x.col(Eigen::Index(i))); });
-    std::vector<std::size_t> perm = neighbours_->cell_order(box_, std::as_const(y).x());
-    y.permute(perm);
-    reorder(perm);
-    neighbours_->build(box_, std::as_const(y).x());
+    const std::span<const std::size_t> perm = neighbours_->sort_and_build(box_, std::as_const(y).x(), [&](std::span<const std::size_t> p) {
+      y.permute(p);
+      reorder(p);
+      return std::as_const(y).x();
+    });
     last_displacement_ = 0.0;
     at_begin_ = 0.0;
     unsorted_rebuild_ = false;

@@ -55,9 +55,9 @@ class VelocityVerlet final : public Integrator<D> {
     double* const x = y.data().data();
     double* const v = x + m;
     const double* const x0 = before.data().data();
-    const double* const a = a_.data().data() + m;
-    s.moved_at_most(kick_drift(x, v, x0, x0 + m, a, n, dt));
-    s.accelerations(t + dt, y, a_);
+    double* const a = a_.data().data() + m;
+    s.moved_at_most(kick_drift(x, v, x0, x0 + m, a, n, dt));  // and a = 0, for the new forces
+    s.accelerations(t + dt, y, a_, true);
     const double* const built = s.build_positions(n);  // after accelerations(): it may rebuild
     const double d2 = kick_and_measure(x, v, a, built ? built : x, n, 0.5 * dt);
     if (!std::isfinite(d2)) return false;
@@ -79,16 +79,18 @@ class VelocityVerlet final : public Integrator<D> {
   }
 
  private:
-  // v = v0 + dt/2 a, x = x0 + dt v for n particles (x, v and x0, v0 distinct); returns the
-  // longest drift |dt v| (a maximum: the same for any thread count).
+  // v = v0 + dt/2 a, x = x0 + dt v for n particles (x, v and x0, v0 distinct), then a = 0 (the
+  // forces at the new x are summed into it: clearing it here, where it is read anyway, spares a
+  // pass of its own); returns the longest drift |dt v| (a maximum: the same for any thread count).
   static double kick_drift(double* __restrict x, double* __restrict v, const double* __restrict x0, const double* __restrict v0,
-                           const double* __restrict a, std::size_t n, double dt) {
+                           double* __restrict a, std::size_t n, double dt) {
     const double h = 0.5 * dt;
     const auto one = [=](std::size_t i) {
       double d2 = 0.0;
       for (int k = 0; k < D; ++k) {
         const std::size_t c = D * i + std::size_t(k);
         v[c] = v0[c] + h * a[c];
+        a[c] = 0.0;
         const double dx = dt * v[c];
         x[c] = x0[c] + dx;
         d2 += dx * dx;
@@ -105,6 +107,7 @@ class VelocityVerlet final : public Integrator<D> {
               std::memcpy(&xc, x0 + c, sizeof xc);
               std::memcpy(&vc, v0 + c, sizeof vc);
               std::memcpy(&ac, a + c, sizeof ac);
+              std::memset(a + c, 0, sizeof ac);
               vc += h * ac;
               dx[half] = dt * vc;
               xc += dx[half];
