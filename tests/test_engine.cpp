@@ -160,21 +160,38 @@ BOOST_AUTO_TEST_CASE(a_reported_drift_skips_the_neighbour_check_only_within_half
 // Verlet measures the displacement since the neighbour build in its second kick, for the next
 // step's check (System::measured_displacement): at every step, across rebuilds and re-sorts,
 // bit for bit the value of the list's own pass, so that the list is rebuilt at the same steps.
+// Beside it, the displacement the next step will reach: where no rebuild comes between, the
+// next step's measurement (to round-off: the two passes may fuse their multiply-adds
+// differently, 1e-12 of the skin). Rebuilt just before the step that would pass skin/2, the
+// list is never rebuilt within a step: every build is a sort.
 BOOST_AUTO_TEST_CASE(verlet_measures_the_displacement_as_the_neighbour_list_does) {
   Simulation<2> sim = gas(0.3, std::make_unique<VelocityVerlet<2>>(), 0.01, 1);
   sim.system.begin_step(sim.state);
   sim.integrator->start(sim.system, sim.state, 0.0, 0.01);
   State<2> before;
-  const std::size_t b0 = sim.system.neighbours()->builds();
+  const std::size_t b0 = sim.system.neighbours()->builds(), s0 = sim.system.sorts();
+  std::optional<double> predicted;
+  int compared = 0;
   for (int k = 0; k < 300; ++k) {
-    if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) sim.integrator->permute(perm);
+    if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) {
+      sim.integrator->permute(perm);
+      predicted.reset();  // rebuilt: measured from the new build
+    }
     BOOST_TEST(!sim.system.pending_displacement());  // begin_step() takes it
     BOOST_REQUIRE(sim.integrator->advance(sim.system, sim.state, before, 0.01 * k, 0.01));
-    const std::optional<double> d = sim.system.pending_displacement();
+    const auto d = sim.system.pending_displacement();
     BOOST_REQUIRE(d);
-    BOOST_TEST(*d == sim.system.neighbours()->max_displacement(std::as_const(sim.state).x()));  // exact
+    BOOST_TEST(d->now == sim.system.neighbours()->max_displacement(std::as_const(sim.state).x()));  // exact
+    if (predicted) {
+      BOOST_TEST(std::abs(*predicted - d->now) < 1e-12);
+      ++compared;
+    }
+    BOOST_TEST(d->ahead >= 0.0);
+    predicted = d->ahead;
   }
   BOOST_TEST(sim.system.neighbours()->builds() > b0 + 5);  // the check spanned several builds
+  BOOST_TEST(sim.system.neighbours()->builds() - b0 == sim.system.sorts() - s0);  // none within a step
+  BOOST_TEST(compared > 200);
   sim.system.forget_displacement();
   BOOST_TEST(!sim.system.pending_displacement());
 }

@@ -99,22 +99,23 @@ void scatter_add(std::size_t n, std::span<double> output, ScatterScratch& scratc
   }
 }
 
-/// part(begin, end) on every thread's chunk of the particles [0, n), the results combined in
-/// thread order: bitwise repeatable for a fixed thread count.
-/// As in scatter_add, `rows` (n + 1 prefix sums of a neighbour list's pairs) balances the chunks
-/// by pairs; without it they hold equal numbers of particles.
+/// part(begin, end) on every thread's chunk of the particles [0, n), the results (of any type:
+/// a double, an array of them) combined in thread order: bitwise repeatable for a fixed thread
+/// count. As in scatter_add, `rows` (n + 1 prefix sums of a neighbour list's pairs) balances the
+/// chunks by pairs; without it they hold equal numbers of particles.
 template <class Part, class Combine>
-double parallel_reduce(std::size_t n, Part&& part, Combine&& combine, std::span<const std::size_t> rows = {}) {
+auto parallel_reduce(std::size_t n, Part&& part, Combine&& combine, std::span<const std::size_t> rows = {}) {
   const int threads = thread_count(n);
   if (threads == 1) return part(std::size_t{0}, n);
-  std::vector<double> parts(std::size_t(threads), 0.0);
+  using Result = decltype(part(std::size_t{0}, n));
+  std::vector<Result> parts(std::size_t(threads), Result{});
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
     const auto [begin, end] = rows.size() == n + 1 ? balanced_chunk(rows, t, threads) : chunk(n, t, threads);
     parts[std::size_t(t)] = part(begin, end);
   }
-  double r = parts[0];
+  auto r = parts[0];
   for (std::size_t t = 1; t < parts.size(); ++t) r = combine(r, parts[t]);
   return r;
 }

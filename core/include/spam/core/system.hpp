@@ -197,17 +197,18 @@ class System {
   /// which the caller passes on to an integrator that keeps per-particle history.
   ///
   /// The look-ahead: if the largest displacement since the build, plus its growth over the last
-  /// step (the displacement the coming step will likely reach), exceeds half the skin, rebuild
-  /// now. Positions inside the step (RK4 stages, Gear's prediction) then mostly stay within the
+  /// step (the displacement the coming step will likely reach; an integrator that knows it says
+  /// so, measured_displacement), exceeds half the skin, rebuild now. Positions inside the step (RK4 stages, Gear's prediction) then mostly stay within the
   /// skin; where one does not, the list is rebuilt mid-step without reordering, and the
   /// particles are re-sorted at the next rebuild due here (cell order only serves the memory
   /// locality, never the correctness of the list).
   std::span<const std::size_t> begin_step(State<D>& y) {
     if (!neighbours_) return {};
-    const std::optional<double> measured = std::exchange(measured_, std::nullopt);
-    const double d = measured ? *measured : neighbours_->max_displacement(std::as_const(y).x());
+    const std::optional<Displacement> measured = std::exchange(measured_, std::nullopt);
+    const double d = measured ? measured->now : neighbours_->max_displacement(std::as_const(y).x());
     const double growth = std::isfinite(d) ? std::max(d - last_displacement_, 0.0) : 0.0;
-    if (!unsorted_rebuild_ && d + growth <= 0.5 * neighbours_->skin()) {
+    const double ahead = measured ? measured->ahead : d + growth;
+    if (!unsorted_rebuild_ && ahead <= 0.5 * neighbours_->skin()) {
       last_displacement_ = d;
       at_begin_ = d;
       return {};
@@ -240,9 +241,17 @@ class System {
   /// build_positions(), exactly as NeighbourList::max_displacement() would, and hands it to the
   /// next begin_step(), which then makes no pass of its own. Whatever moves particles in
   /// between (a projection, a step operation) makes the run loop call forget_displacement().
-  void measured_displacement(double d) { measured_ = d; }
+  /// `ahead` is the displacement the next step's drift will reach if nothing changes the state
+  /// or the step in between (Verlet computes it in the same pass): begin_step() then takes it in
+  /// place of its look-ahead, and rebuilds just before the step that would pass half the skin,
+  /// as LAMMPS does. It decides only when to rebuild: the check before the rate evaluation
+  /// stays moved_at_most()'s bound, so a wrong `ahead` costs time, never a missed pair.
+  struct Displacement {
+    double now, ahead;
+  };
+  void measured_displacement(double d, double ahead) { measured_ = Displacement{d, ahead}; }
   void forget_displacement() { measured_.reset(); }
-  std::optional<double> pending_displacement() const { return measured_; }
+  std::optional<Displacement> pending_displacement() const { return measured_; }
   /// The positions of the last neighbour build (D per particle), or null if there is none for
   /// n particles (then begin_step() measures for itself).
   const double* build_positions(std::size_t n) const {
@@ -389,7 +398,7 @@ class System {
   double last_displacement_ = 0.0;  // largest displacement since the build, at the last step
   std::optional<double> at_begin_;  // the displacement at begin_step(), until moved_at_most() takes it
   std::optional<double> bound_;     // moved_at_most()'s bound, for the next neighbour check only
-  std::optional<double> measured_;  // measured_displacement(), for the next begin_step() only
+  std::optional<Displacement> measured_;  // measured_displacement(), for the next begin_step() only
   bool unsorted_rebuild_ = false;   // the box changed or the particles were remapped: rebuild and sort at the next step
   bool needs_forces_ = false;
   std::vector<std::size_t> remapped_;

@@ -3,6 +3,7 @@
 // global error O(dt^2). Only for Hamiltonian models: accelerations may depend on positions alone
 // and the state may hold nothing but x and v.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -59,9 +60,9 @@ class VelocityVerlet final : public Integrator<D> {
     s.moved_at_most(kick_drift(x, v, x0, x0 + m, a, n, dt));  // and a = 0, for the new forces
     s.accelerations(t + dt, y, a_, true);
     const double* const built = s.build_positions(n);  // after accelerations(): it may rebuild
-    const double d2 = kick_and_measure(x, v, a, built ? built : x, n, 0.5 * dt);
+    const auto [d2, ahead2] = kick_and_measure(x, v, a, built ? built : x, n, 0.5 * dt);
     if (!std::isfinite(d2)) return false;
-    if (built) s.measured_displacement(std::sqrt(d2));
+    if (built) s.measured_displacement(std::sqrt(d2), std::sqrt(ahead2));
     return true;
   }
 
@@ -125,25 +126,36 @@ class VelocityVerlet final : public Integrator<D> {
   // v += h a for n particles; returns the largest squared displacement |x - built|^2 (computed
   // as NeighbourList::max_displacement does: the same bits), or infinity if some new x or v is
   // not finite: a chunk's sum of (x - x) + (v - v) is 0 when all are finite, NaN otherwise.
-  static double kick_and_measure(const double* __restrict x, double* __restrict v, const double* __restrict a, const double* built,
-                                 std::size_t n, double h) {
-    const auto one = [=](std::size_t i, double& probe) {
-      double d2 = 0.0;
+  // Second, the largest squared displacement the next step's drift will reach, x + 2h (v + h a)
+  // with this step's a, if nothing changes x, v or the step in between (the decision to
+  // rebuild before that step: System::measured_displacement).
+  static std::array<double, 2> kick_and_measure(const double* __restrict x, double* __restrict v, const double* __restrict a,
+                                                const double* built, std::size_t n, double h) {
+    const double dt = 2.0 * h;
+    const auto one = [=](std::size_t i, double& probe, double& ahead) {
+      double d2 = 0.0, n2 = 0.0;
       for (int k = 0; k < D; ++k) {
         const std::size_t c = D * i + std::size_t(k);
         v[c] += h * a[c];
         probe += (x[c] - x[c]) + (v[c] - v[c]);
         const double d = x[c] - built[c];
         d2 += d * d;
+        const double next = (x[c] + dt * (v[c] + h * a[c])) - built[c];
+        n2 += next * next;
       }
+      ahead = std::max(ahead, n2);
       return d2;
     };
-    return parallel_max(n, [=](std::size_t begin, std::size_t end) {
+    const auto both_max = [](const std::array<double, 2>& p, const std::array<double, 2>& q) {
+      return std::array<double, 2>{std::max(p[0], q[0]), std::max(p[1], q[1])};
+    };
+    return parallel_reduce(n, [=](std::size_t begin, std::size_t end) {
       return simd::fastest([=] {
-        double probe = 0.0, d2 = 0.0;
+        double probe = 0.0, d2 = 0.0, ahead = 0.0;
         if constexpr (D == 2) {  // four particles in two vectors
-          simd::Double4 probes = {};
+          simd::Double4 probes = {}, aheads = {};
           d2 = max_over_fours(begin, end, [&](std::size_t i, simd::Double4 (&d)[2]) {
+            simd::Double4 next[2];
             for (std::size_t half = 0; half < 2; ++half) {
               const std::size_t c = 2 * i + 4 * half;
               simd::Double4 xc, vc, ac, bc;
@@ -155,15 +167,20 @@ class VelocityVerlet final : public Integrator<D> {
               std::memcpy(v + c, &vc, sizeof vc);
               probes += (xc - xc) + (vc - vc);
               d[half] = xc - bc;
+              next[half] = (xc + dt * (vc + h * ac)) - bc;
             }
-          }, [&](std::size_t i) { return one(i, probe); });
+            const simd::Double4 s = simd::pair_sums(next[0] * next[0], next[1] * next[1]);
+            aheads = s > aheads ? s : aheads;
+          }, [&](std::size_t i) { return one(i, probe, ahead); });
           probe += simd::sum(probes);
+          ahead = std::max(ahead, simd::max_lane(aheads));
         } else {
-          d2 = max_over(begin, end, [&](std::size_t i) { return one(i, probe); });
+          d2 = max_over(begin, end, [&](std::size_t i) { return one(i, probe, ahead); });
         }
-        return std::isfinite(probe) ? d2 : std::numeric_limits<double>::infinity();
+        constexpr double inf = std::numeric_limits<double>::infinity();
+        return std::isfinite(probe) ? std::array<double, 2>{d2, ahead} : std::array<double, 2>{inf, inf};
       });
-    });
+    }, both_max);
   }
 
   State<D> a_;       // rates at the current state: a_.v() are the accelerations
