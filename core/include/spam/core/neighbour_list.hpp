@@ -241,7 +241,6 @@ class NeighbourList {
   }
 
  public:
-
   /// Row i of the list as arrays, for hand-written pair loops: its neighbours j and their image
   /// codes, whose offsets (image_offsets) x_i - x_j + offset makes the separation, while
   /// exact_images() holds (else the minimum image of x_i - x_j is the separation).

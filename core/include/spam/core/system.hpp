@@ -198,7 +198,8 @@ class System {
   ///
   /// The look-ahead: if the largest displacement since the build, plus its growth over the last
   /// step (the displacement the coming step will likely reach; an integrator that knows it says
-  /// so, measured_displacement), exceeds half the skin, rebuild now. Positions inside the step (RK4 stages, Gear's prediction) then mostly stay within the
+  /// so, measured_displacement), exceeds half the skin, rebuild now. Positions inside the step
+  /// (RK4 stages, Gear's prediction) then mostly stay within the
   /// skin; where one does not, the list is rebuilt mid-step without reordering, and the
   /// particles are re-sorted at the next rebuild due here (cell order only serves the memory
   /// locality, never the correctness of the list).
