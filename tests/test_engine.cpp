@@ -111,6 +111,18 @@ BOOST_AUTO_TEST_CASE(state_views_share_one_vector) {
   BOOST_TEST(y.v()(0, 2) == 7.0);
   BOOST_TEST(y.field(0)[0] == 9.0);
   BOOST_TEST(y.globals()[0] == 11.0);  // globals are not per particle
+  // Again, and on a second state of the same shape: permute() writes into a second buffer and
+  // swaps it in, so the buffers pass between the states; each must still see only its own values.
+  State<2> w = y;
+  w.field(0)[0] = 13.0;
+  y.permute(perm);
+  w.permute(perm);
+  BOOST_TEST(y.x()(1, 1) == 5.0);
+  BOOST_TEST(y.field(0)[1] == 9.0);
+  BOOST_TEST(w.field(0)[1] == 13.0);
+  BOOST_TEST(w.x()(1, 1) == 5.0);
+  BOOST_TEST(y.globals()[0] == 11.0);
+  BOOST_TEST(w.globals()[0] == 11.0);
   BOOST_CHECK_THROW(y.field_index("energy"), std::out_of_range);
 }
 

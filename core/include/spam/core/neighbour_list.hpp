@@ -87,23 +87,7 @@ class NeighbourList {
     check_box(box);
     const std::size_t n = std::size_t(x.cols());
     const Grid grid = make_grid(box, x);
-    fill_.resize(n);  // each particle's cell, in the old order
-    cell_start_.assign(grid.cells + 1, 0);
-    bool inside = true;
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec<D> xi = x.col(Eigen::Index(i));
-      inside = inside && in_box(box, xi);
-      ++cell_start_[(fill_[i] = grid.cell_of(box, xi)) + 1];
-    }
-    std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
-    perm_.resize(n);  // a counting sort: stable
-    cell_.resize(n);
-    members_.assign(cell_start_.begin(), cell_start_.end() - 1);  // where each cell's next member goes
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t k = members_[fill_[i]]++;
-      perm_[k] = i;
-      cell_[k] = fill_[i];
-    }
+    const bool inside = sort_into_cells(box, x, grid);
     if (!inside) {  // the general path's members: in cell order, the identity
       members_.resize(n);
       std::iota(members_.begin(), members_.end(), std::uint32_t{0});
@@ -122,6 +106,31 @@ class NeighbourList {
     bool in = true;
     for (int a = 0; a < D; ++a) in = in && (!box.periodic[a] || (x[a] >= box.lo[a] && x[a] < box.hi[a]));
     return in;
+  }
+
+  // The counting sort (stable) of the particles by cell: perm_ (new k = old perm_[k]), the cells
+  // in the new order in cell_, their starts in cell_start_; fill_ and members_ are scratch.
+  // True if every position is inside the box on the periodic axes.
+  bool sort_into_cells(const Box<D>& box, ConstColumnsMap<D> x, const Grid& grid) {
+    const std::size_t n = std::size_t(x.cols());
+    fill_.resize(n);  // each particle's cell, in the old order
+    cell_start_.assign(grid.cells + 1, 0);
+    bool inside = true;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec<D> xi = x.col(Eigen::Index(i));
+      inside = inside && in_box(box, xi);
+      ++cell_start_[(fill_[i] = grid.cell_of(box, xi)) + 1];
+    }
+    std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+    perm_.resize(n);
+    cell_.resize(n);
+    members_.assign(cell_start_.begin(), cell_start_.end() - 1);  // where each cell's next member goes
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t k = members_[fill_[i]]++;
+      perm_[k] = i;
+      cell_[k] = fill_[i];
+    }
+    return inside;
   }
 
   // The list from the binning in cell_, cell_start_ (and members_ unless `direct`: the particles
@@ -326,17 +335,9 @@ class NeighbourList {
   bool needs_rebuild(ConstColumnsMap<D> x) const { return max_displacement(x) > 0.5 * skin_; }
 
   /// The permutation that puts particles in cell order (stable): new index k is old perm[k].
-  std::vector<std::size_t> cell_order(const Box<D>& box, ConstColumnsMap<D> x) const {
-    const Grid grid = make_grid(box, x);
-    const std::size_t n = std::size_t(x.cols());
-    static thread_local std::vector<std::uint32_t> cell, start;  // kept between calls, as in State::permute
-    cell.resize(n);
-    start.assign(grid.cells + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) ++start[(cell[i] = grid.cell_of(box, x.col(Eigen::Index(i)))) + 1];
-    std::partial_sum(start.begin(), start.end(), start.begin());
-    std::vector<std::size_t> perm(n);  // a counting sort: stable
-    for (std::size_t i = 0; i < n; ++i) perm[start[cell[i]]++] = i;
-    return perm;
+  std::vector<std::size_t> cell_order(const Box<D>& box, ConstColumnsMap<D> x) {
+    sort_into_cells(box, x, make_grid(box, x));  // the build's scratch, which the list no longer needs
+    return perm_;
   }
 
   /// Checkpoints: the positions of the last build (the list is a function of them and the box)
