@@ -59,9 +59,10 @@ if(SPAM_FUZZ)
   target_link_options(fuzz_checkpoint PRIVATE -fsanitize=fuzzer)
 endif()
 
-# Google Benchmark micro-benchmarks (benchmarks/README.md), when the library is there.
+# Google Benchmark micro-benchmarks (benchmarks/README.md), when the library is there (not
+# under the sanitizers or the fuzzer, where timings mean nothing).
 find_package(benchmark QUIET)
-if(benchmark_FOUND AND NOT SPAM_FUZZ)
+if(benchmark_FOUND AND NOT SPAM_FUZZ AND NOT SPAM_SANITIZE)
   add_executable(bench_engine benchmarks/bench_engine.cpp)
   target_link_libraries(bench_engine PRIVATE spam_app benchmark::benchmark spam_warnings)
 endif()

@@ -5,12 +5,14 @@
 #define BOOST_TEST_MODULE checkpoint
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <limits>
 
 #include "spam/app/case_loader.hpp"
 #include "spam/app/run_case.hpp"
 #include "spam/core/archive.hpp"
+#include "spam/core/checkpoint.hpp"
 #include "support.hpp"
 
 using namespace spam;
@@ -107,4 +109,76 @@ BOOST_AUTO_TEST_CASE(fuzz_regressions) {
   }
   BOOST_TEST(n >= 1u);  // the directory holds at least the far-reference input
   BOOST_TEST_MESSAGE(n << " checkpoint regression inputs");
+}
+
+// Verlet hands the displacement it measured in its second kick to the next step's rebuild
+// decision (System::measured_displacement); a run restored from a checkpoint, which would
+// otherwise measure for itself and estimate the coming step's growth, could rebuild a step
+// sooner or later than the uninterrupted run. The measurement travels in the checkpoint: the
+// restored run holds the same numbers, bit for bit, and goes on bit for bit with the original
+// (rebuilds and re-sorts included: a different rebuild step would change the pair order, and so
+// the round-off, at once).
+BOOST_AUTO_TEST_CASE(a_restored_verlet_run_rebuilds_as_the_original) {
+  const std::string text = R"(
+[case]
+name = "verlet-restart"
+dimension = 2
+[particles]
+lattice = "triangular"
+columns = 20
+rows = 20
+spacing = 1.0
+bottom = 0.0
+[box]
+periodic = [true, true]
+lo = [0.0, -0.4330127018922193]
+hi = [20.0, 16.887495373796556]
+[[terms]]
+type = "pair"
+potential = "hoover"
+[[initial]]
+type = "maxwell"
+temperature = 0.5
+seed = 3
+[neighbour]
+skin = 0.3
+[integrator]
+type = "verlet"
+dt = 0.01
+[[stages]]
+name = "run"
+duration = 10.0
+thermo_interval = 10.0
+)";
+  const auto build = [&] { return app::build_simulation<2>(CaseDocument::parse(text, "verlet-restart.toml").root()); };
+  const auto step = [](Simulation<2>& s, State<2>& before) {
+    if (const auto perm = s.system.begin_step(s.state); !perm.empty()) s.integrator->permute(perm);
+    BOOST_REQUIRE(s.integrator->advance(s.system, s.state, before, s.time, 0.01));
+    s.time += 0.01;
+    ++s.step;
+  };
+  Simulation<2> a = build();
+  a.system.begin_step(a.state);
+  a.integrator->start(a.system, a.state, 0.0, 0.01);
+  State<2> before_a, before_b;
+  for (int k = 0; k < 137; ++k) step(a, before_a);
+  const auto pending = a.system.pending_displacement();
+  BOOST_REQUIRE(pending);
+  ArchiveWriter w;
+  save(a, ResumePoint{}, w);
+  Simulation<2> b = build();
+  ArchiveReader r(w.bytes(), "verlet-restart");
+  restore(b, r);
+  const auto restored = b.system.pending_displacement();
+  BOOST_REQUIRE(restored);
+  BOOST_TEST(restored->now == pending->now);
+  BOOST_TEST(restored->ahead == pending->ahead);
+  const std::size_t builds = a.system.neighbours()->builds();
+  for (int k = 0; k < 300; ++k) {
+    step(a, before_a);
+    step(b, before_b);
+  }
+  BOOST_TEST(a.system.neighbours()->builds() > builds + 10);  // the comparison spans many rebuilds
+  BOOST_TEST(b.system.neighbours()->builds() == a.system.neighbours()->builds());
+  BOOST_TEST(std::equal(a.state.data().begin(), a.state.data().end(), b.state.data().begin(), b.state.data().end()));
 }

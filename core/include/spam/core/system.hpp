@@ -276,6 +276,13 @@ class System {
     w.u64(sorts_);
     w.f64(last_displacement_);
     w.boolean(unsorted_rebuild_);
+    // Verlet's measurement for the next begin_step(), which decides on it where a run that
+    // measures for itself might rebuild a step sooner or later.
+    w.boolean(bool(measured_));
+    if (measured_) {
+      w.f64(measured_->now);
+      w.f64(measured_->ahead);
+    }
     w.boolean(bool(neighbours_));
     if (!neighbours_) return;
     w.u64(neighbours_->builds());
@@ -291,6 +298,11 @@ class System {
     bound_.reset();
     measured_.reset();
     unsorted_rebuild_ = r.boolean("unsorted rebuild");
+    if (r.boolean("measured displacement")) {
+      const double now = r.f64("measured displacement"), ahead = r.f64("displacement ahead");
+      if (!(now >= 0.0 && std::isfinite(now) && ahead >= 0.0 && std::isfinite(ahead))) r.fail("measured displacement: not a finite non-negative number");
+      measured_ = Displacement{now, ahead};
+    }
     if (r.boolean("neighbour list") != bool(neighbours_)) r.fail("the case and the checkpoint disagree on the neighbour list");
     if (!neighbours_) return;
     const std::size_t builds = r.u64("neighbour builds");
