@@ -4,6 +4,7 @@
 #define BOOST_TEST_MODULE engine
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
 #include <random>
 
 #include "spam/core/integrators.hpp"
@@ -145,7 +146,10 @@ BOOST_AUTO_TEST_CASE(a_reported_drift_skips_the_neighbour_check_only_within_half
   Simulation<2> sim = gas(0.3, std::make_unique<VelocityVerlet<2>>(), 0.01, 1);
   State<2> a = sim.state;
   const auto builds = [&] { return sim.system.neighbours()->builds(); };
-  const auto move = [&](double dx) { sim.state.x()(0, 0) += dx; };  // particle 0 along x
+  // Every particle along x: each pair's two particles both moved dx, which the list's pair
+  // criterion counts as closing the pair by 2 dx (one particle alone would close none by more
+  // than dx).
+  const auto move = [&](double dx) { sim.state.x().row(0).array() += dx; };
   sim.system.begin_step(sim.state);
   const std::size_t b0 = builds();
   move(0.05);  // within skin/2 = 0.15, reported: no rebuild
@@ -169,41 +173,68 @@ BOOST_AUTO_TEST_CASE(a_reported_drift_skips_the_neighbour_check_only_within_half
   BOOST_TEST(builds() == b0 + 3);
 }
 
+// Every pair of particles within `cutoff` of each other (minimum image) is in the list.
+bool lists_every_pair_within(const Simulation<2>& sim, double cutoff) {
+  const auto x = sim.state.x();
+  const NeighbourList<2>& list = *sim.system.neighbours();
+  for (std::size_t i = 0; i < sim.state.particles(); ++i) {
+    const auto row = list.neighbours(i);
+    for (std::size_t j = i + 1; j < sim.state.particles(); ++j) {
+      const Vec<2> r = sim.system.box().minimum_image(Vec<2>(x.col(Eigen::Index(i)) - x.col(Eigen::Index(j))));
+      if (r.norm() < cutoff && !std::binary_search(row.begin(), row.end(), std::uint32_t(j))) return false;
+    }
+  }
+  return true;
+}
+
 // Verlet measures the displacement since the neighbour build in its second kick, for the next
-// step's check (System::measured_displacement): at every step, across rebuilds and re-sorts,
-// bit for bit the value of the list's own pass, so that the list is rebuilt at the same steps.
-// Beside it, the displacement the next step will reach: where no rebuild comes between, the
-// next step's measurement (to round-off: the two passes may fuse their multiply-adds
-// differently, 1e-12 of the skin). Rebuilt just before the step that would pass skin/2, the
-// list is never rebuilt within a step: every build is a sort.
+// step's check (System::measured_displacement): while the fastest particle stays within half
+// the skin, at every step, across rebuilds and re-sorts, bit for bit the value of the list's
+// own pass. Beside it, the displacement the next step will reach: where no rebuild comes
+// between, the next step's measurement (to round-off: the two passes may fuse their
+// multiply-adds differently, 1e-12 of the skin). Past half the skin both are the list's pair
+// bound (NeighbourList::staleness, at least half the skin ahead, never above the plain value),
+// and at every step the list holds every pair within the cutoff (brute force), so that the
+// bound has spared rebuilds without missing a pair. Rebuilt just before the step that would go
+// stale, the list is never rebuilt within a step: every build is a sort.
 BOOST_AUTO_TEST_CASE(verlet_measures_the_displacement_as_the_neighbour_list_does) {
   Simulation<2> sim = gas(0.3, std::make_unique<VelocityVerlet<2>>(), 0.01, 1);
   sim.system.begin_step(sim.state);
   sim.integrator->start(sim.system, sim.state, 0.0, 0.01);
   State<2> before;
   const std::size_t b0 = sim.system.neighbours()->builds(), s0 = sim.system.sorts();
-  std::optional<double> predicted;
-  int compared = 0;
+  const double half = 0.5 * sim.system.neighbours()->skin();
+  double predicted = -1.0;  // the last step's plain displacement ahead (-1: none)
+  int compared = 0, paired = 0;
   for (int k = 0; k < 300; ++k) {
     if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) {
       sim.integrator->permute(perm);
-      predicted.reset();  // rebuilt: measured from the new build
+      predicted = -1.0;  // rebuilt: measured from the new build
     }
     BOOST_TEST(!sim.system.pending_displacement());  // begin_step() takes it
     BOOST_REQUIRE(sim.integrator->advance(sim.system, sim.state, before, 0.01 * k, 0.01));
+    BOOST_TEST(lists_every_pair_within(sim, 1.0));
     const auto d = sim.system.pending_displacement();
     BOOST_REQUIRE(d);
-    BOOST_TEST(d->now == sim.system.neighbours()->max_displacement(std::as_const(sim.state).x()));  // exact
-    if (predicted) {
-      BOOST_TEST(std::abs(*predicted - d->now) < 1e-12);
-      ++compared;
+    const double plain = sim.system.neighbours()->max_displacement(std::as_const(sim.state).x());
+    if (d->ahead < half) {  // the plain values (the pair bound ahead is at least half the skin)
+      BOOST_TEST(d->now == plain);  // exact
+      if (predicted >= 0.0) {
+        BOOST_TEST(std::abs(predicted - d->now) < 1e-12);
+        ++compared;
+      }
+      predicted = d->ahead;
+    } else {
+      BOOST_TEST(d->now <= plain);
+      ++paired;
+      predicted = -1.0;
     }
     BOOST_TEST(d->ahead >= 0.0);
-    predicted = d->ahead;
   }
   BOOST_TEST(sim.system.neighbours()->builds() > b0 + 5);  // the check spanned several builds
   BOOST_TEST(sim.system.neighbours()->builds() - b0 == sim.system.sorts() - s0);  // none within a step
-  BOOST_TEST(compared > 200);
+  BOOST_TEST(compared > 100);
+  BOOST_TEST(paired > 10);
   sim.system.forget_displacement();
   BOOST_TEST(!sim.system.pending_displacement());
 }

@@ -136,13 +136,84 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
   nl.build(box, map(moved));
   BOOST_TEST(listed<D>(nl, box, moved, cutoff + skin) == brute_force<D>(box, moved, cutoff + skin));
 
-  // One particle further than skin/2: the list must ask to be rebuilt, and the rebuild is right.
+  // One particle further than skin/2, the others where they were: no pair has closed by more
+  // than 0.6 skin, so the list still holds every pair within the cutoff and asks for no rebuild
+  // (the pair criterion, NeighbourList::staleness; LAMMPS's "any particle past skin/2" would).
+  // Its nearest particle also moved 0.6 skin, towards it: now a pair may have closed by 1.2
+  // skin, and the list must ask to be rebuilt, and the rebuild is right.
+  const Columns<D> at_build = moved;
   Vec<D> jump = Vec<D>::Zero();
   jump[0] = 0.6 * skin;
   moved.col(0) += jump;
+  BOOST_TEST(nl.max_displacement(map(moved)) > 0.5 * skin);
+  BOOST_TEST(!nl.needs_rebuild(map(moved)));
+  BOOST_TEST(listed<D>(nl, box, moved, cutoff) == brute_force<D>(box, moved, cutoff));
+  Eigen::Index nearest = 1;
+  for (Eigen::Index j = 1; j < x.cols(); ++j) {
+    const auto far = [&](Eigen::Index k) { return box.minimum_image(Vec<D>(at_build.col(k) - at_build.col(0))).norm(); };
+    if (far(j) < far(nearest)) nearest = j;
+  }
+  const Vec<D> towards = box.minimum_image(Vec<D>(at_build.col(0) - at_build.col(nearest)));
+  moved.col(nearest) += 0.6 * skin * towards.normalized();
   BOOST_TEST(nl.needs_rebuild(map(moved)));
   nl.build(box, map(moved));
   BOOST_TEST(listed<D>(nl, box, moved, cutoff + skin) == brute_force<D>(box, moved, cutoff + skin));
+}
+
+// The pair criterion against brute force: random displacements with a fast tail (a few
+// particles moved 0.55 to 1.05 skin, the others up to 0.1, 0.2 or 0.3 skin), in 1, 2 and 3 D,
+// periodic and open.
+// staleness() must bound half of d_i + d_j for every pair of particles that were within
+// r_list + d_i + d_j of each other at the build (the only pairs that could have come from beyond
+// r_list to within the cutoff; checked over all pairs); wherever it says the list is fresh, the
+// list must hold every pair within the cutoff (brute force); and it must spare rebuilds that
+// the fastest particle alone would have asked for (else the test is of nothing new).
+template <int D>
+void check_pair_criterion(double length, bool periodic, unsigned seed) {
+  const double cutoff = 1.3, skin = 0.4;
+  const Box<D> box = make_box<D>(length, periodic);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-0.5 * length, 0.5 * length), unit(-1.0, 1.0);
+  const std::size_t n = particles_for<D>();
+  Columns<D> x(D, Eigen::Index(n));
+  for (Eigen::Index i = 0; i < x.cols(); ++i)
+    for (int a = 0; a < D; ++a) x(a, i) = u(rng);
+  const auto map = [](const Columns<D>& c) { return ConstColumnsMap<D>(c.data(), D, c.cols()); };
+  int fresh = 0, spared = 0, stale = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    NeighbourList<D> nl(cutoff, skin);
+    nl.build(box, map(x));
+    Columns<D> moved = x;
+    std::vector<double> d(n);
+    const int fast = 1 + trial % 4;  // particles in the tail
+    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+      Vec<D> step;
+      for (int a = 0; a < D; ++a) step[a] = unit(rng);
+      // the tail between 0.55 and 1.05 skin: past skin/2, and sometimes past a pair's skin
+      step = (i < fast ? (0.8 + 0.25 * unit(rng)) * skin : 0.1 * skin * (1.0 + trial % 3) * std::abs(unit(rng))) * step.normalized();
+      moved.col(i) += step;
+      d[std::size_t(i)] = step.norm();
+    }
+    const double bound = nl.staleness(map(moved));
+    double worst = 0.0;  // the true pair bound, over all pairs that could have met
+    for (Eigen::Index i = 0; i < x.cols(); ++i)
+      for (Eigen::Index j = i + 1; j < x.cols(); ++j) {
+        const double closed = d[std::size_t(i)] + d[std::size_t(j)];
+        if (box.minimum_image(Vec<D>(x.col(j) - x.col(i))).norm() < cutoff + skin + closed) worst = std::max(worst, 0.5 * closed);
+      }
+    BOOST_TEST(bound >= worst * (1.0 - 1e-12));  // round-off of the two ways of summing
+    BOOST_TEST(bound <= nl.max_displacement(map(moved)));
+    if (nl.needs_rebuild(map(moved))) {
+      ++stale;
+      continue;
+    }
+    ++fresh;
+    spared += nl.max_displacement(map(moved)) > 0.5 * skin;
+    BOOST_TEST(listed<D>(nl, box, moved, cutoff) == brute_force<D>(box, moved, cutoff));
+  }
+  BOOST_TEST_MESSAGE("pair criterion: " << fresh << " fresh (" << spared << " past skin/2), " << stale << " stale");
+  BOOST_TEST(spared > 5);
+  BOOST_TEST(stale > 5);
 }
 
 template <int D>
@@ -162,6 +233,14 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(equals_brute_force_periodic, T, Dims) {
 }
 
 // Boxes of two and three cells per axis, where the 3^D cell stencil wraps onto itself.
+BOOST_AUTO_TEST_CASE_TEMPLATE(pair_criterion_open, T, Dims) {
+  check_pair_criterion<T::value>(T::value == 1 ? 40.0 : T::value == 2 ? 20.0 : 14.0, false, 5);
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(pair_criterion_periodic, T, Dims) {
+  check_pair_criterion<T::value>(T::value == 1 ? 40.0 : T::value == 2 ? 20.0 : 14.0, true, 6);
+}
+
 BOOST_AUTO_TEST_CASE_TEMPLATE(small_periodic_boxes, T, Dims) {
   check_against_brute_force<T::value>(2.0 * 1.7 + 0.01, true, 3);
   check_against_brute_force<T::value>(3.0 * 1.7 + 0.01, true, 4);

@@ -3,8 +3,9 @@
 //
 // build() bins particles into cells no smaller than r_list = cutoff + skin and stores, for every
 // particle i, the particles j > i within r_list (a half list, each pair once, in compressed
-// sparse-row form). The list stays valid until some particle has moved more than skin/2 since the
-// build: then no pair can have come from beyond r_list to within the cutoff. Periodic axes use
+// sparse-row form). The list stays valid while no two particles that were near each other at the
+// build have together moved more than the skin (staleness(): a pair left out was beyond r_list,
+// so it has not come within the cutoff). Periodic axes use
 // the minimum image, so a periodic length must be at least 2 r_list. The build is threaded and
 // gives the same list for any thread count.
 #include <algorithm>
@@ -246,6 +247,8 @@ class NeighbourList {
     }
     exact_images_ = far == 0;
     x_at_build_ = x;
+    grid_ = grid;
+    direct_ = direct;
     ++builds_;
   }
 
@@ -330,9 +333,94 @@ class NeighbourList {
     }));
   }
 
-  /// True if the list was never built for these particles, if a particle has moved more than
-  /// half the skin since the build, or if one was wrapped across a periodic face.
-  bool needs_rebuild(ConstColumnsMap<D> x) const { return max_displacement(x) > 0.5 * skin_; }
+  /// How stale the list is at positions x: staleness() of their displacements since the build,
+  /// or max_displacement() where that is at most skin/2 (a bound as well, and no second pass).
+  double staleness(ConstColumnsMap<D> x) const {
+    const double largest = max_displacement(x);
+    if (!(largest > 0.5 * skin_) || !std::isfinite(largest)) return largest;
+    const double* p = x.data();
+    const double* q = x_at_build_.data();
+    return staleness<1>({largest}, {0.5 * skin_}, [=](std::size_t i) {
+      double s = 0.0;
+      for (int a = 0; a < D; ++a) {
+        const double d = p[D * i + a] - q[D * i + a];
+        s += d * d;
+      }
+      return std::array<double, 1>{s};
+    })[0];
+  }
+
+  /// True if the list was never built for these particles, or if two particles that could have
+  /// come within the cutoff have together moved more than the skin since the build (staleness()
+  /// above half the skin); a particle wrapped across a periodic face counts as moved a period.
+  bool needs_rebuild(ConstColumnsMap<D> x) const { return staleness(x) > 0.5 * skin_; }
+
+  /// The pair criterion for K sets of displacements d_i since the build (squared(i) returns
+  /// particle i's K squared displacements; largest[k] is at least every d_i of set k): for each
+  /// set an upper bound on half of d_i + d_j over the pairs of distinct particles i, j that the
+  /// list left out and that might since have come within the cutoff. While it is at most
+  /// skin/2 the list holds every pair within the cutoff: a pair left out was at least
+  /// r_list = cutoff + skin apart, and its separation has shrunk by at most d_i + d_j. The
+  /// criterion "d_i <= skin/2 for every i" (LAMMPS's, max_displacement()) is this bound with
+  /// every particle paired with the fastest; here a particle is paired only with the particles
+  /// that were near it at the build, so that one fast particle among slow neighbours (the
+  /// fastest of 10^6 moves 1.4 times as far as the fastest of 10^3) no longer decides alone.
+  ///
+  /// At the build a pair in cells more than two apart on some axis (on the grid's cells, the
+  /// periodic axes wrapped) was at least two cell sides, 2 w, apart: it counts with
+  /// largest - (w - cutoff/2 - skin/2) (at most skin/2 while d_i + d_j <= 2 w - cutoff, which is
+  /// at least cutoff + 2 skin). Of the pairs nearer, those with both d_i and d_j at most
+  /// floor[k] count as floor[k]; each particle above it (rare: the fast tail) is paired with
+  /// every member of the 5^D cells around its own. The bound is the largest of these, never
+  /// above largest[k]. A set whose largest is at most its floor keeps largest, as does every set
+  /// when the particles above the floor would take more work than two passes over all. The bound
+  /// grows by at most the distance any particle moves next (each d_i does), so that a floor
+  /// below skin/2 by that distance gives a bound that still decides after the move.
+  template <std::size_t K, class Squared>
+  std::array<double, K> staleness(const std::array<double, K>& largest, const std::array<double, K>& floor, Squared&& squared) const {
+    std::vector<std::uint32_t> fast;  // the particles above a floor
+    if (usable(largest, floor)) {
+      for (std::size_t i = 0, n = std::size_t(x_at_build_.cols()); i < n; ++i) {
+        const std::array<double, K> s = squared(i);
+        bool above = false;
+        for (std::size_t k = 0; k < K; ++k) above = above || (largest[k] > floor[k] && s[k] > floor[k] * floor[k]);
+        if (above) [[unlikely]] fast.push_back(std::uint32_t(i));
+      }
+    }
+    return staleness<K>(largest, floor, fast, squared);
+  }
+  /// The same, where the caller has found the particles above the floors (`fast`: every i with
+  /// some squared(i)[k] > floor[k]^2, and any others), as Verlet does in its second kick.
+  template <std::size_t K, class Squared>
+  std::array<double, K> staleness(const std::array<double, K>& largest, const std::array<double, K>& floor, std::span<const std::uint32_t> fast,
+                                  Squared&& squared) const {
+    std::array<double, K> bound = largest;
+    const std::size_t n = std::size_t(x_at_build_.cols());
+    if (!usable(largest, floor)) return bound;
+    std::size_t around = 1;  // the cells around one, and then the members expected in them
+    for (int a = 0; a < D; ++a) around *= std::min<std::size_t>(grid_.n[a], 5);
+    around = around * n / std::max<std::size_t>(grid_.cells, 1) + 1;
+    if (fast.size() * around > 2 * n) return bound;  // more work than two passes: the plain bound
+    std::array<double, K> pairs;
+    for (std::size_t k = 0; k < K; ++k) pairs[k] = std::max(floor[k], largest[k] - far_slack());
+    for (const std::uint32_t i : fast) {
+      std::array<double, K> partner{};  // the largest squared displacement of the others around
+      for_each_cell_near(cell_[i], [&](std::uint32_t c) {
+        for (std::uint32_t m = cell_start_[c]; m < cell_start_[c + 1]; ++m) {
+          const std::uint32_t j = direct_ ? m : members_[m];
+          if (j == i) continue;
+          const std::array<double, K> sj = squared(j);
+          for (std::size_t k = 0; k < K; ++k) partner[k] = std::max(partner[k], sj[k]);
+        }
+      });
+      const std::array<double, K> si = squared(i);
+      for (std::size_t k = 0; k < K; ++k) pairs[k] = std::max(pairs[k], 0.5 * (std::sqrt(si[k]) + std::sqrt(partner[k])));
+    }
+    for (std::size_t k = 0; k < K; ++k) {
+      if (largest[k] > floor[k]) bound[k] = std::min(bound[k], pairs[k]);
+    }
+    return bound;
+  }
 
   /// The permutation that puts particles in cell order (stable): new index k is old perm[k].
   std::vector<std::size_t> cell_order(const Box<D>& box, ConstColumnsMap<D> x) {
@@ -354,6 +442,56 @@ class NeighbourList {
   }
 
  private:
+  // Whether staleness() has work: a set above its floor, and cells of the current particles.
+  template <std::size_t K>
+  bool usable(const std::array<double, K>& largest, const std::array<double, K>& floor) const {
+    bool any = false;
+    for (std::size_t k = 0; k < K; ++k) any = any || largest[k] > floor[k];
+    return any && builds_ > 0 && cell_.size() == std::size_t(x_at_build_.cols());
+  }
+
+  // f(c) for every cell c within two cells of `cell` on each axis (wrapped on the periodic axes,
+  // cut at the faces of open ones), each once.
+  template <class F>
+  void for_each_cell_near(std::uint32_t cell, F&& f) const {
+    std::array<std::array<std::uint32_t, 5>, D> near;
+    std::array<std::uint32_t, D> count{}, stride{};
+    std::uint32_t s = 1;
+    for (int a = 0; a < D; ++a) {
+      const std::uint32_t n = grid_.n[a], k = cell / s % n;
+      stride[a] = s;
+      s *= n;
+      if (grid_.periodic[a] && n <= 5) {
+        for (std::uint32_t q = 0; q < n; ++q) near[a][count[a]++] = q;
+      } else {
+        for (int o = -2; o <= 2; ++o) {
+          long q = long(k) + o;
+          if (grid_.periodic[a]) q = (q + long(n)) % long(n);
+          if (q >= 0 && q < long(n)) near[a][count[a]++] = std::uint32_t(q);
+        }
+      }
+    }
+    std::array<std::uint32_t, D> at{};
+    while (true) {
+      std::uint32_t c = 0;
+      for (int a = 0; a < D; ++a) c += near[a][at[a]] * stride[a];
+      f(c);
+      int a = 0;
+      while (a < D && ++at[a] == count[a]) at[a++] = 0;
+      if (a == D) return;
+    }
+  }
+
+  // w - cutoff/2 - skin/2 for the narrowest side w of the cells that can lie three apart (on a
+  // periodic axis of at least 6 cells, an open one of at least 4), or infinity if none can.
+  double far_slack() const {
+    double w = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < D; ++a) {
+      if (grid_.n[a] >= (grid_.periodic[a] ? 6u : 4u) && grid_.inverse_size[a] > 0.0) w = std::min(w, 1.0 / grid_.inverse_size[a]);
+    }
+    return w - 0.5 * (cutoff_ + skin_);
+  }
+
   // A cell of a stencil, with the periodic image its particles are seen in.
   struct Adjacent {
     std::uint32_t cell, cells;  // `cells` consecutive cells from `cell` on
@@ -678,6 +816,8 @@ class NeighbourList {
   std::vector<std::size_t> bounds_;  // the threads' shares of the particles (share_threads)
   std::vector<std::size_t> perm_;  // sort_and_build()'s permutation
   Columns<D> x_at_build_;
+  Grid grid_;            // the cells of the last build, cell_ and cell_start_ their members
+  bool direct_ = false;  // the last build's particles in cell order: a cell's members are its index range
   std::size_t builds_ = 0;
 };
 

@@ -144,6 +144,13 @@ inline auto fastest(F&& f) {
   return __builtin_shufflevector(a, b, 0, 2, 4, 6) + __builtin_shufflevector(a, b, 1, 3, 5, 7);
 }
 
+/// The lanes of a comparison's result as four bits, lane k at bit k, on any instruction set
+/// (lanes() is the one AVX2 instruction for it).
+using Mask4 = std::int64_t __attribute__((vector_size(32)));
+[[gnu::always_inline]] inline unsigned lanes_of(const Mask4& m) {
+  return unsigned(m[0] & 1) | unsigned(m[1] & 1) << 1 | unsigned(m[2] & 1) << 2 | unsigned(m[3] & 1) << 3;
+}
+
 /// The largest lane (lanes that are NaN never win), and 0 if none is above it.
 [[gnu::always_inline]] inline double max_lane(const Double4& m) {
   double r = 0.0;

@@ -239,7 +239,8 @@ class System {
 
   /// An integrator whose last pass of the step reads every position anyway (Verlet's second
   /// kick) measures there the largest displacement since the neighbour build, from
-  /// build_positions(), exactly as NeighbourList::max_displacement() would, and hands it to the
+  /// build_positions(), exactly as NeighbourList::max_displacement() would (or, where that passes
+  /// half the skin, the list's pair bound, NeighbourList::staleness), and hands it to the
   /// next begin_step(), which then makes no pass of its own. Whatever moves particles in
   /// between (a projection, a step operation) makes the run loop call forget_displacement().
   /// `ahead` is the displacement the next step's drift will reach if nothing changes the state
@@ -396,7 +397,7 @@ class System {
   void refresh_neighbours(const State<D>& y) {
     if (!neighbours_) return;
     const std::optional<double> bound = std::exchange(bound_, std::nullopt);
-    if (bound && *bound <= 0.5 * neighbours_->skin()) return;  // no particle can have moved half the skin
+    if (bound && *bound <= 0.5 * neighbours_->skin()) return;  // the list cannot have gone stale
     if (neighbours_->needs_rebuild(y.x())) neighbours_->build(box_, y.x());
   }
 

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "spam/core/integrator.hpp"
 #include "spam/core/parallel.hpp"
@@ -57,12 +58,46 @@ class VelocityVerlet final : public Integrator<D> {
     double* const v = x + m;
     const double* const x0 = before.data().data();
     double* const a = a_.data().data() + m;
-    s.moved_at_most(kick_drift(x, v, x0, x0 + m, a, n, dt));  // and a = 0, for the new forces
+    const double drift = kick_drift(x, v, x0, x0 + m, a, n, dt);  // and a = 0, for the new forces
+    s.moved_at_most(drift);
     s.accelerations(t + dt, y, a_, true);
     const double* const built = s.build_positions(n);  // after accelerations(): it may rebuild
-    const auto [d2, ahead2] = kick_and_measure(x, v, a, built ? built : x, n, 0.5 * dt);
-    if (!std::isfinite(d2)) return false;
-    if (built) s.measured_displacement(std::sqrt(d2), std::sqrt(ahead2));
+    // The pair criterion's floors (NeighbourList::staleness): half the skin ahead (the
+    // rebuild's decision) and, now, lower by 1.5 drifts, so that the bound now plus the coming
+    // drift (about this one) still decides the check before the forces (moved_at_most) without
+    // a pass of its own. The kick collects the particles above them only where the fastest may
+    // be near half the skin (the last step's displacement ahead, grown by two drifts).
+    const double half = built ? 0.5 * s.neighbours()->skin() : 0.0, low = std::max(0.0, half - 1.5 * drift);
+    const bool collect = built && last_ahead_ + 2.0 * drift > half;
+    const std::array<double, 2> floor2{low * low, half * half};
+    Measure measure = collect ? kick_and_measure<true>(x, v, a, built, n, 0.5 * dt, floor2)
+                              : kick_and_measure<false>(x, v, a, built ? built : x, n, 0.5 * dt, floor2);
+    if (!std::isfinite(measure.now2)) return false;
+    if (built) {
+      double now = std::sqrt(measure.now2), ahead = std::sqrt(measure.ahead2);
+      last_ahead_ = ahead;
+      if (ahead > half) {
+        // The fastest particle would pass half the skin: the pair criterion decides instead
+        // (on the particles above the floors, found here or, not collected, by a pass).
+        const double h = 0.5 * dt;
+        const auto squared = [=](std::size_t i) {
+          std::array<double, 2> sq{0.0, 0.0};
+          for (int k = 0; k < D; ++k) {
+            const std::size_t c = D * i + std::size_t(k);
+            const double d = x[c] - built[c], next = (x[c] + dt * (v[c] + h * a[c])) - built[c];
+            sq[0] += d * d;
+            sq[1] += next * next;
+          }
+          return sq;
+        };
+        const NeighbourList<D>& list = *s.neighbours();
+        const std::array<double, 2> both = collect ? list.template staleness<2>({now, ahead}, {low, half}, measure.fast, squared)
+                                                   : list.template staleness<2>({now, ahead}, {low, half}, squared);
+        now = both[0];
+        ahead = both[1];
+      }
+      s.measured_displacement(now, ahead);
+    }
     return true;
   }
 
@@ -123,16 +158,26 @@ class VelocityVerlet final : public Integrator<D> {
     }));
   }
 
-  // v += h a for n particles; returns the largest squared displacement |x - built|^2 (computed
+  // What the second kick measures: the largest squared displacement since the build now and
+  // after the next drift, and the particles whose displacement passes a floor (NeighbourList::
+  // staleness's candidates), in increasing order.
+  struct Measure {
+    double now2 = 0.0, ahead2 = 0.0;
+    std::vector<std::uint32_t> fast;
+  };
+
+  // v += h a for n particles; measures the largest squared displacement |x - built|^2 (computed
   // as NeighbourList::max_displacement does: the same bits), or infinity if some new x or v is
   // not finite: a chunk's sum of (x - x) + (v - v) is 0 when all are finite, NaN otherwise.
   // Second, the largest squared displacement the next step's drift will reach, x + 2h (v + h a)
   // with this step's a, if nothing changes x, v or the step in between (the decision to
-  // rebuild before that step: System::measured_displacement).
-  static std::array<double, 2> kick_and_measure(const double* __restrict x, double* __restrict v, const double* __restrict a,
-                                                const double* built, std::size_t n, double h) {
+  // rebuild before that step: System::measured_displacement). Third, the particles whose squared
+  // displacement passes floor2[0] now or floor2[1] ahead (rare: a branch on four at once).
+  template <bool Collect>
+  static Measure kick_and_measure(const double* __restrict x, double* __restrict v, const double* __restrict a, const double* built,
+                                  std::size_t n, double h, const std::array<double, 2>& floor2) {
     const double dt = 2.0 * h;
-    const auto one = [=](std::size_t i, double& probe, double& ahead) {
+    const auto one = [=](std::size_t i, double& probe, double& ahead, std::vector<std::uint32_t>& fast) {
       double d2 = 0.0, n2 = 0.0;
       for (int k = 0; k < D; ++k) {
         const std::size_t c = D * i + std::size_t(k);
@@ -144,17 +189,24 @@ class VelocityVerlet final : public Integrator<D> {
         n2 += next * next;
       }
       ahead = std::max(ahead, n2);
+      if (Collect && (d2 > floor2[0] || n2 > floor2[1])) [[unlikely]] fast.push_back(std::uint32_t(i));
       return d2;
     };
-    const auto both_max = [](const std::array<double, 2>& p, const std::array<double, 2>& q) {
-      return std::array<double, 2>{std::max(p[0], q[0]), std::max(p[1], q[1])};
+    const auto join = [](Measure p, const Measure& q) {
+      p.now2 = std::max(p.now2, q.now2);
+      p.ahead2 = std::max(p.ahead2, q.ahead2);
+      p.fast.insert(p.fast.end(), q.fast.begin(), q.fast.end());
+      return p;
     };
     return parallel_reduce(n, [=](std::size_t begin, std::size_t end) {
       return simd::fastest([=] {
-        double probe = 0.0, d2 = 0.0, ahead = 0.0;
+        double probe = 0.0, ahead = 0.0;
+        Measure m;
         if constexpr (D == 2) {  // four particles in two vectors
           simd::Double4 probes = {}, aheads = {};
-          d2 = max_over_fours(begin, end, [&](std::size_t i, simd::Double4 (&d)[2]) {
+          const simd::Double4 now_floor = {floor2[0], floor2[0], floor2[0], floor2[0]};
+          const simd::Double4 ahead_floor = {floor2[1], floor2[1], floor2[1], floor2[1]};
+          m.now2 = max_over_fours(begin, end, [&](std::size_t i, simd::Double4 (&d)[2]) {
             simd::Double4 next[2];
             for (std::size_t half = 0; half < 2; ++half) {
               const std::size_t c = 2 * i + 4 * half;
@@ -171,18 +223,28 @@ class VelocityVerlet final : public Integrator<D> {
             }
             const simd::Double4 s = simd::pair_sums(next[0] * next[0], next[1] * next[1]);
             aheads = s > aheads ? s : aheads;
-          }, [&](std::size_t i) { return one(i, probe, ahead); });
+            if constexpr (Collect) {
+              const simd::Double4 now = simd::pair_sums(d[0] * d[0], d[1] * d[1]);
+              if (const unsigned bits = simd::lanes_of(now > now_floor) | simd::lanes_of(s > ahead_floor)) [[unlikely]] {
+                for (unsigned l = 0; l < 4; ++l) {
+                  if (bits >> l & 1u) m.fast.push_back(std::uint32_t(i + l));
+                }
+              }
+            }
+          }, [&](std::size_t i) { return one(i, probe, ahead, m.fast); });
           probe += simd::sum(probes);
           ahead = std::max(ahead, simd::max_lane(aheads));
         } else {
-          d2 = max_over(begin, end, [&](std::size_t i) { return one(i, probe, ahead); });
+          m.now2 = max_over(begin, end, [&](std::size_t i) { return one(i, probe, ahead, m.fast); });
         }
-        constexpr double inf = std::numeric_limits<double>::infinity();
-        return std::isfinite(probe) ? std::array<double, 2>{d2, ahead} : std::array<double, 2>{inf, inf};
+        m.ahead2 = ahead;
+        if (!std::isfinite(probe)) m.now2 = m.ahead2 = std::numeric_limits<double>::infinity();
+        return m;
       });
-    }, both_max);
+    }, join);
   }
 
+  double last_ahead_ = 0.0;  // the last step's plain displacement ahead: whether to collect, which changes no result (not checkpointed)
   State<D> a_;       // rates at the current state: a_.v() are the accelerations
   State<D> before_;  // step()'s other buffer (advance()'s caller keeps its own)
 };
