@@ -18,6 +18,7 @@
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "spam/core/box.hpp"
@@ -423,9 +424,11 @@ class NeighbourList {
   }
 
   /// The permutation that puts particles in cell order (stable): new index k is old perm[k].
-  std::vector<std::size_t> cell_order(const Box<D>& box, ConstColumnsMap<D> x) {
-    sort_into_cells(box, x, make_grid(box, x));  // the build's scratch, which the list no longer needs
-    return perm_;
+  std::vector<std::size_t> cell_order(const Box<D>& box, ConstColumnsMap<D> x) const {
+    // On a list of its own: this one's cells belong to its build (staleness reads them).
+    NeighbourList scratch(cutoff_, skin_);
+    scratch.sort_into_cells(box, x, scratch.make_grid(box, x));
+    return std::move(scratch.perm_);
   }
 
   /// Checkpoints: the positions of the last build (the list is a function of them and the box)
