@@ -233,8 +233,9 @@ BOOST_AUTO_TEST_CASE(verlet_measures_the_displacement_as_the_neighbour_list_does
   }
   BOOST_TEST(sim.system.neighbours()->builds() > b0 + 5);  // the check spanned several builds
   BOOST_TEST(sim.system.neighbours()->builds() - b0 == sim.system.sorts() - s0);  // none within a step
-  BOOST_TEST(compared > 100);
-  BOOST_TEST(paired > 10);
+  BOOST_TEST_MESSAGE("verlet displacement: " << compared << " plain steps compared, " << paired << " decided by the pair bound");
+  BOOST_TEST(compared > 150);  // 183 of the 300 steps (2026-12-17)
+  BOOST_TEST(paired > 50);     // 74
   sim.system.forget_displacement();
   BOOST_TEST(!sim.system.pending_displacement());
 }

@@ -202,7 +202,26 @@ void check_pair_criterion(double length, bool periodic, unsigned seed) {
         if (box.minimum_image(Vec<D>(x.col(j) - x.col(i))).norm() < cutoff + skin + closed) worst = std::max(worst, 0.5 * closed);
       }
     BOOST_TEST(bound >= worst * (1.0 - 1e-12));  // round-off of the two ways of summing
-    BOOST_TEST(bound <= nl.max_displacement(map(moved)));
+    const double largest = nl.max_displacement(map(moved));
+    BOOST_TEST(bound <= largest);
+    // Handed more particles than those past the floor (as Verlet's kick may: every 300th here,
+    // besides), the bound is the same, bit for bit: a pair's sum is counted from its faster side.
+    if (largest > 0.5 * skin) {
+      const auto squared = [&](std::size_t i) {
+        double s = 0.0;
+        for (int a = 0; a < D; ++a) {
+          const double e = moved(a, Eigen::Index(i)) - x(a, Eigen::Index(i));
+          s += e * e;
+        }
+        return std::array<double, 1>{s};
+      };
+      std::vector<std::uint32_t> more;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (squared(i)[0] > 0.99 * 0.25 * skin * skin || i % 300 == 0) more.push_back(std::uint32_t(i));
+      }
+      const std::array<double, 1> handed = nl.template staleness<1>(std::array<double, 1>{largest}, std::array<double, 1>{0.5 * skin}, more, squared);
+      BOOST_TEST(handed[0] == bound);
+    }
     if (nl.needs_rebuild(map(moved))) {
       ++stale;
       continue;

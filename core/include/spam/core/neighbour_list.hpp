@@ -308,14 +308,7 @@ class NeighbourList {
     // On the threads: a maximum is exact, so the same for any count.
     const double* p = x.data();
     const double* q = x_at_build_.data();
-    const auto squared = [&](std::size_t i) {
-      double s = 0.0;
-      for (int a = 0; a < D; ++a) {
-        const double d = p[D * i + a] - q[D * i + a];
-        s += d * d;
-      }
-      return s;
-    };
+    const auto squared = [&](std::size_t i) { return squared_distance(p, q, i); };
     return std::sqrt(parallel_max(std::size_t(x.cols()), [&](std::size_t begin, std::size_t end) {
       return simd::fastest([&] {
         if constexpr (D == 2) {
@@ -341,14 +334,7 @@ class NeighbourList {
     if (!(largest > 0.5 * skin_) || !std::isfinite(largest)) return largest;
     const double* p = x.data();
     const double* q = x_at_build_.data();
-    return staleness<1>({largest}, {0.5 * skin_}, [=](std::size_t i) {
-      double s = 0.0;
-      for (int a = 0; a < D; ++a) {
-        const double d = p[D * i + a] - q[D * i + a];
-        s += d * d;
-      }
-      return std::array<double, 1>{s};
-    })[0];
+    return staleness<1>({largest}, {0.5 * skin_}, [=](std::size_t i) { return std::array<double, 1>{squared_distance(p, q, i)}; })[0];
   }
 
   /// True if the list was never built for these particles, or if two particles that could have
@@ -445,6 +431,16 @@ class NeighbourList {
   }
 
  private:
+  // |p_i - q_i|^2 for positions p and q (D per particle).
+  [[gnu::always_inline]] static double squared_distance(const double* p, const double* q, std::size_t i) {
+    double s = 0.0;
+    for (int a = 0; a < D; ++a) {
+      const double d = p[D * i + a] - q[D * i + a];
+      s += d * d;
+    }
+    return s;
+  }
+
   // Whether staleness() has work: a set above its floor, and cells of the current particles.
   template <std::size_t K>
   bool usable(const std::array<double, K>& largest, const std::array<double, K>& floor) const {

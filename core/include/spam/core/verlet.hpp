@@ -79,17 +79,7 @@ class VelocityVerlet final : public Integrator<D> {
       if (ahead > half) {
         // The fastest particle would pass half the skin: the pair criterion decides instead
         // (on the particles above the floors, found here or, not collected, by a pass).
-        const double h = 0.5 * dt;
-        const auto squared = [=](std::size_t i) {
-          std::array<double, 2> sq{0.0, 0.0};
-          for (int k = 0; k < D; ++k) {
-            const std::size_t c = D * i + std::size_t(k);
-            const double d = x[c] - built[c], next = (x[c] + dt * (v[c] + h * a[c])) - built[c];
-            sq[0] += d * d;
-            sq[1] += next * next;
-          }
-          return sq;
-        };
+        const auto squared = [=](std::size_t i) { return displacements(x, v, a, built, i, dt); };
         const NeighbourList<D>& list = *s.neighbours();
         const std::array<double, 2> both = collect ? list.template staleness<2>({now, ahead}, {low, half}, measure.fast, squared)
                                                    : list.template staleness<2>({now, ahead}, {low, half}, squared);
@@ -158,6 +148,20 @@ class VelocityVerlet final : public Integrator<D> {
     }));
   }
 
+  // Particle i's squared displacements since the build, |x - built|^2 now and, after the next
+  // drift, |x + dt (v + dt/2 a) - built|^2 (v already kicked).
+  [[gnu::always_inline]] static std::array<double, 2> displacements(const double* x, const double* v, const double* a, const double* built,
+                                                                      std::size_t i, double dt) {
+    std::array<double, 2> sq{0.0, 0.0};
+    for (int k = 0; k < D; ++k) {
+      const std::size_t c = D * i + std::size_t(k);
+      const double d = x[c] - built[c], next = (x[c] + dt * (v[c] + 0.5 * dt * a[c])) - built[c];
+      sq[0] += d * d;
+      sq[1] += next * next;
+    }
+    return sq;
+  }
+
   // What the second kick measures: the largest squared displacement since the build now and
   // after the next drift, and the particles whose displacement passes a floor (NeighbourList::
   // staleness's candidates), in increasing order.
@@ -178,16 +182,12 @@ class VelocityVerlet final : public Integrator<D> {
                                   std::size_t n, double h, const std::array<double, 2>& floor2) {
     const double dt = 2.0 * h;
     const auto one = [=](std::size_t i, double& probe, double& ahead, std::vector<std::uint32_t>& fast) {
-      double d2 = 0.0, n2 = 0.0;
       for (int k = 0; k < D; ++k) {
         const std::size_t c = D * i + std::size_t(k);
         v[c] += h * a[c];
         probe += (x[c] - x[c]) + (v[c] - v[c]);
-        const double d = x[c] - built[c];
-        d2 += d * d;
-        const double next = (x[c] + dt * (v[c] + h * a[c])) - built[c];
-        n2 += next * next;
       }
+      const auto [d2, n2] = displacements(x, v, a, built, i, dt);
       ahead = std::max(ahead, n2);
       if (Collect && (d2 > floor2[0] || n2 > floor2[1])) [[unlikely]] fast.push_back(std::uint32_t(i));
       return d2;
