@@ -1,0 +1,407 @@
+#pragma once
+// build_simulation<D> (case_loader.hpp) and its helpers, for the three files that instantiate it,
+// one dimension each (build_simulation_1d.cpp, _2d.cpp, _3d.cpp): every term of a dimension is
+// instantiated there, the heaviest compilation of the project, so the three go to separate
+// compiler processes (in parallel, and each within a third of the memory).
+#include "spam/app/case_loader.hpp"
+
+#include <cmath>
+#include <numeric>
+
+#include <unistd.h>
+#include <numbers>
+#include <random>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "spam/boundaries/register.hpp"
+#include "spam/core/chaos.hpp"
+#include "spam/core/integrators.hpp"
+#include "spam/core/lattices.hpp"
+#include "spam/md/register.hpp"
+#include "spam/sph/register.hpp"
+
+namespace spam::app {
+
+namespace {
+
+// A whole number of steps of length dt in `duration`, or a ConfigError at `key`.
+std::uint64_t whole_steps(const ConfigTable& t, std::string_view key, double duration, double dt) {
+  const double steps = duration / dt;
+  const double rounded = std::round(steps);
+  if (!(rounded <= 1e15)) t.fail(key, fmt::format("expected at most 1e15 time steps of dt = {}, got {} / {} = {:.3g}", dt, duration, dt, steps));
+  if (rounded < 1.0 || std::abs(steps - rounded) > 1e-9 * std::max(1.0, rounded)) {
+    t.fail(key, fmt::format("expected a whole number (>= 1) of time steps dt = {}, got {} / {} = {:.6g}", dt, duration, dt, steps));
+  }
+  return std::uint64_t(rounded);
+}
+
+// Refuses a particle count whose state, integrator copies and neighbour list would not fit in
+// this machine's memory (about 512 + 256 D bytes per particle, a generous estimate).
+void check_memory(const ConfigTable& p, double particles, int dimension) {
+  const double need = particles * (512.0 + 256.0 * dimension);
+  const double have = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGESIZE));
+  if (have > 0 && need > have) {
+    throw ConfigError(fmt::format("{}: {} particles need about {:.3g} GiB, more than the {:.3g} GiB of this machine",
+                                  p.where_table(), particles, need / 1073741824.0, have / 1073741824.0));
+  }
+}
+
+template <int D>
+Arrangement<D> read_particles(const ConfigTable& p, double& mass) {
+  const std::string lattice = p.choice("lattice", {"chain", "chains", "single", "triangular", "square", "fcc"});
+  mass = p.number_or("mass", 1.0, Range::positive());
+  const auto needs = [&](int d) {
+    if (D != d) p.fail("lattice", fmt::format("lattice \"{}\" is {}-dimensional, but case.dimension = {}", lattice, d, D));
+  };
+  Arrangement<D> a;
+  if (lattice == "single") {
+    a = single<D>(Eigen::Map<const Vec<D>>(p.numbers("position", D).data()));
+  } else if (lattice == "chain" || lattice == "chains") {
+    needs(1);
+    if constexpr (D == 1) {
+      const double spacing = p.number_or("spacing", 1.0, Range::positive());
+      if (lattice == "chain") {
+        const auto n = std::size_t(p.integer("count", Range::between(2, 1e12)));
+        check_memory(p, double(n), D);
+        a = chain(n, spacing);
+      } else {
+        std::vector<std::size_t> counts;
+        for (const double c : p.numbers("counts", Range::between(2, 1e8))) {
+          if (c != std::floor(c)) p.fail("counts", "expected whole numbers of particles");
+          counts.push_back(std::size_t(c));
+        }
+        if (counts.size() > 255) p.fail("counts", "expected at most 255 chains");
+        check_memory(p, std::accumulate(counts.begin(), counts.end(), 0.0), D);
+        a = chains(counts, spacing, p.number("gap", Range::positive()));
+      }
+    }
+  } else if (lattice == "fcc") {
+    needs(3);
+    if constexpr (D == 3) {
+      std::array<std::size_t, 3> n{};
+      const std::vector<double> cells = p.numbers("cells", 3, Range::between(1, 1e4));
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (cells[k] != std::floor(cells[k])) p.fail("cells", "expected whole numbers of cells");
+        n[k] = std::size_t(cells[k]);
+      }
+      check_memory(p, 4.0 * double(n[0]) * double(n[1]) * double(n[2]), D);
+      if (p.has("spacing") == p.has("density")) p.fail("spacing", "expected either spacing (the cubic cell's side) or density (particles per unit volume)");
+      const double side = p.has("spacing") ? p.number("spacing", Range::positive()) : std::cbrt(4.0 / p.number("density", Range::positive()));
+      a = fcc(n[0], n[1], n[2], side);
+    }
+  } else {
+    needs(2);
+    if constexpr (D == 2) {
+      const auto nx = std::size_t(p.integer("columns", Range::between(1, 1e5)));
+      const auto ny = std::size_t(p.integer("rows", Range::between(1, 1e5)));
+      check_memory(p, double(nx) * double(ny), D);
+      const double spacing = p.number_or("spacing", 1.0, Range::positive());
+      if (lattice == "triangular") {
+        a = triangular(nx, ny, spacing, p.number_or("bottom", 0.5));
+      } else {
+        const Vec<2> origin = p.has("origin") ? Vec<2>(Eigen::Map<const Vec<2>>(p.numbers("origin", 2).data())) : Vec<2>::Zero();
+        a = square(nx, ny, spacing, origin);
+      }
+    }
+  }
+  p.finish();
+  return a;
+}
+
+template <int D>
+void read_box(const std::optional<ConfigTable>& b, Box<D>& box) {
+  if (!b) return;
+  if (b->has("periodic")) {
+    const std::vector<bool> per = b->booleans("periodic", D);
+    for (int k = 0; k < D; ++k) box.periodic[k] = per[std::size_t(k)];
+  }
+  if (b->has("lo")) box.lo = Eigen::Map<const Vec<D>>(b->numbers("lo", D).data());
+  if (b->has("hi")) box.hi = Eigen::Map<const Vec<D>>(b->numbers("hi", D).data());
+  for (int k = 0; k < D; ++k) {
+    if (!(box.hi[k] > box.lo[k])) b->fail("hi", fmt::format("expected hi > lo on every axis, but axis {} has lo = {}, hi = {}", k, box.lo[k], box.hi[k]));
+  }
+  b->finish();
+}
+
+// [[initial]] tables, applied in order:
+//   type = "sine_wave": the paper's Sec. III initial condition, delta = amplitude
+//     sin(2 pi (i - 1) / wavelength) for particle i = 1..N (by id), added to the positions
+//     (field = "displacement") or set as the velocities (field = "velocity") along `axis`;
+//   type = "velocity": the velocity `value` (a D-vector) for the particles of `groups`; with
+//     `wavevector` k (a D-vector), a wave: value sin(k . x);
+//   type = "displacement": `value` (a D-vector) added to the positions of `groups`;
+//   type = "maxwell": Maxwell-Boltzmann velocities at kT = `temperature` for `groups`, from the
+//     random `seed`; with `temperature_last`, kT varies linearly with the particle id from
+//     `temperature` (first) to `temperature_last` (last); `zero_momentum` removes the group's net
+//     momentum, `exact` scales the velocities to sum m v^2 = D n kT; `distribution` "gaussian"
+//     (the default) or "uniform" (each component uniform with the same variance, as LAMMPS's
+//     `velocity create` draws them: a like-for-like start for the benchmarks);
+//   type = "global": a thermostat or other system variable `name` set to `value`;
+//   type = "field": the per-particle variable `name` (a SPAM energy) set for `groups` to
+//     value + gradient . x + amplitude prod_a cos(wavenumber_a x_a): `value` alone for a uniform
+//     field; `gradient` (a D-vector) for a linear one; `amplitude` with `wavenumber` (a
+//     D-vector, 0 where the mode is flat) for a cosine perturbation.
+template <int D>
+void apply_initial(const ConfigTable& t, const Scene<D>& scene, State<D>& y) {
+  const std::string type = t.choice("type", {"sine_wave", "velocity", "displacement", "maxwell", "global", "field"});
+  const Particles& particles = scene.particles;
+  if (type == "sine_wave") {
+    const bool displacement = t.choice("field", {"displacement", "velocity"}) == "displacement";
+    const double amplitude = t.number("amplitude");
+    const double wavelength = t.number("wavelength", Range::positive());
+    const auto axis = Eigen::Index(t.integer_or("axis", 0, Range::between(0, D - 1)));
+    auto target = displacement ? y.x() : y.v();
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+      const double s = amplitude * std::sin(2.0 * std::numbers::pi * double(particles.id[i]) / wavelength);
+      if (displacement) {
+        target(axis, Eigen::Index(i)) += s;
+      } else {
+        target(axis, Eigen::Index(i)) = s;
+      }
+    }
+  } else if (type == "velocity" || type == "displacement") {
+    const GroupSelector g = t.has("groups") ? select_groups(t, scene) : GroupSelector{};
+    const Vec<D> value = Eigen::Map<const Vec<D>>(t.numbers("value", D).data());
+    const bool wave = type == "velocity" && t.has("wavevector");
+    const Vec<D> k = wave ? Vec<D>(Eigen::Map<const Vec<D>>(t.numbers("wavevector", D).data())) : Vec<D>::Zero();
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+      if (!g(particles.group[i])) continue;
+      if (type == "velocity") {
+        y.v().col(Eigen::Index(i)) = wave ? Vec<D>(value * std::sin(k.dot(y.x().col(Eigen::Index(i))))) : value;
+      } else {
+        y.x().col(Eigen::Index(i)) += value;
+      }
+    }
+  } else if (type == "maxwell") {
+    const GroupSelector g = t.has("groups") ? select_groups(t, scene) : GroupSelector{};
+    const double kt0 = t.number("temperature", Range::non_negative());
+    const double kt1 = t.number_or("temperature_last", kt0, Range::non_negative());
+    std::mt19937_64 rng(std::uint64_t(t.integer_or("seed", 1, Range::at_least(0))));
+    std::normal_distribution<double> gauss;
+    // Or uniform on [-sqrt 3, sqrt 3] (unit variance too): LAMMPS's `velocity create` default.
+    const bool uniform = t.choice_or("distribution", "gaussian", {"gaussian", "uniform"}) == "uniform";
+    std::uniform_real_distribution<double> flat(-std::sqrt(3.0), std::sqrt(3.0));
+    const double last = std::max(1.0, double(particles.size() - 1));
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+      const double kt = kt0 + (kt1 - kt0) * double(particles.id[i]) / last;
+      for (int a = 0; a < D; ++a) {
+        // Drawn for every particle: the same stream whatever the groups.
+        const double v = std::sqrt(kt / scene.mass) * (uniform ? flat(rng) : gauss(rng));
+        if (g(particles.group[i])) y.v()(a, Eigen::Index(i)) = v;
+      }
+    }
+    // Optionally, as LAMMPS's `velocity create` does: the group's net momentum removed, and the
+    // velocities scaled so that sum m v^2 = D n kT exactly (a uniform temperature only).
+    const bool zero = t.boolean_or("zero_momentum", false), exact = t.boolean_or("exact", false);
+    if (exact && kt1 != kt0) t.fail("exact", "an exact temperature needs a uniform one (no temperature_last)");
+    std::vector<Eigen::Index> members;
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      if (g(particles.group[i])) members.push_back(Eigen::Index(i));
+    if (zero && !members.empty()) {
+      Vec<D> mean = Vec<D>::Zero();
+      for (const Eigen::Index i : members) mean += y.v().col(i);
+      mean /= double(members.size());
+      for (const Eigen::Index i : members) y.v().col(i) -= mean;
+    }
+    if (exact && !members.empty()) {
+      double sum = 0.0;
+      for (const Eigen::Index i : members) sum += scene.mass * y.v().col(i).squaredNorm();
+      const double scale = sum > 0.0 ? std::sqrt(D * double(members.size()) * kt0 / sum) : 0.0;
+      for (const Eigen::Index i : members) y.v().col(i) *= scale;
+    }
+  } else {
+    const bool global = type == "global";
+    const std::string name = t.string("name");
+    const auto& names = global ? y.layout().globals : y.layout().fields;
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      t.fail("name", fmt::format("no {} variable named \"{}\"; the terms of this case carry {}", global ? "system" : "per-particle", name,
+                                 list.empty() ? "none" : list));
+    }
+    const double value = t.number("value");
+    if (global) {
+      y.globals()[y.global_index(name)] = value;
+    } else {
+      const GroupSelector g = t.has("groups") ? select_groups(t, scene) : GroupSelector{};
+      const Vec<D> gradient = t.has("gradient") ? Vec<D>(Eigen::Map<const Vec<D>>(t.numbers("gradient", D).data())) : Vec<D>::Zero();
+      const double amplitude = t.number_or("amplitude", 0.0);
+      const Vec<D> k = amplitude != 0.0 ? Vec<D>(Eigen::Map<const Vec<D>>(t.numbers("wavenumber", D).data())) : Vec<D>::Zero();
+      auto f = y.field(y.field_index(name));
+      for (std::size_t i = 0; i < particles.size(); ++i) {
+        if (!g(particles.group[i])) continue;
+        const Vec<D> x = y.x().col(Eigen::Index(i));
+        f[i] = value + gradient.dot(x) + amplitude * (k.array() * x.array()).cos().prod();
+      }
+    }
+  }
+  t.finish();
+}
+
+// The optional `stages` key of a term, operation or diagnostic: names of existing stages.
+std::vector<std::string> read_stage_list(const ConfigTable& t, const std::set<std::string>& stages) {
+  if (!t.has("stages")) return {};
+  std::vector<std::string> names = t.strings("stages");
+  for (const auto& n : names) {
+    if (!stages.contains(n)) {
+      std::string list;
+      for (const auto& s : stages) list += (list.empty() ? "" : ", ") + s;
+      t.fail("stages", fmt::format("no stage named \"{}\"; the stages are {}", n, list));
+    }
+  }
+  return names;
+}
+
+}  // namespace
+
+template <int D>
+Simulation<D> build_simulation(const ConfigTable& root) {
+  read_case_info(root);
+  double mass = 1.0;
+  Arrangement<D> arrangement = read_particles<D>(root.table("particles"), mass);
+  Box<D> box = arrangement.box;
+  read_box<D>(root.optional_table("box"), box);
+
+  double skin = 0.3;
+  if (const auto nb = root.optional_table("neighbour")) {
+    skin = nb->number_or("skin", skin, Range::non_negative());
+    nb->finish();
+  }
+
+  // Stage names first: terms, operations and diagnostics may name the stages they act in.
+  const std::vector<ConfigTable> stage_tables = root.tables("stages");
+  std::set<std::string> stage_names;
+  for (const ConfigTable& s : stage_tables) {
+    const std::string name = s.string("name");
+    if (!stage_names.insert(name).second) s.fail("name", fmt::format("expected a unique stage name, but \"{}\" is used twice", name));
+  }
+
+  Simulation<D> sim(System<D>(box, arrangement.particles, mass, skin));
+  const Scene<D> scene{sim.system.particles(), sim.system.box(), arrangement.x, arrangement.bonds, mass};
+
+  TermRegistry<D> terms;
+  md::register_terms<D>(terms);
+  boundaries::register_terms<D>(terms);
+  sph::register_terms<D>(terms);
+  std::vector<ConfigTable> term_tables;
+  if (root.has("terms")) term_tables = root.tables("terms");
+  for (const ConfigTable& t : term_tables) {
+    std::vector<std::string> stages = read_stage_list(t, stage_names);
+    sim.system.add(terms.make(t, scene), std::move(stages));
+  }
+  if (const auto* nl = sim.system.neighbours()) {
+    try {
+      nl->check_box(box);
+    } catch (const std::invalid_argument& e) {
+      root.table("box").fail("hi", e.what());
+    }
+  }
+
+  OperationRegistry<D> operations;
+  md::register_operations<D>(operations);
+  boundaries::register_operations<D>(operations);
+  sph::register_operations<D>(operations, sim.system);
+  if (root.has("operations")) {
+    for (const ConfigTable& t : root.tables("operations")) {
+      std::vector<std::string> stages = read_stage_list(t, stage_names);
+      sim.operations.push_back({operations.make(t, scene), std::move(stages)});
+    }
+  }
+
+  // The state: positions from the lattice, initial conditions, then the terms' own conditions.
+  StateLayout layout;
+  try {
+    layout = sim.system.layout();
+  } catch (const std::invalid_argument& e) {
+    term_tables.back().fail("name", e.what());
+  }
+  sim.state = State<D>(arrangement.particles.size(), layout);
+  sim.state.x() = arrangement.x;
+  sim.system.bind(sim.state);
+  if (root.has("initial")) {
+    for (const ConfigTable& t : root.tables("initial")) apply_initial<D>(t, scene, sim.state);
+  }
+  for (const Term<D>* t : sim.system.terms()) t->initialise(sim.system.particles(), sim.state);
+  sim.system.prepare(sim.state);
+
+  const ConfigTable it = root.table("integrator");
+  const double dt = it.number("dt", Range::positive());
+  const IntegratorRegistry<D> integrators = integrator_registry<D>();
+  sim.integrator = integrators.make(it);
+  try {
+    sim.integrator->check(sim.system);
+  } catch (const std::invalid_argument& e) {
+    it.fail("type", e.what());
+  }
+
+  if (root.has("diagnostics")) {
+    DiagnosticRegistry<D> diagnostics;
+    md::register_diagnostics<D>(diagnostics, sim.system);
+    sph::register_diagnostics<D>(diagnostics, sim.system, sim.state);
+    // The Poincare section zeta = 0 of a thermostat variable (first particle's x and v).
+    diagnostics.add("poincare", [&](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+      const std::string var = t.string("variable");
+      if (!std::count(layout.globals.begin(), layout.globals.end(), var)) t.fail("variable", fmt::format("no system variable named \"{}\"", var));
+      return std::make_unique<PoincareSection<D>>(var, t.string_or("file", "poincare.csv"));
+    });
+    // The largest Lyapunov exponent, with a companion integrated by the case's own method.
+    diagnostics.add("lyapunov", [&](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+      if (!sim.operations.empty()) t.fail("type", "the Lyapunov exponent needs a scene without step operations");
+      return std::make_unique<LyapunovExponent<D>>(integrators.make(it), t.number_or("separation", 1e-8, Range::positive()),
+                                                   t.number_or("transient", 0.0, Range::non_negative()));
+    });
+    for (const ConfigTable& t : root.tables("diagnostics")) sim.diagnostics.push_back(diagnostics.make(t, scene));
+  }
+
+  if (const auto l = root.optional_table("limits")) {
+    sim.limits.energy_growth = l->number_or("energy_growth", 0.0, Range::non_negative());
+    sim.limits.max_omega_dt = l->number_or("max_omega_dt", sim.limits.max_omega_dt, Range::positive());
+    sim.limits.max_courant = l->number_or("max_courant", sim.limits.max_courant, Range::positive());
+    l->finish();
+  }
+
+  if (const auto c = root.optional_table("checkpoint")) {
+    sim.checkpoint_every = std::uint64_t(c->integer("interval_steps", Range::at_least(1)));
+    c->finish();
+  }
+
+  if (const auto f = root.optional_table("fields")) {
+    typename Simulation<D>::FieldOutput out;
+    const std::vector<double> c = f->numbers("cells", D, Range::between(1, 1e5));
+    for (int a = 0; a < D; ++a) {
+      if (c[std::size_t(a)] != std::floor(c[std::size_t(a)])) f->fail("cells", "expected whole numbers of cells");
+      out.cells[std::size_t(a)] = std::size_t(c[std::size_t(a)]);
+    }
+    out.h = f->number("h", Range::positive());
+    f->finish();
+    sim.fields = out;
+  }
+
+  // Rezoning makes the masses unequal: what assumes one mass cannot follow it.
+  if (std::any_of(sim.operations.begin(), sim.operations.end(), [](const auto& o) { return o.op->name() == "rezone"; })) {
+    if (sim.fields) root.table("fields").fail("cells", "grid fields assume equal masses, and a rezone operation splits and merges particles");
+    for (std::size_t k = 0; k < sim.diagnostics.size(); ++k) {
+      const std::string_view n = sim.diagnostics[k]->name();
+      if (n == "chain_profile" || n == "expansion_entropy" || n == "lyapunov")
+        root.tables("diagnostics")[k].fail("type", fmt::format("{} assumes equal masses, and a rezone operation splits and merges particles", n));
+    }
+  }
+
+  for (const ConfigTable& s : stage_tables) {
+    Stage st;
+    st.name = s.string("name");
+    st.dt = s.number_or("dt", dt, Range::positive());
+    st.steps = whole_steps(s, "duration", s.number("duration", Range::positive()), st.dt);
+    st.thermo_every = whole_steps(s, "thermo_interval", s.number("thermo_interval", Range::positive()), st.dt);
+    st.frame_every = s.has("frame_interval") ? whole_steps(s, "frame_interval", s.number("frame_interval", Range::positive()), st.dt) : 0;
+    if (s.has("periodic")) st.periodic = s.booleans("periodic", D);
+    s.finish();
+    sim.stages.push_back(std::move(st));
+  }
+  root.finish();
+  return sim;
+}
+
+}  // namespace spam::app
