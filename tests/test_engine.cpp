@@ -240,6 +240,29 @@ BOOST_AUTO_TEST_CASE(verlet_measures_the_displacement_as_the_neighbour_list_does
   BOOST_TEST(!sim.system.pending_displacement());
 }
 
+// Verlet's kick-drift streams its stores past the caches where its arrays outgrow the last
+// cache level (simd::stream): the same values, so the same run bit for bit, on the AVX2 path and
+// the plain one. Forced here on 200 particles by lowering the size at which it streams.
+BOOST_AUTO_TEST_CASE(verlet_streaming_its_stores_gives_the_same_run) {
+  const bool had_avx2 = simd::avx2();
+  const std::size_t cache = simd::streaming_bytes();
+  for (const bool vector : {had_avx2, false}) {
+    simd::avx2() = vector;
+    std::vector<std::vector<double>> states;
+    for (const std::size_t threshold : {cache, std::size_t{0}}) {
+      simd::streaming_bytes() = threshold;
+      Simulation<2> sim = gas(0.3, std::make_unique<VelocityVerlet<2>>(), 0.01, 100);
+      Observer<2> none;
+      BOOST_REQUIRE(run(sim, none).exit == "completed");
+      BOOST_TEST(sim.system.neighbours()->builds() > 3u);  // re-sorted between: the buffers swap and move
+      states.emplace_back(sim.state.data().begin(), sim.state.data().end());
+    }
+    BOOST_TEST(states[0] == states[1]);
+  }
+  simd::avx2() = had_avx2;
+  simd::streaming_bytes() = cache;
+}
+
 // RK4, Gear (which permutes its Nordsieck history) and Verlet (its stored accelerations) with re-sorting every few steps agree with
 // the same runs without any rebuild. The tolerance 1e-9 is round-off (changed summation order)
 // amplified by the gas's chaos over 200 steps; a mis-permuted particle would be off by O(0.1).

@@ -16,6 +16,10 @@
 #include <cstdint>
 #include <cstring>
 
+#if __has_include(<unistd.h>)
+#include <unistd.h>  // sysconf: the cache sizes
+#endif
+
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #include <immintrin.h>
 #endif
@@ -156,6 +160,41 @@ using Mask4 = std::int64_t __attribute__((vector_size(32)));
   double r = 0.0;
   for (int l = 0; l < 4; ++l) r = m[l] > r ? m[l] : r;
   return r;
+}
+
+/// Stores v at `to` (16-byte aligned, as every vector<double>'s data is) past the caches: a
+/// non-temporal store, which does not first read the line it writes (as a plain store must, for
+/// ownership). For passes that write arrays larger than the last cache level: what they write
+/// would leave the caches before it is read again anyway. stream_fence() after a run of them.
+/// Elsewhere than x86-64, a plain store.
+[[gnu::always_inline]] inline void stream(double* to, const Double4& v) {
+#if SPAM_X86_SIMD
+  _mm_stream_pd(to, __m128d(Double2(__builtin_shufflevector(v, v, 0, 1))));
+  _mm_stream_pd(to + 2, __m128d(Double2(__builtin_shufflevector(v, v, 2, 3))));
+#else
+  std::memcpy(to, &v, sizeof v);
+#endif
+}
+/// Orders the streamed stores before what follows (their thread's; a team's barrier then makes
+/// them everyone's).
+inline void stream_fence() {
+#if SPAM_X86_SIMD
+  _mm_sfence();
+#endif
+}
+
+/// The bytes a pass must touch before it streams its stores (stream()): the size of the last
+/// cache level, as the system gives it (8 MiB where it does not). Tests lower it.
+inline std::size_t& streaming_bytes() {
+  static std::size_t bytes = [] {
+    long b = 0;
+#ifdef _SC_LEVEL3_CACHE_SIZE
+    b = sysconf(_SC_LEVEL3_CACHE_SIZE);
+    if (b <= 0) b = sysconf(_SC_LEVEL2_CACHE_SIZE);
+#endif
+    return b > 0 ? std::size_t(b) : std::size_t(8) << 20;
+  }();
+  return bytes;
 }
 
 /// The sum of the four lanes, in a fixed order.

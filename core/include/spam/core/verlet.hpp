@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -108,6 +109,18 @@ class VelocityVerlet final : public Integrator<D> {
   // v = v0 + dt/2 a, x = x0 + dt v for n particles (x, v and x0, v0 distinct), then a = 0 (the
   // forces at the new x are summed into it: clearing it here, where it is read anyway, spares a
   // pass of its own); returns the longest drift |dt v| (a maximum: the same for any thread count).
+  // In 2D, where the five arrays outgrow the last cache level, the new x and v are streamed past
+  // the caches (simd::stream): the same values, without reading the old contents of their lines
+  // first, 32 of the pass's 128 bytes a particle (a plain loop of this pass on one AMD EPYC core
+  // with 8 MiB of last-level cache: 8.1 -> 5.8 ns a particle at 10^6 particles; at 10^3, where
+  // all stays cached, streaming would take 2.6 -> 5.7).
+  static double kick_drift(double* __restrict x, double* __restrict v, const double* __restrict x0, const double* __restrict v0,
+                           double* __restrict a, std::size_t n, double dt) {
+    const bool aligned = (reinterpret_cast<std::uintptr_t>(x) | reinterpret_cast<std::uintptr_t>(v)) % 16 == 0;
+    const bool large = 5 * D * n * sizeof(double) > simd::streaming_bytes();
+    return large && aligned ? kick_drift<true>(x, v, x0, v0, a, n, dt) : kick_drift<false>(x, v, x0, v0, a, n, dt);
+  }
+  template <bool Stream>
   static double kick_drift(double* __restrict x, double* __restrict v, const double* __restrict x0, const double* __restrict v0,
                            double* __restrict a, std::size_t n, double dt) {
     const double h = 0.5 * dt;
@@ -126,7 +139,7 @@ class VelocityVerlet final : public Integrator<D> {
     return std::sqrt(parallel_max(n, [=](std::size_t begin, std::size_t end) {
       return simd::fastest([=] {
         if constexpr (D == 2) {  // four particles in two vectors
-          return max_over_fours(begin, end, [=](std::size_t i, simd::Double4 (&dx)[2]) {
+          const double m = max_over_fours(begin, end, [=](std::size_t i, simd::Double4 (&dx)[2]) {
             for (std::size_t half = 0; half < 2; ++half) {
               const std::size_t c = 2 * i + 4 * half;
               simd::Double4 xc, vc, ac;
@@ -137,10 +150,17 @@ class VelocityVerlet final : public Integrator<D> {
               vc += h * ac;
               dx[half] = dt * vc;
               xc += dx[half];
-              std::memcpy(x + c, &xc, sizeof xc);
-              std::memcpy(v + c, &vc, sizeof vc);
+              if constexpr (Stream) {
+                simd::stream(x + c, xc);
+                simd::stream(v + c, vc);
+              } else {
+                std::memcpy(x + c, &xc, sizeof xc);
+                std::memcpy(v + c, &vc, sizeof vc);
+              }
             }
           }, one);
+          if constexpr (Stream) simd::stream_fence();
+          return m;
         } else {
           return max_over(begin, end, one);
         }
