@@ -151,3 +151,51 @@ BOOST_AUTO_TEST_CASE(chunks_balanced_by_pairs_split_the_work_evenly) {
   const auto [b0, e0] = chunk(n, 0, 2);
   BOOST_TEST(double(rows[e0] + e0 - rows[b0] - b0) > 0.7 * total);
 }
+
+// scatter_add's stride: a body that, like a half list's rows, writes only to its rows' own
+// entries and those above them gives the same sums with the copies zeroed and added back from
+// its first row's entries on as with whole copies, call after call (what a copy holds below
+// that point, from an earlier call with other shares, is never read). Random rows on 500
+// particles, two entries each, with two and three threads.
+BOOST_AUTO_TEST_CASE(scatter_add_with_a_stride_gives_the_sums_of_whole_copies) {
+  const std::size_t n = 500, stride = 2;
+  std::mt19937_64 rng(5);
+  std::vector<std::vector<std::size_t>> partners(n);
+  std::vector<std::size_t> rows(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t count = i + 1 < n ? rng() % 12 : 0;  // uneven rows: the shares move with the call
+    for (std::size_t k = 0; k < count; ++k) partners[i].push_back(i + 1 + rng() % (n - i - 1));
+    rows[i + 1] = rows[i] + count;
+  }
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> start(stride * n);
+  for (double& x : start) x = u(rng);
+  for (const int threads : {2, 3}) {
+    omp_set_num_threads(threads);
+    ScatterScratch whole, strided;
+    for (int call = 0; call < 3; ++call) {
+      const double weight = 1.0 + call;
+      const auto body = [&](std::size_t begin, std::size_t end, std::span<double> out) {
+        for (std::size_t i = begin; i < end; ++i) {
+          for (const std::size_t j : partners[i]) {
+            for (std::size_t a = 0; a < stride; ++a) {
+              const double f = weight * start[stride * j + a] * start[stride * i + a];
+              out[stride * i + a] += f;
+              out[stride * j + a] -= f;
+            }
+          }
+        }
+      };
+      std::vector<double> a = start, b = start;
+      // Other shares each call: the rows weighted by call, so that the strided copies hold
+      // stale sums below the new first entries.
+      std::vector<std::size_t> weighted(rows);
+      for (std::size_t i = 0; i <= n; ++i) weighted[i] = rows[i] * std::size_t(call + 1) + (call == 2 ? i * i / 50 : 0);
+      scatter_add(n, std::span<double>(a), whole, body, weighted);
+      scatter_add(n, std::span<double>(b), strided, body, weighted, stride);
+      BOOST_TEST(a == b);
+      BOOST_TEST(a != start);
+    }
+    omp_set_num_threads(1);
+  }
+}

@@ -73,29 +73,45 @@ using ScatterScratch = std::vector<std::vector<double>>;
 /// `output` in thread order. body may write to any element of its `out`. The chunks are
 /// balanced by the pairs of a neighbour list's rows (`rows`, n + 1 prefix sums: balanced_chunk),
 /// or equal in particles where `rows` is empty.
+///
+/// `stride`, where nonzero, says that body writes only at or above out[stride * begin]: a half
+/// list's rows i write to i and to their partners j > i, which for an output laid out particle
+/// by particle, `stride` entries each, is at or above i's first entry. A copy is then zeroed and
+/// added back from there on only (with two threads, half of it: at 10^6 2D particles 8 of 16 MB
+/// each way, every step).
 template <class Body>
-void scatter_add(std::size_t n, std::span<double> output, ScatterScratch& scratch, Body&& body, std::span<const std::size_t> rows = {}) {
+void scatter_add(std::size_t n, std::span<double> output, ScatterScratch& scratch, Body&& body, std::span<const std::size_t> rows = {},
+                 std::size_t stride = 0) {
   const int threads = thread_count(n);
   if (threads == 1) {
     body(std::size_t{0}, n, output);
     return;
   }
   scratch.resize(std::size_t(threads - 1));
+  const auto share = [&](int t) { return rows.size() == n + 1 ? balanced_chunk(rows, t, threads) : chunk(n, t, threads); };
+  // The first entry thread t's rows may write (its copy's part in use).
+  const auto first_written = [&](int t) { return stride ? std::min(output.size(), stride * share(t).first) : std::size_t{0}; };
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
-    const auto [begin, end] = rows.size() == n + 1 ? balanced_chunk(rows, t, threads) : chunk(n, t, threads);
+    const auto [begin, end] = share(t);
     if (t == 0) {
       body(begin, end, output);
     } else {
       std::vector<double>& mine = scratch[std::size_t(t - 1)];
-      mine.assign(output.size(), 0.0);
+      if (mine.size() != output.size()) {
+        mine.assign(output.size(), 0.0);
+      } else {  // below its first written entry it is neither written nor read
+        std::fill(mine.begin() + std::ptrdiff_t(first_written(t)), mine.end(), 0.0);
+      }
       body(begin, end, std::span<double>(mine));
     }
 #pragma omp barrier
     const auto [lo, hi] = chunk(output.size(), t, threads);
-    for (const std::vector<double>& other : scratch)
-      for (std::size_t k = lo; k < hi; ++k) output[k] += other[k];
+    for (int s = 1; s < threads; ++s) {
+      const std::vector<double>& other = scratch[std::size_t(s - 1)];
+      for (std::size_t k = std::max(lo, first_written(s)); k < hi; ++k) output[k] += other[k];
+    }
   }
 }
 

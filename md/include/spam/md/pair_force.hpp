@@ -43,7 +43,7 @@ class PairForce final : public Term<D> {
         a.col(Eigen::Index(i)) += f;
         a.col(j) -= f;
       });
-    }, c.neighbours->row_starts());
+    }, c.neighbours->row_starts(), D);  // rows write to i and j > i: D entries a particle
   }
 
   double potential_energy(const Context<D>& c, const State<D>& y) const override {
@@ -62,7 +62,7 @@ class PairForce final : public Term<D> {
         out[i] += l;
         out[j] += l;
       });
-    }, c.neighbours->row_starts());
+    }, c.neighbours->row_starts(), 1);
   }
 
  private:

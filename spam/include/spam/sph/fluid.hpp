@@ -261,7 +261,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
           const Vec<D> g = -f * r;
           G(i) += mass(j) * g * (image_velocity(wall, v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
         });
-      }, c.neighbours->row_starts());
+      }, c.neighbours->row_starts(), D * D);
       parallel_for(n, [&](std::size_t i) { gradv_[i] /= rho_[i]; });
     }
     R_.resize(n);
@@ -519,7 +519,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         out[j] += mass(i) * wij;
       });
       for_images(c, y, begin, end, [&](std::size_t i, std::size_t j, const Wall&, const Vec<D>& r, double) { out[i] += mass(j) * w_.value(r.norm()); });
-    }, c.neighbours->row_starts());
+    }, c.neighbours->row_starts(), 1);  // rows (and images) write to i and j > i
   }
 
  private:
