@@ -3,12 +3,17 @@
 // neighbour-list build, each on a configuration built through the case loader (2D but for the
 // melt). Counters: particles/s (particle-steps per second
 // of one rate evaluation) and pairs/s (pair evaluations per second: pairs within the cutoff,
-// each once per pass of the half list). See README.md for the commands and figures.
+// each once per pass of the half list). And whole MD steps at 10^3 and 10^6 particles in turns,
+// for the flatness of the time a particle-step. See README.md for the commands and figures.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -20,9 +25,9 @@ using namespace spam;
 
 namespace {
 
-// A periodic 2D triangular lattice of n x n particles at spacing a, jiggled, with `terms`.
-Simulation<2> configuration(int n, double a, const std::string& terms) {
-  const double width = n * a, height = n * a * std::sqrt(3.0) / 2.0;
+// A periodic 2D triangular lattice of n x n particles at spacing a, its box from y = lo to hi,
+// with `terms` (and any [[initial]] blocks), velocity Verlet at dt = 0.01, skin 0.3.
+Simulation<2> lattice(int n, double a, double lo, double hi, const std::string& terms) {
   const std::string text = fmt::format(R"(
 [case]
 name = "bench"
@@ -35,9 +40,9 @@ spacing = {1}
 bottom = 0.0
 [box]
 periodic = [true, true]
-lo = [0.0, -0.1]
-hi = [{2}, {3}]
-{4}
+lo = [0.0, {2}]
+hi = [{3}, {4}]
+{5}
 [neighbour]
 skin = 0.3
 [integrator]
@@ -48,8 +53,13 @@ name = "run"
 duration = 0.01
 thermo_interval = 0.01
 )",
-                                       n, a, width, height - 0.1, terms);
-  Simulation<2> s = app::build_simulation<2>(CaseDocument::parse(text, "bench.toml").root());
+                                       n, a, lo, n * a, hi, terms);
+  return app::build_simulation<2>(CaseDocument::parse(text, "bench.toml").root());
+}
+
+// The lattice at rest, jiggled, with `terms`.
+Simulation<2> configuration(int n, double a, const std::string& terms) {
+  Simulation<2> s = lattice(n, a, -0.1, n * a * std::sqrt(3.0) / 2.0 - 0.1, terms);
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(-0.05 * a, 0.05 * a);
   for (double& x : s.state.data().first(2 * s.state.particles())) x += u(rng);
@@ -175,6 +185,65 @@ void BM_neighbour_build(benchmark::State& st) {
   st.counters["listed"] = double(list.pairs()) / double(s.state.particles());
 }
 BENCHMARK(BM_neighbour_build)->ArgsProduct({{70, 316}, {1, 0}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+// MD's flatness from 10^3 to 10^6 particles, measured in turns: benchmarks/scaling.py's MD scene
+// (Eq. 27 on a periodic triangular lattice, kT = 0.5 Maxwell start, velocity Verlet, dt = 0.01,
+// skin 0.3) at 32 x 32 and 1000 x 1000 particles, in one process, stepped as the run loop steps
+// them (re-sort at each rebuild, Integrator::advance) in alternating chunks of about a second,
+// so that both sizes see the same state of the machine (whose speed drifts by up to 2x within
+// minutes). One iteration: 8000 steps of 1024 particles, 20 of 10^6 (three rebuilds), 8000 of
+// 1024. Counters: ns a particle-step of each (medians over the iterations) and the median,
+// least and largest of the iterations' ratios large / small. --benchmark_filter=BM_md_flatness
+// (about 1 GB, 1 minute).
+Simulation<2> scaling_md(int n) {
+  const double row = std::sqrt(3.0) / 2.0;
+  Simulation<2> s = lattice(n, 1.0, -0.5 * row, (n - 0.5) * row,
+                            "[[terms]]\ntype = \"pair\"\npotential = \"hoover\"\n[[initial]]\ntype = \"maxwell\"\ntemperature = 0.5\nseed = 7");
+  if (const auto perm = s.system.begin_step(s.state); !perm.empty()) s.integrator->permute(perm);
+  s.integrator->start(s.system, s.state, 0.0, s.stages.front().dt);
+  return s;
+}
+
+// Wall time of `steps` steps, ns a particle-step.
+double step_md(Simulation<2>& s, State<2>& before, int steps) {
+  const double dt = s.stages.front().dt;
+  const auto start = std::chrono::steady_clock::now();
+  for (int k = 0; k < steps; ++k) {
+    if (const auto perm = s.system.begin_step(s.state); !perm.empty()) {
+      s.integrator->permute(perm);
+      s.integrator->sync(s.system, s.state, s.time, false);
+    }
+    if (!s.integrator->advance(s.system, s.state, before, s.time, dt)) throw std::runtime_error("flatness: non-finite step");
+    s.time += dt;
+  }
+  const std::chrono::duration<double, std::nano> took = std::chrono::steady_clock::now() - start;
+  return took.count() / (double(steps) * double(s.state.particles()));
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+void BM_md_flatness(benchmark::State& st) {
+  Simulation<2> small = scaling_md(32), large = scaling_md(1000);
+  State<2> small_before = small.state, large_before = large.state;
+  step_md(small, small_before, 8000);  // past the first rebuilds from the lattice
+  step_md(large, large_before, 40);
+  std::vector<double> ns_small, ns_large, ratios;
+  for (auto _ : st) {
+    const double a = step_md(small, small_before, 8000), b = step_md(large, large_before, 20), c = step_md(small, small_before, 8000);
+    ns_small.push_back(0.5 * (a + c));
+    ns_large.push_back(b);
+    ratios.push_back(b / ns_small.back());
+  }
+  st.counters["ns_1024"] = median(ns_small);
+  st.counters["ns_1e6"] = median(ns_large);
+  st.counters["ratio"] = median(ratios);
+  st.counters["ratio_min"] = *std::min_element(ratios.begin(), ratios.end());
+  st.counters["ratio_max"] = *std::max_element(ratios.begin(), ratios.end());
+}
+BENCHMARK(BM_md_flatness)->Iterations(16)->Unit(benchmark::kSecond);
 
 // One kernel value and slope, over a sweep of distances.
 template <class K>
