@@ -156,14 +156,14 @@ BOOST_AUTO_TEST_CASE(chunks_balanced_by_pairs_split_the_work_evenly) {
 // entries and those above them gives the same sums with the copies zeroed and added back from
 // its first row's entries on as with whole copies, call after call (what a copy holds below
 // that point, from an earlier call with other shares, is never read). Random rows on 500
-// particles, two entries each, with two and three threads.
+// particles, two entries a particle, with two and three threads.
 BOOST_AUTO_TEST_CASE(scatter_add_with_a_stride_gives_the_sums_of_whole_copies) {
   const std::size_t n = 500, stride = 2;
   std::mt19937_64 rng(5);
   std::vector<std::vector<std::size_t>> partners(n);
   std::vector<std::size_t> rows(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t count = i + 1 < n ? rng() % 12 : 0;  // uneven rows: the shares move with the call
+    const std::size_t count = i + 1 < n ? rng() % 12 : 0;  // 0 to 11 partners: uneven rows
     for (std::size_t k = 0; k < count; ++k) partners[i].push_back(i + 1 + rng() % (n - i - 1));
     rows[i + 1] = rows[i] + count;
   }
