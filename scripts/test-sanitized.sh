@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Builds with AddressSanitizer + UndefinedBehaviorSanitizer (CMake preset "sanitize", into
-# build-sanitize/) and runs the test suite under them.
+# build-sanitize/) and runs the test suite under them, less the long physics checks (CTest label
+# `long`: minutes each under the sanitizers; test_shipped_cases steps every scene they run).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/install-deps.sh"
 cd "$root"
 [ -f build-sanitize/CMakeCache.txt ] || cmake --preset sanitize >/dev/null
 cmake --build --preset sanitize -j "$(nproc)"
-ctest --preset sanitize -j "$(nproc)" "$@"
+ctest --preset sanitize -j "$(nproc)" --label-exclude long "$@"

@@ -1,9 +1,29 @@
 # Boost.Test suites, one executable per area, each registered with CTest.
+#
+# A test case decorated `* boost::unit_test::label("long")` (a physics check that needs a large
+# scene or a long run: seconds in a release build, minutes under the sanitizers) is registered
+# apart, as <name>_long, with the CTest label `long`: the release suite runs it, the sanitized
+# suite (scripts/test-sanitized.sh) leaves it out, since every scene it steps is stepped, briefly,
+# by test_shipped_cases. The long entries are given a COST so that CTest starts them first.
 function(spam_test name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE spam_app Boost::unit_test_framework spam_warnings)
   target_compile_definitions(${name} PRIVATE BOOST_TEST_DYN_LINK SPAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_test(NAME ${name} COMMAND ${name})
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp source)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${name}.cpp)
+  string(REGEX MATCHALL "BOOST_(AUTO|DATA)_TEST_CASE(_TEMPLATE)?\\(" cases "${source}")
+  string(REGEX MATCHALL "label\\(\"long\"\\)" long_cases "${source}")
+  list(LENGTH cases n_cases)
+  list(LENGTH long_cases n_long)
+  if(n_long EQUAL 0)
+    add_test(NAME ${name} COMMAND ${name})
+  else()
+    if(n_long LESS n_cases)
+      add_test(NAME ${name} COMMAND ${name} --run_test=!@long)
+    endif()
+    add_test(NAME ${name}_long COMMAND ${name} --run_test=@long)
+    set_tests_properties(${name}_long PROPERTIES LABELS long COST 100)
+  endif()
 endfunction()
 
 spam_test(test_integrators)
@@ -34,6 +54,7 @@ spam_test(test_rb_fd)
 target_link_libraries(test_rb_fd PRIVATE spam_reference)
 spam_test(test_alpha_shape)
 target_link_libraries(test_alpha_shape PRIVATE CGAL::CGAL)
+spam_test(test_shipped_cases)
 
 # End to end: spam-run on the harmonic chain writes every output file; a typo is refused.
 add_test(NAME spam_run_harmonic_chain
@@ -95,3 +116,11 @@ if(PVPYTHON AND XVFB_RUN)
                    ${render_dir}/spam -o ${render_dir}/png --md-release 20 --spam-release 10 --times 0 0.15)
   set_tests_properties(render_collapse PROPERTIES FIXTURES_REQUIRED render_runs)
 endif()
+
+# Every test runs on one OpenMP thread: CTest runs as many tests at once as there are cores, and
+# two-thread tests side by side oversubscribe them (OpenMP's waiting threads spin: a test then
+# took two to three times as long). test_threads sets its own thread counts, up to 3, and is
+# given two of CTest's slots.
+get_property(all_tests DIRECTORY PROPERTY TESTS)
+set_tests_properties(${all_tests} PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+set_tests_properties(test_threads PROPERTIES PROCESSORS 2)

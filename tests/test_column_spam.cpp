@@ -48,7 +48,7 @@ struct Hydrostatic {
 
 }  // namespace
 
-BOOST_AUTO_TEST_CASE(equilibrium_profile_is_hydrostatic) {
+BOOST_AUTO_TEST_CASE(equilibrium_profile_is_hydrostatic, *boost::unit_test::label("long")) {
   // Shortened from 400 to 300 time units, averaged over the last 60 (the friction time is 10).
   const auto [out, exit] = test::run_case("spam-test-column-spam", "cases/column-spam-equilibrium/small.toml",
                                           {"stages.0.duration=300", "diagnostics.0.start=240"});
@@ -116,7 +116,7 @@ const Rows& collapse(const std::string& file) {
 // spreads and rarefaction from its free sides puts much of it in tension, where at rest only the
 // surface layer is; momentum along x stays zero (every pair force is antisymmetric, the floor
 // and gravity act along y). Without the core potential the particles clump into strings.
-BOOST_AUTO_TEST_CASE(collapse_puts_the_column_in_tension) {
+BOOST_AUTO_TEST_CASE(collapse_puts_the_column_in_tension, *boost::unit_test::label("long")) {
   const Rows& r = collapse("case.toml");
   const std::size_t tension = r.column("tensile_fraction"), front = r.column("front_position"), px = r.column("momentum_x");
   double at_rest = 0.0, peak = 0.0, largest_px = 0.0;
@@ -135,7 +135,7 @@ BOOST_AUTO_TEST_CASE(collapse_puts_the_column_in_tension) {
   BOOST_TEST(largest_px < 1e-10);
 }
 
-BOOST_AUTO_TEST_CASE(without_the_core_particles_form_strings) {
+BOOST_AUTO_TEST_CASE(without_the_core_particles_form_strings, *boost::unit_test::label("long")) {
   const auto close = [](const Rows& r) { return r.rows.back().extra.at(r.column("close_fraction")); };
   const double with = close(collapse("case.toml")), without = close(collapse("no-core.toml"));
   BOOST_TEST_MESSAGE("particles with a neighbour nearer than a quarter spacing: " << with << " with the core, " << without << " without");
@@ -158,7 +158,7 @@ Rows stretched(std::vector<std::string> o) {
 // tension (density 0.9, P = -0.081), nudged with noise of kT = 1e-8, breaks up into clumps;
 // compressed to density 1.1 (P = +0.133) it is stable, and so it is in tension with Monaghan's
 // artificial stress (epsilon = 0.5).
-BOOST_AUTO_TEST_CASE(tension_makes_the_particles_clump_unless_artificial_stress_holds_them) {
+BOOST_AUTO_TEST_CASE(tension_makes_the_particles_clump_unless_artificial_stress_holds_them, *boost::unit_test::label("long")) {
   const double a = 1.0540925533894598, compressed = 0.9534625892455922;
   const Rows tension = stretched({});
   const Rows pressure = stretched({fmt::format("particles.spacing={}", compressed), "box.lo=[0.0, -0.4128614119223852]",

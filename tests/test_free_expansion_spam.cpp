@@ -47,7 +47,7 @@ BOOST_AUTO_TEST_CASE(spam_accelerations_are_md_accelerations) {
   BOOST_TEST(diff <= 1e-13 * scale);
 }
 
-BOOST_AUTO_TEST_CASE(xsph_keeps_the_streams_apart) {
+BOOST_AUTO_TEST_CASE(xsph_keeps_the_streams_apart, *boost::unit_test::label("long")) {
   const std::vector<std::string> o{"diagnostics.0.centre=[8.0, 8.0]", "stages.0.duration=16", "stages.0.frame_interval=16"};
   double mixing[2];
   int k = 0;

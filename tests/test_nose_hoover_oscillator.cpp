@@ -110,7 +110,7 @@ BOOST_AUTO_TEST_CASE(the_poincare_section_is_consistent) {
 // 0.014): the finite-time estimate still wanders by about 0.002 between t = 10^4 and 4 10^4, hence
 // the window [0.011, 0.019]. From (0, 1, 0), on a torus, the estimate decays like ln(t)/t:
 // below 2e-3 at t = 20000.
-BOOST_AUTO_TEST_CASE(lyapunov_exponent_separates_chaos_from_tori) {
+BOOST_AUTO_TEST_CASE(lyapunov_exponent_separates_chaos_from_tori, *boost::unit_test::label("long")) {
   Observer<1> none;
   Simulation<1> chaotic = load("case.toml", {"stages.0.duration=20000", "stages.0.thermo_interval=1000", "stages.0.frame_interval=20000"});
   BOOST_REQUIRE(run(chaotic, none).exit == "completed");

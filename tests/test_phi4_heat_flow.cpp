@@ -56,7 +56,7 @@ double mean(const std::vector<double>& v, std::size_t from, std::size_t to) {
 // Nose-Hoover (Eq. 16): <zeta'> = 0 in a steady state makes <v_1^2> = T_cold exactly, up to
 // (zeta(t2) - zeta(t1)) / (t2 - t1) ~ 1e-4 over 20000 time units, plus the difference between
 // sampling every step and the time integral: measured within 2e-4 relative; tolerance 0.5%.
-BOOST_AUTO_TEST_CASE(nose_hoover_ends_hold_their_temperatures_and_heat_flows) {
+BOOST_AUTO_TEST_CASE(nose_hoover_ends_hold_their_temperatures_and_heat_flows, *boost::unit_test::label("long")) {
   Simulation<1> s = reduced("case.toml");
   Ends ends;
   BOOST_REQUIRE(run(s, ends).exit == "completed");
@@ -85,7 +85,7 @@ BOOST_AUTO_TEST_CASE(nose_hoover_ends_hold_their_temperatures_and_heat_flows) {
 
 // The configurational thermostat (Eq. 17) controls <F^2> / <grad^2 Phi> at the ends, exactly in
 // the long-time limit, by the same <zeta'> = 0 argument. Tolerance 0.5%.
-BOOST_AUTO_TEST_CASE(configurational_ends_hold_their_configurational_temperatures) {
+BOOST_AUTO_TEST_CASE(configurational_ends_hold_their_configurational_temperatures, *boost::unit_test::label("long")) {
   Simulation<1> s = reduced("configurational.toml");
   Observer<1> none;
   BOOST_REQUIRE(run(s, none).exit == "completed");

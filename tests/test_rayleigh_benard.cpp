@@ -75,7 +75,7 @@ double finite_difference_nusselt() {
 
 }  // namespace
 
-BOOST_AUTO_TEST_CASE(rolls_carry_the_heat_above_the_critical_rayleigh_number) {
+BOOST_AUTO_TEST_CASE(rolls_carry_the_heat_above_the_critical_rayleigh_number, *boost::unit_test::label("long")) {
   const Outcome convecting = run_layer("small.toml");
   // R = 1000 with g kept (so that the initial state, of uniform density, is still hydrostatic):
   // nu and D_T both sqrt(10) times larger.

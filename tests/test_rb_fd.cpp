@@ -216,7 +216,7 @@ BOOST_AUTO_TEST_CASE(energy_balances_to_round_off_in_the_linear_regime) {
 // Boussinesq (0.4 % between dT / T = 0.2 and 0.05). Interpolating the extrapolated rates linearly
 // to zero gives the threshold (measured 1713.8); the straight line through the exact rates
 // crosses at 1715.6 (sigma is slightly curved in Ra), so within 1.5 % of 1707.76.
-BOOST_AUTO_TEST_CASE(onset_of_convection_at_the_critical_rayleigh_number) {
+BOOST_AUTO_TEST_CASE(onset_of_convection_at_the_critical_rayleigh_number, *boost::unit_test::label("long")) {
   const double width = 2 * pi / 3.117;
   const double theory[2] = {-3.2534, 4.2926};
   const double Ra[2] = {1500.0, 2000.0};

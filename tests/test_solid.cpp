@@ -196,7 +196,7 @@ BOOST_AUTO_TEST_CASE(failure_criteria) {
 // a = 1 within 1.5% (measured -0.90%). The solid's energy, kinetic + volumetric + shear, is
 // conserved to 1e-5 of itself (measured 3e-7: RK4 at dt c_L / h = 0.08 and the hypoelastic
 // model's second-order mismatch).
-BOOST_AUTO_TEST_CASE(elastic_wave_converges_to_its_exact_frequency) {
+BOOST_AUTO_TEST_CASE(elastic_wave_converges_to_its_exact_frequency, *boost::unit_test::label("long")) {
   const double k = 2 * std::numbers::pi / 40, rho0 = 1.0, K = 1.0, G = 0.5;
   const double exact_l = k * std::sqrt((K + G) / rho0), exact_t = k * std::sqrt(G / rho0);
   std::vector<double> omega;
@@ -235,7 +235,7 @@ BOOST_AUTO_TEST_CASE(elastic_wave_converges_to_its_exact_frequency) {
 // stored energy: the shear energy S:S / 4G per volume changes with the volume at a rate,
 // second order in S / G, that the stress power does not supply). Momentum (particles and ball)
 // is exact: no external force acts, every pair term is antisymmetric.
-BOOST_AUTO_TEST_CASE(plate_penetration_energy_accounting_closes) {
+BOOST_AUTO_TEST_CASE(plate_penetration_energy_accounting_closes, *boost::unit_test::label("long")) {
   Simulation<2> sim = app::build_simulation<2>(app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/plate-penetration/case.toml", {}).root());
   Rows r;
   const auto momentum = [&] {
@@ -283,7 +283,7 @@ BOOST_AUTO_TEST_CASE(plate_penetration_with_the_artificial_stress) {
 // full plate: differences 0.037 and 0.018, first order (the artificial viscosity and the contact
 // range are first order in a), extrapolating to 1.64. Allowed: the difference at least halving
 // less a third (ratio > 1.5), the speeds within 0.1 of each other.
-BOOST_AUTO_TEST_CASE(plate_penetration_residual_speed_converges) {
+BOOST_AUTO_TEST_CASE(plate_penetration_residual_speed_converges, *boost::unit_test::label("long")) {
   std::vector<double> speed;
   for (const double a : {1.0, 0.5, 0.25}) {
     auto o = at_spacing(a, 60, 10, -30.0, -5.0, 0.05);

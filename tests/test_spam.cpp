@@ -304,7 +304,7 @@ BOOST_AUTO_TEST_CASE(mirror_walls_leave_no_surface) {
 // fixed (ideal gas, gamma = 2, kappa = 1, D_T = 1): the images continue a linear profile
 // exactly, so T = 1 + y / H is the steady state, reached from T = 1.5 after t = 400 (the slowest
 // mode, wavelength 2H, decays as exp(-D_T (pi / H)^2 t) = exp(-15)).
-BOOST_AUTO_TEST_CASE(walls_at_two_temperatures_give_the_fourier_profile) {
+BOOST_AUTO_TEST_CASE(walls_at_two_temperatures_give_the_fourier_profile, *boost::unit_test::label("long")) {
   const int n = 16;
   Simulation<2> s = build<2>(walled_case(n, "type = \"ideal_gas\"\ngamma = 2.0", "[terms.conduction]\nkappa = 1.0",
                                          "[[terms]]\ntype = \"fixed\"\ngroups = [\"all\"]\n[[initial]]\ntype = \"field\"\nname = \"energy\"\nvalue = 1.5",
