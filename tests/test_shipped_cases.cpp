@@ -18,7 +18,9 @@ using namespace spam;
 
 namespace {
 
-constexpr std::uint64_t kSteps = 5;  // per stage: enough for a neighbour-list rebuild in most scenes
+// Steps per stage: each of the stage's force terms, boundaries and thermostats is evaluated several
+// times (five RK4 steps are twenty rate evaluations); operations on a longer interval may not run.
+constexpr std::uint64_t kSteps = 5;
 
 std::vector<std::filesystem::path> case_files() {
   std::vector<std::filesystem::path> files;
