@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds with AddressSanitizer + UndefinedBehaviorSanitizer (CMake preset "sanitize", into
 # build-sanitize/) and runs the test suite under them, less the long physics checks (CTest label
-# `long`: minutes each under the sanitizers; test_shipped_cases steps every scene they run).
+# `long`: minutes each under the sanitizers; the short cases and test_shipped_cases step the
+# scenes and terms they run).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/install-deps.sh"

@@ -3,8 +3,9 @@
 # A test case decorated `* boost::unit_test::label("long")` (a physics check that needs a large
 # scene or a long run: seconds in a release build, minutes under the sanitizers) is registered
 # apart, as <name>_long, with the CTest label `long`: the release suite runs it, the sanitized
-# suite (scripts/test-sanitized.sh) leaves it out, since every scene it steps is stepped, briefly,
-# by test_shipped_cases. The long entries are given a COST so that CTest starts them first.
+# suite (scripts/test-sanitized.sh) leaves it out, since the scenes and terms it runs are stepped,
+# briefly, by the short cases and by test_shipped_cases. The long entries are given a COST so
+# that CTest starts them first.
 function(spam_test name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE spam_app Boost::unit_test_framework spam_warnings)
