@@ -22,12 +22,15 @@ namespace {
 // times (five RK4 steps are twenty rate evaluations); operations on a longer interval may not run.
 constexpr std::uint64_t kSteps = 5;
 
+// The .toml files of every scene directory; each directory must hold its case.toml.
 std::vector<std::filesystem::path> case_files() {
   std::vector<std::filesystem::path> files;
   for (const auto& dir : std::filesystem::directory_iterator(std::string(SPAM_SOURCE_DIR) + "/cases"))
-    if (dir.is_directory())
+    if (dir.is_directory()) {
+      BOOST_TEST(std::filesystem::exists(dir.path() / "case.toml"), dir.path().filename().string() << " has a case.toml");
       for (const auto& f : std::filesystem::directory_iterator(dir.path()))
         if (f.path().extension() == ".toml") files.push_back(f.path());
+    }
   std::sort(files.begin(), files.end());
   return files;
 }
@@ -66,7 +69,7 @@ void first_steps(const CaseDocument& doc) {
 BOOST_AUTO_TEST_CASE(every_shipped_case_takes_its_first_steps) {
   const auto files = case_files();
   BOOST_TEST_MESSAGE(files.size() << " case files");
-  BOOST_TEST(files.size() >= std::size_t(14));  // at least one per scene directory
+  BOOST_TEST(files.size() >= std::size_t(14));  // the paper's scenes: 14 directories when this was written
   for (const auto& f : files) {
     BOOST_TEST_CONTEXT(f.parent_path().filename().string() + "/" + f.filename().string()) {
       try {
