@@ -6,6 +6,7 @@
 // each once per pass of the half list). And whole MD steps at 10^3 and 10^6 particles in turns,
 // for the flatness of the time a particle-step. See README.md for the commands and figures.
 #include <benchmark/benchmark.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <chrono>
@@ -193,8 +194,10 @@ BENCHMARK(BM_neighbour_build)->ArgsProduct({{70, 316}, {1, 0}, {0, 1}})->Unit(be
 // so that both sizes see the same state of the machine (whose speed drifts by up to 2x within
 // minutes). One iteration: 8000 steps of 1024 particles, 20 of 10^6 (three rebuilds), 8000 of
 // 1024. Counters: ns a particle-step of each (medians over the iterations) and the median,
-// least and largest of the iterations' ratios large / small. --benchmark_filter=BM_md_flatness
-// (about 1 GB, 1 minute).
+// least and largest of the iterations' ratios large / small. One OpenMP thread, whatever
+// OMP_NUM_THREADS says: on two, the memory-bound 10^6 steps gain from the second core and the
+// cached 1024 ones lose to the threads' synchronisation, and the ratio falls below 1.
+// --benchmark_filter=BM_md_flatness (about 1 GB, 1 minute).
 Simulation<2> scaling_md(int n) {
   const double row = std::sqrt(3.0) / 2.0;
   Simulation<2> s = lattice(n, 1.0, -0.5 * row, (n - 0.5) * row,
@@ -226,6 +229,8 @@ double median(std::vector<double> v) {
 }
 
 void BM_md_flatness(benchmark::State& st) {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
   Simulation<2> small = scaling_md(32), large = scaling_md(1000);
   State<2> small_before = small.state, large_before = large.state;
   step_md(small, small_before, 8000);  // past the first rebuilds from the lattice
@@ -242,6 +247,7 @@ void BM_md_flatness(benchmark::State& st) {
   st.counters["ratio"] = median(ratios);
   st.counters["ratio_min"] = *std::min_element(ratios.begin(), ratios.end());
   st.counters["ratio_max"] = *std::max_element(ratios.begin(), ratios.end());
+  omp_set_num_threads(threads);
 }
 BENCHMARK(BM_md_flatness)->Iterations(16)->Unit(benchmark::kSecond);
 
