@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -269,4 +270,13 @@ BENCHMARK(BM_kernel<sph::WendlandC2<2>>);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// One OpenMP thread unless OMP_NUM_THREADS asks for more: the counters are rates of one core
+// (README.md), and OpenMP's default, every core, would double some and not others.
+int main(int argc, char** argv) {
+  if (!std::getenv("OMP_NUM_THREADS")) omp_set_num_threads(1);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
