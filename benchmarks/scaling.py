@@ -103,6 +103,19 @@ def run(spam_run, kind, n, work, min_steps, scratch, baseline_kb):
     }
 
 
+def cpu():
+    """The processor as /proc/cpuinfo names it (this kind of virtual machine has run 2-3x faster
+    on some days than on others: figures compare only under the same line)."""
+    fields = {}
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            fields.setdefault(key.strip(), value.strip())
+    except OSError:
+        return "unknown"
+    return f"{fields.get('model name', '?')}, family {fields.get('cpu family', '?')}, model {fields.get('model', '?')}"
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--spam-run", default="build/bin/spam-run")
@@ -113,6 +126,7 @@ def main():
     p.add_argument("-o", "--output", default="docs/scaling.png")
     args = p.parse_args()
 
+    print(f"# cpu: {cpu()}", flush=True)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for kind in args.kinds:

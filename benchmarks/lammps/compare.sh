@@ -56,6 +56,9 @@ spam_run() { # spam_run TAG STEPS [CASE DT THERMO [--set KEY=VALUE...]]
 }
 
 echo "# spam vs LAMMPS, one thread each, $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, load: $(cut -d' ' -f1-3 /proc/loadavg)"
+# The processor as the system reports it: this kind of virtual machine has run 2-3x faster on
+# some days than on others, so a figure compares only with figures under the same line.
+echo "# cpu: $(awk -F': ' '/^model name/ { m = $2 } /^cpu family/ { f = $2 } /^model\t/ { n = $2 } END { printf "%s, family %s, model %s", m, f, n }' /proc/cpuinfo)"
 echo "# output in $out"
 
 # spam's fixed cost (set-up, first neighbour build, first and last frame, checkpoint) in its
