@@ -5,6 +5,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <random>
 
 #include "spam/core/integrators.hpp"
@@ -125,6 +126,29 @@ BOOST_AUTO_TEST_CASE(state_views_share_one_vector) {
   BOOST_TEST(y.globals()[0] == 11.0);
   BOOST_TEST(w.globals()[0] == 11.0);
   BOOST_CHECK_THROW(y.field_index("energy"), std::out_of_range);
+}
+
+// The state of 2 10^5 particles in 2D with one field (8 MB, above large_pages.hpp's 4 MiB) is
+// one block of huge pages: aligned to 2 MiB, the size a huge page needs (whether the kernel
+// grants them is its choice, so only the alignment can be checked), and its values survive a
+// permutation into the second buffer and back; a small block is plain memory.
+BOOST_AUTO_TEST_CASE(a_large_state_sits_in_huge_page_aligned_blocks) {
+  const std::size_t n = 200000;
+  State<2> y(n, {{"density"}, {}});
+  const auto aligned = [](const State<2>& s) { return reinterpret_cast<std::uintptr_t>(s.data().data()) % (std::uintptr_t(2) << 20) == 0; };
+  BOOST_TEST(aligned(y));
+  for (std::size_t k = 0; k < y.data().size(); ++k) y.data()[k] = double(k);
+  std::vector<std::size_t> reverse(n);
+  for (std::size_t k = 0; k < n; ++k) reverse[k] = n - 1 - k;
+  y.permute(reverse);
+  BOOST_TEST(aligned(y));
+  BOOST_TEST(y.x()(1, 0) == double(2 * (n - 1) + 1));
+  y.permute(reverse);
+  bool same = true;
+  for (std::size_t k = 0; k < y.data().size(); ++k) same = same && y.data()[k] == double(k);
+  BOOST_TEST(same);
+  LargeVector<double> small(1000, 1.0);
+  BOOST_TEST(std::count(small.begin(), small.end(), 1.0) == 1000);
 }
 
 BOOST_AUTO_TEST_CASE(begin_step_sorts_in_cell_order_and_keeps_ids_with_particles) {

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "spam/core/box.hpp"
+#include "spam/core/large_pages.hpp"
 #include "spam/core/parallel.hpp"
 #include "spam/core/simd.hpp"
 #include "spam/core/vec.hpp"
@@ -247,7 +248,7 @@ class NeighbourList {
       image_.swap(parts_[0].image);
     }
     exact_images_ = far == 0;
-    x_at_build_ = x;
+    x_at_build_.assign(x.data(), x.data() + std::ptrdiff_t(D) * x.cols());
     grid_ = grid;
     direct_ = direct;
     ++builds_;
@@ -301,7 +302,7 @@ class NeighbourList {
   /// The largest distance a particle has moved since the build (infinite if never built for
   /// this many particles; a particle wrapped across a periodic face since counts a period).
   double max_displacement(ConstColumnsMap<D> x) const {
-    if (x_at_build_.cols() != x.cols() || builds_ == 0) return std::numeric_limits<double>::infinity();
+    if (built_count() != std::size_t(x.cols()) || builds_ == 0) return std::numeric_limits<double>::infinity();
     // One branch-free pass over the plain differences. A particle wrapped into the box since the
     // build (the fixed pair images of for_each_neighbour do not follow it) has moved by a period,
     // at least 2 (cutoff + skin) (check_box), so it too asks for a rebuild.
@@ -367,7 +368,7 @@ class NeighbourList {
   std::array<double, K> staleness(const std::array<double, K>& largest, const std::array<double, K>& floor, Squared&& squared) const {
     std::vector<std::uint32_t> fast;  // the particles above a floor
     if (usable(largest, floor)) {
-      for (std::size_t i = 0, n = std::size_t(x_at_build_.cols()); i < n; ++i) {
+      for (std::size_t i = 0, n = built_count(); i < n; ++i) {
         const std::array<double, K> s = squared(i);
         bool above = false;
         for (std::size_t k = 0; k < K; ++k) above = above || (largest[k] > floor[k] && s[k] > floor[k] * floor[k]);
@@ -382,7 +383,7 @@ class NeighbourList {
   std::array<double, K> staleness(const std::array<double, K>& largest, const std::array<double, K>& floor, std::span<const std::uint32_t> fast,
                                   Squared&& squared) const {
     std::array<double, K> bound = largest;
-    const std::size_t n = std::size_t(x_at_build_.cols());
+    const std::size_t n = built_count();
     if (!usable(largest, floor)) return bound;
     std::size_t around = 1;  // the cells around one, and then the members expected in them
     for (int a = 0; a < D; ++a) around *= std::min<std::size_t>(grid_.n[a], 5);
@@ -414,12 +415,12 @@ class NeighbourList {
     // On a list of its own: this one's cells belong to its build (staleness reads them).
     NeighbourList scratch(cutoff_, skin_);
     scratch.sort_into_cells(box, x, scratch.make_grid(box, x));
-    return std::move(scratch.perm_);
+    return std::vector<std::size_t>(scratch.perm_.begin(), scratch.perm_.end());
   }
 
   /// Checkpoints: the positions of the last build (the list is a function of them and the box)
   /// and the build count.
-  const Columns<D>& reference_positions() const { return x_at_build_; }
+  ConstColumnsMap<D> reference_positions() const { return ConstColumnsMap<D>(x_at_build_.data(), D, Eigen::Index(built_count())); }
   void restore(const Box<D>& box, const Columns<D>& x_at_build, std::size_t builds) {
     if (x_at_build.cols() > 0) build(box, ConstColumnsMap<D>(x_at_build.data(), D, x_at_build.cols()));
     builds_ = builds;
@@ -431,6 +432,8 @@ class NeighbourList {
   }
 
  private:
+  std::size_t built_count() const { return x_at_build_.size() / std::size_t(D); }
+
   // |p_i - q_i|^2 for positions p and q (D per particle).
   [[gnu::always_inline]] static double squared_distance(const double* p, const double* q, std::size_t i) {
     double s = 0.0;
@@ -446,7 +449,7 @@ class NeighbourList {
   bool usable(const std::array<double, K>& largest, const std::array<double, K>& floor) const {
     bool any = false;
     for (std::size_t k = 0; k < K; ++k) any = any || largest[k] > floor[k];
-    return any && builds_ > 0 && cell_.size() == std::size_t(x_at_build_.cols());
+    return any && builds_ > 0 && cell_.size() == built_count();
   }
 
   // f(c) for every cell c within two cells of `cell` on each axis (wrapped on the periodic axes,
@@ -643,8 +646,8 @@ class NeighbourList {
   // One cache line each: the threads update their `used` at every particle, and two parts in
   // one line made the cores pass it back and forth (the 2-thread build ran slower than 1).
   struct alignas(64) Part {
-    std::vector<std::uint32_t> j;
-    std::vector<std::uint8_t> image;
+    LargeVector<std::uint32_t> j;
+    LargeVector<std::uint8_t> image;
     std::size_t used = 0;
     void reserve(std::size_t more) {  // room for `more` entries after the used ones
       if (j.size() < used + more) [[unlikely]] grow(used + more);
@@ -802,19 +805,20 @@ class NeighbourList {
   }
 
   double cutoff_, skin_;
-  std::vector<std::size_t> start_{0};
-  std::vector<std::uint32_t> index_;
-  std::vector<std::uint8_t> image_;                  // the image code of each listed pair
-  std::vector<std::uint8_t> wraps_;                  // per row: some code nonzero (Row::wraps)
+  // The arrays of a particle or a pair each in huge pages where large (large_pages.hpp).
+  LargeVector<std::size_t> start_{0};
+  LargeVector<std::uint32_t> index_;
+  LargeVector<std::uint8_t> image_;                  // the image code of each listed pair
+  LargeVector<std::uint8_t> wraps_;                  // per row: some code nonzero (Row::wraps)
   std::array<Vec<D>, std::size_t(1) << (2 * D)> offset_{};  // the offset each code adds to x_i - x_j
   bool exact_images_ = true;
   Box<D> box_;
   // Build scratch, kept so that a build allocates nothing once the sizes settle.
-  std::vector<std::uint32_t> cell_, cell_start_, members_, fill_;  // sort_and_build: fill_ the old order's cells
+  LargeVector<std::uint32_t> cell_, cell_start_, members_, fill_;  // sort_and_build: fill_ the old order's cells
   std::vector<Part> parts_;
   std::vector<std::size_t> bounds_;  // the threads' shares of the particles (share_threads)
-  std::vector<std::size_t> perm_;  // sort_and_build()'s permutation
-  Columns<D> x_at_build_;
+  LargeVector<std::size_t> perm_;  // sort_and_build()'s permutation
+  LargeVector<double> x_at_build_;  // the positions of the last build, D a particle
   Grid grid_;            // the cells of the last build, cell_ and cell_start_ their members
   bool direct_ = false;  // the last build's particles in cell order: a cell's members are its index range
   std::size_t builds_ = 0;

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "spam/core/large_pages.hpp"
 #include "spam/core/parallel.hpp"
 #include "spam/core/vec.hpp"
 
@@ -72,8 +73,8 @@ class State {
   /// re-allocating blocks of tens of MB. On the threads (each entry moved alone: the same result
   /// for any count).
   void permute(std::span<const std::size_t> perm) {
-    static thread_local std::vector<double> scratch;
-    std::vector<double>& out = scratch;  // this thread's buffer, named before the threads start
+    static thread_local LargeVector<double> scratch;
+    LargeVector<double>& out = scratch;  // this thread's buffer, named before the threads start
     out.resize(y_.size());
     const double* const old = y_.data();
     double* const y = out.data();
@@ -100,7 +101,7 @@ class State {
 
   std::size_t n_ = 0;
   StateLayout layout_;
-  std::vector<double> y_;
+  LargeVector<double> y_;  // huge pages at 10^6 particles: 3-5% off an MD step there (benchmarks/README.md)
 };
 
 }  // namespace spam

@@ -287,7 +287,7 @@ class System {
     w.boolean(bool(neighbours_));
     if (!neighbours_) return;
     w.u64(neighbours_->builds());
-    const Columns<D>& ref = neighbours_->reference_positions();
+    const ConstColumnsMap<D> ref = neighbours_->reference_positions();
     w.array(std::span<const double>(ref.data(), std::size_t(ref.size())));
   }
   void load(ArchiveReader& r) {
