@@ -139,8 +139,9 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
   // One particle further than skin/2, the others where they were: no pair has closed by more
   // than 0.6 skin, so the list still holds every pair within the cutoff and asks for no rebuild
   // (the pair criterion, NeighbourList::staleness; LAMMPS's "any particle past skin/2" would).
-  // Its nearest particle also moved 0.6 skin, towards it: now a pair may have closed by 1.2
-  // skin, and the list must ask to be rebuilt, and the rebuild is right.
+  // Its nearest particle of those the list left out (beyond r_list at the build) moved to within
+  // the cutoff of it: the list lacks a pair within the cutoff, and must ask to be rebuilt, and
+  // the rebuild is right.
   const Columns<D> at_build = moved;
   Vec<D> jump = Vec<D>::Zero();
   jump[0] = 0.6 * skin;
@@ -148,26 +149,29 @@ void check_against_brute_force(double length, bool periodic, unsigned seed) {
   BOOST_TEST(nl.max_displacement(map(moved)) > 0.5 * skin);
   BOOST_TEST(!nl.needs_rebuild(map(moved)));
   BOOST_TEST(listed<D>(nl, box, moved, cutoff) == brute_force<D>(box, moved, cutoff));
-  Eigen::Index nearest = 1;
+  const auto far = [&](Eigen::Index k) { return box.minimum_image(Vec<D>(at_build.col(k) - at_build.col(0))).norm(); };
+  Eigen::Index nearest = -1;
   for (Eigen::Index j = 1; j < x.cols(); ++j) {
-    const auto far = [&](Eigen::Index k) { return box.minimum_image(Vec<D>(at_build.col(k) - at_build.col(0))).norm(); };
-    if (far(j) < far(nearest)) nearest = j;
+    if (far(j) > cutoff + skin && (nearest < 0 || far(j) < far(nearest))) nearest = j;
   }
-  const Vec<D> towards = box.minimum_image(Vec<D>(at_build.col(0) - at_build.col(nearest)));
-  moved.col(nearest) += 0.6 * skin * towards.normalized();
+  if (nearest < 0) return;  // a box of about 2 r_list: every particle is listed with particle 0
+  const Vec<D> from = box.minimum_image(Vec<D>(at_build.col(nearest) - at_build.col(0)));
+  moved.col(nearest) = moved.col(0) + 0.9 * cutoff * from.normalized();
   BOOST_TEST(nl.needs_rebuild(map(moved)));
   nl.build(box, map(moved));
   BOOST_TEST(listed<D>(nl, box, moved, cutoff + skin) == brute_force<D>(box, moved, cutoff + skin));
 }
 
 // The pair criterion against brute force: random displacements with a fast tail (a few
-// particles moved 0.55 to 1.05 skin, the others up to 0.1, 0.2 or 0.3 skin), in 1, 2 and 3 D,
+// particles moved 0.55 to 1.05 skin or 1.2 to 2.2 skin, the others up to 0.1, 0.2 or 0.3 skin), in 1, 2 and 3 D,
 // periodic and open.
-// staleness() must bound half of d_i + d_j for every pair of particles that were within
-// r_list + d_i + d_j of each other at the build (the only pairs that could have come from beyond
-// r_list to within the cutoff; checked over all pairs); wherever it says the list is fresh, the
-// list must hold every pair within the cutoff (brute force); and it must spare rebuilds that
-// the fastest particle alone would have asked for (else the test is of nothing new).
+// staleness() must bound g_ij = (r_list - r_ij + |d_i - d_j|) / 2 for every pair the list left
+// out (r_ij its distance at the build, or a period less it for the other images of a listed
+// pair; checked over all pairs, computed here from the build positions alone); wherever it says
+// the list is fresh, the list must hold every pair within the cutoff (brute force); and it must
+// spare rebuilds that the fastest particle alone would have asked for (else the test is of
+// nothing new), and some that the sum |d_i| + |d_j| of a near pair would have (the difference
+// of the displacements and the pair's own distance at work).
 template <int D>
 void check_pair_criterion(double length, bool periodic, unsigned seed) {
   const double cutoff = 1.3, skin = 0.4;
@@ -179,7 +183,7 @@ void check_pair_criterion(double length, bool periodic, unsigned seed) {
   for (Eigen::Index i = 0; i < x.cols(); ++i)
     for (int a = 0; a < D; ++a) x(a, i) = u(rng);
   const auto map = [](const Columns<D>& c) { return ConstColumnsMap<D>(c.data(), D, c.cols()); };
-  int fresh = 0, spared = 0, stale = 0;
+  int fresh = 0, spared = 0, stale = 0, beyond_sums = 0;
   for (int trial = 0; trial < 40; ++trial) {
     NeighbourList<D> nl(cutoff, skin);
     nl.build(box, map(x));
@@ -190,36 +194,44 @@ void check_pair_criterion(double length, bool periodic, unsigned seed) {
       Vec<D> step;
       for (int a = 0; a < D; ++a) step[a] = unit(rng);
       // the tail between 0.55 and 1.05 skin: past skin/2, and sometimes past a pair's skin
-      step = (i < fast ? (0.8 + 0.25 * unit(rng)) * skin : 0.1 * skin * (1.0 + trial % 3) * std::abs(unit(rng))) * step.normalized();
+      // (or, every other trial, between 1.2 and 2.2 skin: the pairs' own criterion is stale only
+      // once a pair has nearly closed its gap)
+      const double tail = trial % 2 ? 1.7 + 0.5 * unit(rng) : 0.8 + 0.25 * unit(rng);
+      step = (i < fast ? tail * skin : 0.1 * skin * (1.0 + trial % 3) * std::abs(unit(rng))) * step.normalized();
       moved.col(i) += step;
       d[std::size_t(i)] = step.norm();
     }
     const double bound = nl.staleness(map(moved));
-    double worst = 0.0;  // the true pair bound, over all pairs that could have met
+    double worst = 0.0, sums = 0.0;  // the largest g_ij; the largest (|d_i| + |d_j|) / 2 of pairs that could have met
+    double period = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < D; ++a) {
+      if (periodic) period = std::min(period, box.length()[a]);
+    }
+    const double r_list = cutoff + skin;
     for (Eigen::Index i = 0; i < x.cols(); ++i)
       for (Eigen::Index j = i + 1; j < x.cols(); ++j) {
+        const double r = box.minimum_image(Vec<D>(x.col(j) - x.col(i))).norm();
+        const double gap = r >= r_list ? r : period - r;
+        const double apart = (Vec<D>(moved.col(i) - x.col(i)) - Vec<D>(moved.col(j) - x.col(j))).norm();
+        if (std::isfinite(gap)) worst = std::max(worst, 0.5 * (r_list - gap + apart));
         const double closed = d[std::size_t(i)] + d[std::size_t(j)];
-        if (box.minimum_image(Vec<D>(x.col(j) - x.col(i))).norm() < cutoff + skin + closed) worst = std::max(worst, 0.5 * closed);
+        if (r < r_list + closed) sums = std::max(sums, 0.5 * closed);
       }
-    BOOST_TEST(bound >= worst * (1.0 - 1e-12));  // round-off of the two ways of summing
+    // Round-off: the list's build positions and differences are summed in another order, and a
+    // pair within 1e-12 of r_list counts there as left out (a larger g_ij, never a smaller one).
+    BOOST_TEST(bound >= worst - 1e-12);
+    beyond_sums += bound <= 0.5 * skin && sums > 0.5 * skin;
     const double largest = nl.max_displacement(map(moved));
     BOOST_TEST(bound <= largest);
     // Handed more particles than those past the floor (as Verlet's kick may: every 300th here,
     // besides), the bound is the same, bit for bit: a pair's sum is counted from its faster side.
     if (largest > 0.5 * skin) {
-      const auto squared = [&](std::size_t i) {
-        double s = 0.0;
-        for (int a = 0; a < D; ++a) {
-          const double e = moved(a, Eigen::Index(i)) - x(a, Eigen::Index(i));
-          s += e * e;
-        }
-        return std::array<double, 1>{s};
-      };
+      const auto displaced = [&](std::size_t i) { return std::array<Vec<D>, 1>{Vec<D>(moved.col(Eigen::Index(i)) - x.col(Eigen::Index(i)))}; };
       std::vector<std::uint32_t> more;
       for (std::size_t i = 0; i < n; ++i) {
-        if (squared(i)[0] > 0.99 * 0.25 * skin * skin || i % 300 == 0) more.push_back(std::uint32_t(i));
+        if (displaced(i)[0].squaredNorm() > 0.99 * 0.25 * skin * skin || i % 300 == 0) more.push_back(std::uint32_t(i));
       }
-      const std::array<double, 1> handed = nl.template staleness<1>(std::array<double, 1>{largest}, std::array<double, 1>{0.5 * skin}, more, squared);
+      const std::array<double, 1> handed = nl.template staleness<1>(std::array<double, 1>{largest}, std::array<double, 1>{0.5 * skin}, more, displaced);
       BOOST_TEST(handed[0] == bound);
     }
     if (nl.needs_rebuild(map(moved))) {
@@ -230,8 +242,9 @@ void check_pair_criterion(double length, bool periodic, unsigned seed) {
     spared += nl.max_displacement(map(moved)) > 0.5 * skin;
     BOOST_TEST(listed<D>(nl, box, moved, cutoff) == brute_force<D>(box, moved, cutoff));
   }
-  BOOST_TEST_MESSAGE("pair criterion: " << fresh << " fresh (" << spared << " past skin/2), " << stale << " stale");
+  BOOST_TEST_MESSAGE("pair criterion: " << fresh << " fresh (" << spared << " past skin/2, " << beyond_sums << " past the sums), " << stale << " stale");
   BOOST_TEST(spared > 5);
+  BOOST_TEST(beyond_sums > 2);
   BOOST_TEST(stale > 5);
 }
 

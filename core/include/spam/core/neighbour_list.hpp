@@ -3,9 +3,9 @@
 //
 // build() bins particles into cells no smaller than r_list = cutoff + skin and stores, for every
 // particle i, the particles j > i within r_list (a half list, each pair once, in compressed
-// sparse-row form). The list stays valid while no two particles that were near each other at the
-// build have together moved more than the skin (staleness(): a pair left out was beyond r_list,
-// so it has not come within the cutoff). Periodic axes use
+// sparse-row form). The list stays valid while no pair it left out (beyond r_list at the
+// build) has closed its gap to the cutoff: staleness() bounds that from each pair's distance at
+// the build and the difference of the two displacements since. Periodic axes use
 // the minimum image, so a periodic length must be at least 2 r_list. The build is threaded and
 // gives the same list for any thread count.
 #include <algorithm>
@@ -141,6 +141,7 @@ class NeighbourList {
   void list(const Box<D>& box, const Grid& grid, ConstColumnsMap<D> x, bool inside, bool direct) {
     const std::size_t n = std::size_t(x.cols());
     box_ = box;
+    inside_ = inside;
     for (std::size_t code = 0; code < offset_.size(); ++code) {
       for (int a = 0; a < D; ++a) {
         const std::size_t k = (code >> (2 * a)) & 3u;
@@ -335,53 +336,58 @@ class NeighbourList {
     if (!(largest > 0.5 * skin_) || !std::isfinite(largest)) return largest;
     const double* p = x.data();
     const double* q = x_at_build_.data();
-    return staleness<1>({largest}, {0.5 * skin_}, [=](std::size_t i) { return std::array<double, 1>{squared_distance(p, q, i)}; })[0];
+    return staleness<1>({largest}, {0.5 * skin_}, [=](std::size_t i) {
+      return std::array<Vec<D>, 1>{Vec<D>(Eigen::Map<const Vec<D>>(p + D * i) - Eigen::Map<const Vec<D>>(q + D * i))};
+    })[0];
   }
 
-  /// True if the list was never built for these particles, or if two particles that could have
-  /// come within the cutoff have together moved more than the skin since the build (staleness()
-  /// above half the skin); a particle wrapped across a periodic face counts as moved a period.
+  /// True if the list was never built for these particles, or if a pair it left out may have
+  /// come within the cutoff since the build (staleness() above half the skin); a particle
+  /// wrapped across a periodic face counts as moved a period.
   bool needs_rebuild(ConstColumnsMap<D> x) const { return staleness(x) > 0.5 * skin_; }
 
-  /// The pair criterion for K sets of displacements d_i since the build (squared(i) returns
-  /// particle i's K squared displacements; largest[k] is at least every d_i of set k): for each
-  /// set an upper bound on half of d_i + d_j over the pairs of distinct particles i, j that the
-  /// list left out and that might since have come within the cutoff. While it is at most
-  /// skin/2 the list holds every pair within the cutoff: a pair left out was at least
-  /// r_list = cutoff + skin apart, and its separation has shrunk by at most d_i + d_j. The
-  /// criterion "d_i <= skin/2 for every i" (LAMMPS's, max_displacement()) is this bound with
-  /// every particle paired with the fastest; here a particle is paired only with the particles
-  /// that were near it at the build, so that one fast particle among slow neighbours (the
-  /// fastest of 10^6 moves 1.4 times as far as the fastest of 10^3) no longer decides alone.
+  /// The pair criterion for K sets of displacements d_i since the build (displaced(i) returns
+  /// particle i's K displacement vectors; largest[k] is at least every |d_i| of set k): for each
+  /// set an upper bound on g_ij = (r_list - r_ij + |d_i - d_j|) / 2 over the pairs of distinct
+  /// particles i, j that the list left out, r_ij their distance at the build (at least
+  /// r_list = cutoff + skin, or for the other images of a listed pair at least a period less its
+  /// distance). While it is at most skin/2 the list holds every pair within the cutoff: a pair
+  /// left out is now at least r_ij - |d_i - d_j| = r_list - 2 g_ij >= cutoff apart. The
+  /// criterion "|d_i| <= skin/2 for every i" (LAMMPS's, max_displacement()) bounds g_ij by
+  /// (|d_i| + |d_j|) / 2 with every particle paired with the fastest; here a particle is paired
+  /// only with the particles that were near it at the build, each by its own distance and the
+  /// difference of the two displacements, so that one fast particle among slow neighbours (the
+  /// fastest of 10^6 moves 1.4 times as far as the fastest of 10^3) passes half the skin
+  /// without a rebuild, until it has nearly closed the gap to a particle it did not list.
   ///
   /// At the build a pair in cells more than two apart on some axis (on the grid's cells, the
   /// periodic axes wrapped) was at least two cell sides, 2 w, apart: it counts with
-  /// largest - (w - cutoff/2 - skin/2) (at most skin/2 while d_i + d_j <= 2 w - cutoff, which is
-  /// at least cutoff + 2 skin). Of the pairs nearer, those with both d_i and d_j at most
-  /// floor[k] count as floor[k]; each particle above it (rare: the fast tail) is paired with
-  /// every member of the 5^D cells around its own. The bound is the largest of these, never
-  /// above largest[k]. A set whose largest is at most its floor keeps largest, as does every set
-  /// when the particles above the floor would take more work than two passes over all. The bound
-  /// grows by at most the distance any particle moves next (each d_i does), so that a floor
-  /// below skin/2 by that distance gives a bound that still decides after the move.
-  template <std::size_t K, class Squared>
-  std::array<double, K> staleness(const std::array<double, K>& largest, const std::array<double, K>& floor, Squared&& squared) const {
+  /// largest - (w - cutoff/2 - skin/2) (at least its g_ij). Of the pairs nearer, those with both
+  /// |d_i| and |d_j| at most floor[k] count as floor[k] (at least their g_ij); each particle above
+  /// it (rare: the fast tail) is paired with every member of the 5^D cells around its own. The
+  /// bound is the largest of these, never above largest[k]. A set whose largest is at most its
+  /// floor keeps largest, as does every set when the particles above the floor would take more
+  /// work than two passes over all. The bound grows by at most the distance any particle moves
+  /// next (each d_i does), so that a floor below skin/2 by that distance gives a bound that still
+  /// decides after the move.
+  template <std::size_t K, class Displaced>
+  std::array<double, K> staleness(const std::array<double, K>& largest, const std::array<double, K>& floor, Displaced&& displaced) const {
     std::vector<std::uint32_t> fast;  // the particles above a floor
     if (usable(largest, floor)) {
       for (std::size_t i = 0, n = built_count(); i < n; ++i) {
-        const std::array<double, K> s = squared(i);
+        const std::array<Vec<D>, K> d = displaced(i);
         bool above = false;
-        for (std::size_t k = 0; k < K; ++k) above = above || (largest[k] > floor[k] && s[k] > floor[k] * floor[k]);
+        for (std::size_t k = 0; k < K; ++k) above = above || (largest[k] > floor[k] && d[k].squaredNorm() > floor[k] * floor[k]);
         if (above) [[unlikely]] fast.push_back(std::uint32_t(i));
       }
     }
-    return staleness<K>(largest, floor, fast, squared);
+    return staleness<K>(largest, floor, fast, displaced);
   }
   /// The same, where the caller has found the particles above the floors (`fast`: every i with
-  /// some squared(i)[k] > floor[k]^2, and any others), as Verlet does in its second kick.
-  template <std::size_t K, class Squared>
+  /// some |d_i[k]| > floor[k], and any others), as Verlet does in its second kick.
+  template <std::size_t K, class Displaced>
   std::array<double, K> staleness(const std::array<double, K>& largest, const std::array<double, K>& floor, std::span<const std::uint32_t> fast,
-                                  Squared&& squared) const {
+                                  Displaced&& displaced) const {
     std::array<double, K> bound = largest;
     const std::size_t n = built_count();
     if (!usable(largest, floor)) return bound;
@@ -389,20 +395,41 @@ class NeighbourList {
     for (int a = 0; a < D; ++a) around *= std::min<std::size_t>(grid_.n[a], 5);
     around = around * n / std::max<std::size_t>(grid_.cells, 1) + 1;
     if (fast.size() * around > 2 * n) return bound;  // more work than two passes: the plain bound
+    const double r_list = list_radius();
+    const double listed2 = r_list * r_list * (1.0 - 1e-12);  // nearer at the build: in the list, whatever its round-off
+    double period = std::numeric_limits<double>::infinity();  // the shortest period
+    for (int a = 0; a < D; ++a) {
+      if (box_.periodic[a]) period = std::min(period, box_.length()[a]);
+    }
+    const auto built = [&](std::size_t i) { return Vec<D>(Eigen::Map<const Vec<D>>(x_at_build_.data() + D * i)); };
+    // The cells' shifts give the minimum image where every build position was inside the box
+    // and every periodic axis has six cells or more (then an image two cells off is nearer than
+    // half a period); otherwise each pair takes its minimum image.
+    bool shifted = inside_;
+    for (int a = 0; a < D; ++a) shifted = shifted && (!grid_.periodic[a] || grid_.n[a] >= 6);
     std::array<double, K> pairs;
     for (std::size_t k = 0; k < K; ++k) pairs[k] = std::max(floor[k], largest[k] - far_slack());
     for (const std::uint32_t i : fast) {
-      std::array<double, K> partner{};  // the largest squared displacement of the others around
-      for_each_cell_near(cell_[i], [&](std::uint32_t c) {
+      const std::array<Vec<D>, K> di = displaced(i);
+      const Vec<D> bi = built(i);
+      // A pair whose gap is at least `reach` has g_ij <= (r_list - gap + |d_i| + largest) / 2,
+      // no more than the bound so far: it is passed over on its distance alone.
+      double reach = 0.0;
+      for (std::size_t k = 0; k < K; ++k) reach = std::max(reach, r_list + di[k].norm() + largest[k] - 2.0 * pairs[k]);
+      for_each_cell_near(cell_[i], [&](std::uint32_t c, const Vec<D>& shift) {
         for (std::uint32_t m = cell_start_[c]; m < cell_start_[c + 1]; ++m) {
           const std::uint32_t j = direct_ ? m : members_[m];
           if (j == i) continue;
-          const std::array<double, K> sj = squared(j);
-          for (std::size_t k = 0; k < K; ++k) partner[k] = std::max(partner[k], sj[k]);
+          const Vec<D> r = bi - (built(j) + shift);
+          const double r2 = (shifted ? r : box_.minimum_image(r)).squaredNorm();
+          if (r2 >= listed2 && r2 >= reach * reach) continue;
+          // The nearest image the list left out: this one if it was beyond r_list, else another.
+          const double gap = r2 >= listed2 ? std::sqrt(r2) : period - std::sqrt(r2);
+          if (!(gap < reach)) continue;  // and open axes: no other image
+          const std::array<Vec<D>, K> dj = displaced(j);
+          for (std::size_t k = 0; k < K; ++k) pairs[k] = std::max(pairs[k], 0.5 * (r_list - gap + (di[k] - dj[k]).norm()));
         }
       });
-      const std::array<double, K> si = squared(i);
-      for (std::size_t k = 0; k < K; ++k) pairs[k] = std::max(pairs[k], 0.5 * (std::sqrt(si[k]) + std::sqrt(partner[k])));
     }
     for (std::size_t k = 0; k < K; ++k) {
       if (largest[k] > floor[k]) bound[k] = std::min(bound[k], pairs[k]);
@@ -452,11 +479,14 @@ class NeighbourList {
     return any && builds_ > 0 && cell_.size() == built_count();
   }
 
-  // f(c) for every cell c within two cells of `cell` on each axis (wrapped on the periodic axes,
-  // cut at the faces of open ones), each once.
+  // f(c, shift) for every cell c within two cells of `cell` on each axis (wrapped on the
+  // periodic axes, cut at the faces of open ones), each once; shift is what a member's position
+  // adds to be seen from `cell` across a wrapped face (+-L on such an axis, else 0): the
+  // minimum image on axes of six cells or more, when every position is inside the box.
   template <class F>
   void for_each_cell_near(std::uint32_t cell, F&& f) const {
     std::array<std::array<std::uint32_t, 5>, D> near;
+    std::array<std::array<double, 5>, D> shift;
     std::array<std::uint32_t, D> count{}, stride{};
     std::uint32_t s = 1;
     for (int a = 0; a < D; ++a) {
@@ -464,20 +494,33 @@ class NeighbourList {
       stride[a] = s;
       s *= n;
       if (grid_.periodic[a] && n <= 5) {
-        for (std::uint32_t q = 0; q < n; ++q) near[a][count[a]++] = q;
+        for (std::uint32_t q = 0; q < n; ++q) {
+          shift[a][count[a]] = 0.0;
+          near[a][count[a]++] = q;
+        }
       } else {
+        const double L = box_.length()[a];
         for (int o = -2; o <= 2; ++o) {
           long q = long(k) + o;
+          double by = 0.0;
+          if (grid_.periodic[a] && q < 0) by = -L;
+          if (grid_.periodic[a] && q >= long(n)) by = L;
           if (grid_.periodic[a]) q = (q + long(n)) % long(n);
-          if (q >= 0 && q < long(n)) near[a][count[a]++] = std::uint32_t(q);
+          if (q < 0 || q >= long(n)) continue;
+          shift[a][count[a]] = by;
+          near[a][count[a]++] = std::uint32_t(q);
         }
       }
     }
     std::array<std::uint32_t, D> at{};
     while (true) {
       std::uint32_t c = 0;
-      for (int a = 0; a < D; ++a) c += near[a][at[a]] * stride[a];
-      f(c);
+      Vec<D> by;
+      for (int a = 0; a < D; ++a) {
+        c += near[a][at[a]] * stride[a];
+        by[a] = shift[a][at[a]];
+      }
+      f(c, by);
       int a = 0;
       while (a < D && ++at[a] == count[a]) at[a++] = 0;
       if (a == D) return;
@@ -821,6 +864,7 @@ class NeighbourList {
   LargeVector<double> x_at_build_;  // the positions of the last build, D a particle
   Grid grid_;            // the cells of the last build, cell_ and cell_start_ their members
   bool direct_ = false;  // the last build's particles in cell order: a cell's members are its index range
+  bool inside_ = false;  // the last build's positions all inside the box on its periodic axes
   std::size_t builds_ = 0;
 };
 

@@ -80,10 +80,10 @@ class VelocityVerlet final : public Integrator<D> {
       if (ahead > half) {
         // The fastest particle would pass half the skin: the pair criterion decides instead
         // (on the particles above the floors, found here or, not collected, by a pass).
-        const auto squared = [=](std::size_t i) { return displacements(x, v, a, built, i, dt); };
+        const auto vectors = [=](std::size_t i) { return displaced(x, v, a, built, i, dt); };
         const NeighbourList<D>& list = *s.neighbours();
-        const std::array<double, 2> both = collect ? list.template staleness<2>({now, ahead}, {low, half}, measure.fast, squared)
-                                                   : list.template staleness<2>({now, ahead}, {low, half}, squared);
+        const std::array<double, 2> both = collect ? list.template staleness<2>({now, ahead}, {low, half}, measure.fast, vectors)
+                                                   : list.template staleness<2>({now, ahead}, {low, half}, vectors);
         now = both[0];
         ahead = both[1];
       }
@@ -168,8 +168,19 @@ class VelocityVerlet final : public Integrator<D> {
     }));
   }
 
-  // Particle i's squared displacements since the build, |x - built|^2 now and, after the next
-  // drift, |x + dt (v + dt/2 a) - built|^2 (v already kicked).
+  // Particle i's displacements since the build, x - built now and, after the next drift,
+  // x + dt (v + dt/2 a) - built (v already kicked).
+  [[gnu::always_inline]] static std::array<Vec<D>, 2> displaced(const double* x, const double* v, const double* a, const double* built,
+                                                                  std::size_t i, double dt) {
+    std::array<Vec<D>, 2> d;
+    for (int k = 0; k < D; ++k) {
+      const std::size_t c = D * i + std::size_t(k);
+      d[0][k] = x[c] - built[c];
+      d[1][k] = (x[c] + dt * (v[c] + 0.5 * dt * a[c])) - built[c];
+    }
+    return d;
+  }
+  // Their squares, |x - built|^2 and |x + dt (v + dt/2 a) - built|^2.
   [[gnu::always_inline]] static std::array<double, 2> displacements(const double* x, const double* v, const double* a, const double* built,
                                                                       std::size_t i, double dt) {
     std::array<double, 2> sq{0.0, 0.0};
