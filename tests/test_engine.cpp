@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <random>
 
+#include "spam/core/chaos.hpp"
 #include "spam/core/integrators.hpp"
 #include "spam/core/run.hpp"
 
@@ -197,18 +198,23 @@ BOOST_AUTO_TEST_CASE(a_reported_drift_skips_the_neighbour_check_only_within_half
   BOOST_TEST(builds() == b0 + 3);
 }
 
-// Every pair of particles within `cutoff` of each other (minimum image) is in the list.
-bool lists_every_pair_within(const Simulation<2>& sim, double cutoff) {
-  const auto x = sim.state.x();
-  const NeighbourList<2>& list = *sim.system.neighbours();
-  for (std::size_t i = 0; i < sim.state.particles(); ++i) {
-    const auto row = list.neighbours(i);
-    for (std::size_t j = i + 1; j < sim.state.particles(); ++j) {
-      const Vec<2> r = sim.system.box().minimum_image(Vec<2>(x.col(Eigen::Index(i)) - x.col(Eigen::Index(j))));
-      if (r.norm() < cutoff && !std::binary_search(row.begin(), row.end(), std::uint32_t(j))) return false;
+// The pairs of particles at x within `cutoff` of each other (minimum image) that the list lacks.
+template <class X>
+std::size_t missed_pairs(const Box<2>& box, const NeighbourList<2>& list, const X& x, double cutoff) {
+  std::size_t missed = 0;
+  for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    const auto row = list.neighbours(std::size_t(i));
+    for (Eigen::Index j = i + 1; j < x.cols(); ++j) {
+      const Vec<2> r = box.minimum_image(Vec<2>(x.col(i) - x.col(j)));
+      if (r.norm() < cutoff && !std::binary_search(row.begin(), row.end(), std::uint32_t(j))) ++missed;
     }
   }
-  return true;
+  return missed;
+}
+
+// Every pair of particles within `cutoff` of each other (minimum image) is in the list.
+bool lists_every_pair_within(const Simulation<2>& sim, double cutoff) {
+  return missed_pairs(sim.system.box(), *sim.system.neighbours(), sim.state.x(), cutoff) == 0;
 }
 
 // Verlet measures the displacement since the neighbour build in its second kick, for the next
@@ -258,10 +264,49 @@ BOOST_AUTO_TEST_CASE(verlet_measures_the_displacement_as_the_neighbour_list_does
   BOOST_TEST(sim.system.neighbours()->builds() > b0 + 5);  // the check spanned several builds
   BOOST_TEST(sim.system.neighbours()->builds() - b0 == sim.system.sorts() - s0);  // none within a step
   BOOST_TEST_MESSAGE("verlet displacement: " << compared << " plain steps compared, " << paired << " decided by the pair bound");
-  BOOST_TEST(compared > 150);  // 183 of the 300 steps (2026-12-17)
-  BOOST_TEST(paired > 50);     // 74
+  BOOST_TEST(compared > 150);  // 176 of the 300 steps (2026-12-17, the pair criterion on each pair's gap)
+  BOOST_TEST(paired > 50);     // 83
   sim.system.forget_displacement();
   BOOST_TEST(!sim.system.pending_displacement());
+}
+
+// A term that adds nothing and checks, at every rate evaluation, that the neighbour list holds
+// every pair of the state it is handed within rc (brute force, minimum image), counting those
+// it misses.
+class ListAudit final : public Term<2> {
+ public:
+  explicit ListAudit(double rc) : rc_(rc) {}
+  std::string_view name() const override { return "list_audit"; }
+  double cutoff() const override { return rc_; }
+  void add_rates(const Context<2>& c, const State<2>& y, State<2>&) const override {
+    missed += missed_pairs(c.box, *c.neighbours, y.x(), rc_);
+    ++evaluations;
+  }
+  mutable std::size_t missed = 0, evaluations = 0;
+
+ private:
+  double rc_;
+};
+
+// The Lyapunov exponent's companion is stepped by a second Verlet on the same system, after the
+// run's step. Its second kick measures the companion's displacement since the build, which
+// must not stand in for the run's own at the next step's neighbour check (begin_step() and the
+// drift bound of moved_at_most()). With a separation of 1 the two trajectories lie up to 1 apart
+// per particle, beyond half the skin (0.15): a bound taken from the companion then misses pairs
+// (751 in 1800 evaluations before the fix; at a separation of 0.3, 2). Every evaluation, the
+// run's and the companion's, must find every pair within the cutoff in the list.
+BOOST_AUTO_TEST_CASE(a_lyapunov_companion_leaves_the_runs_neighbour_check_whole) {
+  Simulation<2> sim = gas(0.3, std::make_unique<VelocityVerlet<2>>(), 0.01, 600);
+  auto audit = std::make_unique<ListAudit>(1.0);
+  const ListAudit& seen = *audit;
+  sim.system.add(std::move(audit));
+  sim.diagnostics.push_back(std::make_unique<LyapunovExponent<2>>(std::make_unique<VelocityVerlet<2>>(), 1.0, 0.0));
+  Observer<2> none;
+  BOOST_REQUIRE(run(sim, none).exit == "completed");
+  BOOST_TEST(seen.evaluations > 1200u);  // the run's and the companion's, every step
+  BOOST_TEST(sim.system.neighbours()->builds() > 10u);
+  BOOST_TEST_MESSAGE("audit: " << seen.missed << " missed of " << seen.evaluations << " evaluations, builds " << sim.system.neighbours()->builds());
+  BOOST_TEST(seen.missed == 0u);
 }
 
 // Verlet's kick-drift streams its stores past the caches where its arrays outgrow the last

@@ -106,6 +106,10 @@ class LyapunovExponent final : public Diagnostic<D> {
   }
   void after_step(System<D>& s, const State<D>& y, double t, double dt) override {
     integrator_->step(s, z_, t - dt, dt);
+    // The companion's integrator may have told the system the displacement it measured (Verlet's
+    // second kick): that of the companion, not of y, whose next neighbour check must then make
+    // its own pass.
+    s.forget_displacement();
     auto zd = z_.data();
     const auto yd = y.data();
     double d2 = 0.0;
