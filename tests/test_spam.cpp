@@ -130,6 +130,41 @@ value = 1.0)";
   BOOST_TEST(std::abs(power - gravity_work) < 1e-13 * size);
 }
 
+// A fluid whose stress is its pressure alone takes a pair loop of its own (Fluid::
+// pressure_only). It must give the general loop's rates: the same model with Monaghan's
+// artificial viscosity at alpha = beta = 0 (which adds exactly zero, but takes the general loop),
+// for a barotropic gas with summation density, an ideal gas with the energy equation, and a Tait
+// liquid with continuity density and gravity, on a scrambled configuration. The two loops take
+// the same sums in the same order; the tolerance, 1e-14 of the largest rate, leaves room only
+// for multiply-adds that the compiler may contract differently in the two (a wrong sign or a
+// missing factor would be of the order of the rates themselves).
+BOOST_AUTO_TEST_CASE(the_pressure_only_loop_gives_the_general_loops_rates) {
+  const std::string none = "[terms.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n";
+  const std::vector<std::pair<std::string, std::string>> models = {
+      {"[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"polytrope\"\n", ""},
+      {"[[terms]]\ntype = \"spam\"\nkernel = \"wendland_c2\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n",
+       "[[initial]]\ntype = \"field\"\nname = \"energy\"\nvalue = 1.5\n"},
+      {"[[terms]]\ntype = \"spam\"\nh = 2.0\ndensity = \"continuity\"\n[terms.eos]\ntype = \"tait\"\nrho0 = 2.0\nc0 = 5.0\n"
+       "[terms.gravity]\nacceleration = [0.0, -0.3]\n",
+       ""},
+  };
+  for (const auto& [term, initial] : models) {
+    Simulation<2> fast = build<2>(square_case(12, 0.7, term + initial)), general = build<2>(square_case(12, 0.7, term + none + initial));
+    scramble(fast, 0.2, 0.5);
+    scramble(general, 0.2, 0.5);
+    BOOST_REQUIRE(fast.state.data().size() == general.state.data().size());
+    const State<2> a = rates(fast), b = rates(general);
+    double largest = 0.0, difference = 0.0;
+    for (std::size_t k = 0; k < a.data().size(); ++k) {
+      largest = std::max(largest, std::abs(b.data()[k]));
+      difference = std::max(difference, std::abs(a.data()[k] - b.data()[k]));
+    }
+    BOOST_TEST_MESSAGE("pressure-only loop: largest difference " << difference << " of rates up to " << largest);
+    BOOST_TEST(largest > 0.1);
+    BOOST_TEST(difference <= 1e-14 * largest);
+  }
+}
+
 // Barotropic equations of state with summation density are Hamiltonian: the acceleration is
 // -grad (sum_i m e(rho_i) + Phi_surface) / m, checked as a directional derivative along a random direction
 // by central differences (step 1e-6: error ~1e-12 relative, well inside 1e-7).

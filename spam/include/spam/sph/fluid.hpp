@@ -244,8 +244,13 @@ class Fluid final : public Term<D>, public Continuum<D> {
     parallel_for(n, [&](std::size_t i) {
       const double ei = e.empty() ? 0.0 : e[i];
       p_[i] = pressure(y, i, rho_[i], ei) / (rho_[i] * rho_[i]);
-      c2_[i] = m_.eos.sound_speed2(rho_[i], ei);
+      if (m_.artificial) c2_[i] = m_.eos.sound_speed2(rho_[i], ei);  // only the artificial viscosity reads it
     });
+    if (pressure_only()) {
+      add_pressure_rates(c, y, dydt);
+      if (!m_.gravity.empty()) dydt.v().colwise() += g_;
+      return;
+    }
     s_.resize(n);
     gradv_.assign(n, Tensor::Zero());
     if (m_.viscosity || m_.solid) {
@@ -361,6 +366,13 @@ class Fluid final : public Term<D>, public Continuum<D> {
         }
       });
     }
+  }
+
+  /// Whether the stress is the pressure alone and the fluid has no walls: no viscosity, heat
+  /// conduction, artificial viscosity or stress, XSPH or solid. add_rates then takes the pair
+  /// loop of add_pressure_rates, the general one's terms with the stress a scalar.
+  bool pressure_only() const {
+    return !m_.viscosity && !m_.conduction && !m_.artificial && !m_.artificial_stress && !m_.xsph && !m_.solid && walls_.empty();
   }
 
   /// The solid's radial return onto the yield surface, then its failure test, after each step:
@@ -602,6 +614,51 @@ class Fluid final : public Term<D>, public Continuum<D> {
       if (solid_heat()) s.heat += mass(i) * y.field(heat_field_)[i];
     }
     return s;
+  }
+
+  // add_rates' pair terms where the stress is the pressure alone (pressure_only(), p_ holding
+  // p / rho^2): per pair, with g = grad_i w_ij and P = p_i / rho_i^2 + p_j / rho_j^2, the motion
+  // dv_i/dt = -m_j P g, dv_j/dt = +m_i P g (Eq. 32b), and where the model has them the work
+  // de_i/dt = m_j P v_ij . g / 2 (and the same for j) and the continuity density drho_i/dt =
+  // m_j v_ij . g. The same sums in the same order as the general loop, whose tensor P I has zero
+  // off-diagonal terms; a scalar here instead of the 2 x 2 or 3 x 3 tensor products and the
+  // per-pair tests of the terms the model lacks (in a 2D fluid at 27 neighbours the general
+  // loop took 70% of an evaluation).
+  void add_pressure_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const {
+    const std::size_t n = y.particles();
+    const auto mass = masses(c);
+    const auto v = y.v();
+    const double* const p = p_.data();
+    const auto offset = [&](std::span<double> part) { return std::size_t(part.data() - dydt.data().data()); };
+    const std::size_t at_v = offset(std::span<double>(dydt.v().data(), D * n));
+    const bool thermal = m_.eos.thermal(), continuity = m_.continuity;
+    const std::size_t at_e = thermal ? offset(dydt.field(energy_field_)) : 0;
+    const std::size_t at_rho = continuity ? offset(dydt.field(density_field_)) : 0;
+    scatter_add(n, dydt.data(), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
+      double* const a = out.data() + at_v;
+      for_pairs(c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
+        const Vec<D> g = -f * r;  // grad_i w_ij
+        const Vec<D> Pg = (p[i] + p[j]) * g;
+        const double mi = mass(i), mj = mass(j);
+        for (int k = 0; k < D; ++k) {
+          a[D * i + std::size_t(k)] += mj * -Pg[k];
+          a[D * j + std::size_t(k)] += -mi * -Pg[k];
+        }
+        if (thermal || continuity) {
+          const Vec<D> vij = v.col(Eigen::Index(i)) - v.col(Eigen::Index(j));
+          if (thermal) {
+            const double work = 0.5 * vij.dot(Pg);
+            out[at_e + i] += mj * work;
+            out[at_e + j] += mi * work;
+          }
+          if (continuity) {
+            const double drho = vij.dot(g);
+            out[at_rho + i] += mj * drho;
+            out[at_rho + j] += mi * drho;
+          }
+        }
+      });
+    }, c.neighbours->row_starts());
   }
 
   // Monaghan's Pi_ij for an approaching pair (v_ij . r_ij < 0), else 0.
