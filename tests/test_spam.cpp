@@ -131,37 +131,69 @@ value = 1.0)";
 }
 
 // A fluid whose stress is its pressure alone takes a pair loop of its own (Fluid::
-// pressure_only). It must give the general loop's rates: the same model with Monaghan's
-// artificial viscosity at alpha = beta = 0 (which adds exactly zero, but takes the general loop),
-// for a barotropic gas with summation density, an ideal gas with the energy equation, and a Tait
-// liquid with continuity density and gravity, on a scrambled configuration. The two loops take
-// the same sums in the same order; the tolerance, 1e-14 of the largest rate, leaves room only
-// for multiply-adds that the compiler may contract differently in the two (a wrong sign or a
-// missing factor would be of the order of the rates themselves).
+// pressure_only), and where the processor has AVX2 and the kernel is Lucy's, the density and
+// that loop take partners four at a time. Both must give the general loop's rates: the same
+// model with Monaghan's artificial viscosity at alpha = beta = 0 (which adds exactly zero, but
+// takes the general loop), with the vector paths off (the plain sums, the reference) and on. For
+// polytropic gases with summation density (gamma = 2, the paper's, and 1.5 with unequal masses,
+// as after rezoning), an ideal gas with the energy equation (with Lucy's kernel, and with
+// Wendland's: the plain loops only), and a Tait liquid with continuity density, gravity and
+// unequal masses, on a scrambled configuration. The plain loops take
+// the same sums in the same order (here bit for bit); the vector ones reorder each particle's
+// sum over its 30-odd partners, a round-off of a few 1e-16 of the largest rate (7e-16 measured).
+// The tolerance, 1e-14 of the largest rate, leaves a factor of 10 over that; a wrong sign, a
+// missing factor or a lost partner would be of the order of the rates themselves.
 BOOST_AUTO_TEST_CASE(the_pressure_only_loop_gives_the_general_loops_rates) {
   const std::string none = "[terms.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n";
-  const std::vector<std::pair<std::string, std::string>> models = {
-      {"[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"polytrope\"\n", ""},
-      {"[[terms]]\ntype = \"spam\"\nkernel = \"wendland_c2\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n",
-       "[[initial]]\ntype = \"field\"\nname = \"energy\"\nvalue = 1.5\n"},
+  struct Model {
+    std::string term, initial;
+    bool masses;  // unequal particle masses
+  };
+  const std::string polytrope = "[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"polytrope\"\n";
+  const std::string energy = "[[initial]]\ntype = \"field\"\nname = \"energy\"\nvalue = 1.5\n";
+  const std::vector<Model> models = {
+      {polytrope, "", false},  // P / rho^2 = K: the rates do not depend on the density
+      {polytrope + "gamma = 1.5\n", "", true},
+      {"[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n", energy, false},
+      {"[[terms]]\ntype = \"spam\"\nkernel = \"wendland_c2\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n", energy, false},
       {"[[terms]]\ntype = \"spam\"\nh = 2.0\ndensity = \"continuity\"\n[terms.eos]\ntype = \"tait\"\nrho0 = 2.0\nc0 = 5.0\n"
        "[terms.gravity]\nacceleration = [0.0, -0.3]\n",
-       ""},
+       "", true},
   };
-  for (const auto& [term, initial] : models) {
-    Simulation<2> fast = build<2>(square_case(12, 0.7, term + initial)), general = build<2>(square_case(12, 0.7, term + none + initial));
-    scramble(fast, 0.2, 0.5);
-    scramble(general, 0.2, 0.5);
-    BOOST_REQUIRE(fast.state.data().size() == general.state.data().size());
-    const State<2> a = rates(fast), b = rates(general);
-    double largest = 0.0, difference = 0.0;
-    for (std::size_t k = 0; k < a.data().size(); ++k) {
-      largest = std::max(largest, std::abs(b.data()[k]));
-      difference = std::max(difference, std::abs(a.data()[k] - b.data()[k]));
-    }
-    BOOST_TEST_MESSAGE("pressure-only loop: largest difference " << difference << " of rates up to " << largest);
+  const bool had_avx2 = simd::avx2();
+  for (const Model& model : models) {
+    const auto evaluate = [&](const std::string& text, bool vector) {
+      Simulation<2> s = build<2>(square_case(12, 0.7, text));
+      scramble(s, 0.2, 0.5);
+      if (model.masses) {  // the masses of a rezoned scene, each particle its own
+        Particles p = s.system.particles();
+        std::vector<std::size_t> same(s.state.particles());
+        for (std::size_t i = 0; i < same.size(); ++i) {
+          same[i] = i;
+          p.mass.push_back(s.system.mass() * (0.5 + double(i % 7) / 6.0));
+        }
+        s.system.remap(p, same);
+      }
+      simd::avx2() = vector;
+      const State<2> f = rates(s);
+      simd::avx2() = had_avx2;
+      return std::vector<double>(f.data().begin(), f.data().end());
+    };
+    const std::vector<double> reference = evaluate(model.term + none + model.initial, false);
+    double largest = 0.0;
+    for (const double r : reference) largest = std::max(largest, std::abs(r));
     BOOST_TEST(largest > 0.1);
-    BOOST_TEST(difference <= 1e-14 * largest);
+    for (const bool vector : {false, had_avx2}) {
+      for (const bool general : {false, true}) {
+        const std::vector<double> f = evaluate(model.term + (general ? none : "") + model.initial, vector);
+        BOOST_REQUIRE(f.size() == reference.size());
+        double difference = 0.0;
+        for (std::size_t k = 0; k < f.size(); ++k) difference = std::max(difference, std::abs(f[k] - reference[k]));
+        BOOST_TEST_MESSAGE("pressure-only loop: " << (general ? "general" : "pressure-only") << (vector ? ", vector" : ", plain")
+                                                   << ": largest difference " << difference << " of rates up to " << largest);
+        BOOST_TEST(difference <= 1e-14 * largest);
+      }
+    }
   }
 }
 

@@ -525,11 +525,15 @@ class Fluid final : public Term<D>, public Continuum<D> {
     rho.resize(y.particles());
     for (std::size_t i = 0; i < rho.size(); ++i) rho[i] = mass(i) * w_.value(0.0);
     scatter_add(y.particles(), std::span<double>(rho), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
-      for_pairs_within(c, y, w_.range(), begin, end, [&](std::size_t i, std::size_t j, const Vec<D>&, double r2) {
-        const double wij = w_.value(std::sqrt(r2));
-        out[i] += mass(j) * wij;
-        out[j] += mass(i) * wij;
-      });
+      if (vector_rows(c)) {
+        density_avx2(c, y, begin, end, out.data());
+      } else {
+        for_pairs_within(c, y, w_.range(), begin, end, [&](std::size_t i, std::size_t j, const Vec<D>&, double r2) {
+          const double wij = w_.value(std::sqrt(r2));
+          out[i] += mass(j) * wij;
+          out[j] += mass(i) * wij;
+        });
+      }
       for_images(c, y, begin, end, [&](std::size_t i, std::size_t j, const Wall&, const Vec<D>& r, double) { out[i] += mass(j) * w_.value(r.norm()); });
     }, c.neighbours->row_starts(), 1);  // rows (and images) write to i and j > i
   }
@@ -636,6 +640,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     const std::size_t at_rho = continuity ? offset(dydt.field(density_field_)) : 0;
     scatter_add(n, dydt.data(), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
       double* const a = out.data() + at_v;
+      if (vector_rows(c)) return pressure_avx2(c, y, begin, end, a, thermal ? out.data() + at_e : nullptr, continuity ? out.data() + at_rho : nullptr);
       for_pairs(c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
         const Vec<D> g = -f * r;  // grad_i w_ij
         const Vec<D> Pg = (p[i] + p[j]) * g;
@@ -659,6 +664,175 @@ class Fluid final : public Term<D>, public Continuum<D> {
         }
       });
     }, c.neighbours->row_starts());
+  }
+
+  // The vector pair loops (simd.hpp): a row's partners four at a time, each pair's kernel value
+  // or slope computed as the plain loop computes it (the kernel's *_within forms) and zeroed
+  // beyond h by a select, i's sums kept in four lanes. Taken where the processor has AVX2, the
+  // kernel has those forms (Lucy's) and the list's images are exact; the sums then differ from
+  // the plain loop's by their order alone (round-off).
+  static constexpr bool vectorisable = requires(const K& k, simd::Double4 r) {
+    k.value_within(r);
+    k.minus_derivative_over_r_within(r);
+  };
+  bool vector_rows(const Context<D>& c) const {
+    if constexpr (vectorisable) return simd::avx2() && c.neighbours->exact_images();
+    return false;
+  }
+  // The masses of four partners: the scene's mass, or each particle's own after rezoning.
+  [[gnu::always_inline]] static simd::Double4 four_masses(const double* own, double m, const std::size_t (&j)[4]) {
+    return own ? simd::Double4{own[j[0]], own[j[1]], own[j[2]], own[j[3]]} : simd::Double4{m, m, m, m};
+  }
+
+  // summation_density's pair sums for the rows [begin, end), added into rho.
+  SPAM_TARGET_AVX2 [[gnu::flatten]] void density_avx2(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end,
+                                                       double* __restrict rho) const {
+    if constexpr (vectorisable) {
+      using simd::Double4;
+      const NeighbourList<D>& nl = *c.neighbours;
+      const double* __restrict x = y.x().data();
+      const Vec<D>* __restrict offset = nl.image_offsets();
+      const double* const own = c.particles.mass.empty() ? nullptr : c.particles.mass.data();
+      const double m = c.mass, h = w_.range(), h2 = h * h;
+      const K w = w_;
+      for (std::size_t i = begin; i < end; ++i) {
+        const double mi = own ? own[i] : m;
+        double xi[D];
+        for (int k = 0; k < D; ++k) xi[k] = x[D * i + std::size_t(k)];
+        const auto row = nl.row(i);
+        Double4 sum = {};
+        std::size_t n = 0;
+        for (; n + 4 <= row.size; n += 4) {
+          std::size_t j[4];
+          Double4 r[D], r2;
+          four_partners<D>(x, xi, row, offset, n, j, r, r2);
+          const Double4 wij = r2 < h2 ? w.value_within(simd::sqrt(r2)) : Double4{};
+          sum += four_masses(own, m, j) * wij;
+          for (int l = 0; l < 4; ++l) rho[j[l]] += mi * wij[l];
+        }
+        double si = simd::sum(sum);
+        for (; n < row.size; ++n) {
+          const std::size_t j = row.j[n];
+          double r2 = 0.0;
+          for (int k = 0; k < D; ++k) {
+            const double rk = (xi[k] - x[D * j + std::size_t(k)]) + offset[row.image[n]][k];
+            r2 += rk * rk;
+          }
+          if (r2 >= h2) continue;
+          const double wij = w.value_within(std::sqrt(r2));
+          si += (own ? own[j] : m) * wij;
+          rho[j] += mi * wij;
+        }
+        rho[i] += si;
+      }
+    }
+  }
+
+  // add_pressure_rates' pair terms for the rows [begin, end): accelerations into a, and the work
+  // into de and the continuity density into drho where those are not null.
+  SPAM_TARGET_AVX2 [[gnu::flatten]] void pressure_avx2(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* __restrict a,
+                                                        double* __restrict de, double* __restrict drho) const {
+    if constexpr (vectorisable) {
+      using simd::Double4;
+      const NeighbourList<D>& nl = *c.neighbours;
+      const double* __restrict x = y.x().data();
+      const double* __restrict v = y.v().data();
+      const double* __restrict p = p_.data();
+      const Vec<D>* __restrict offset = nl.image_offsets();
+      const double* const own = c.particles.mass.empty() ? nullptr : c.particles.mass.data();
+      const double m = c.mass, h = w_.range(), h2 = h * h;
+      const bool moving = de || drho;  // the velocities are read
+      const K w = w_;
+      for (std::size_t i = begin; i < end; ++i) {
+        const double mi = own ? own[i] : m, pi = p[i];
+        double xi[D], vi[D];
+        for (int k = 0; k < D; ++k) {
+          xi[k] = x[D * i + std::size_t(k)];
+          vi[k] = v[D * i + std::size_t(k)];
+        }
+        const auto row = nl.row(i);
+        Double4 ai[D] = {}, ei = {}, rhoi = {};
+        std::size_t n = 0;
+        for (; n + 4 <= row.size; n += 4) {
+          std::size_t j[4];
+          Double4 r[D], r2;
+          four_partners<D>(x, xi, row, offset, n, j, r, r2);
+          const Double4 f = r2 < h2 ? w.minus_derivative_over_r_within(simd::sqrt(r2)) : Double4{};
+          const Double4 mj = four_masses(own, m, j), P = pi + Double4{p[j[0]], p[j[1]], p[j[2]], p[j[3]]};
+          Double4 g[D], Pg[D], aj[D];
+          for (int k = 0; k < D; ++k) {
+            g[k] = -f * r[k];
+            Pg[k] = P * g[k];
+            ai[k] += mj * -Pg[k];
+            aj[k] = mi * -Pg[k];  // what j's acceleration loses
+          }
+          if constexpr (D == 2) {
+            double* const at[4] = {a + 2 * j[0], a + 2 * j[1], a + 2 * j[2], a + 2 * j[3]};
+            simd::subtract_pairs(at, aj[0], aj[1]);
+          } else {
+            for (int k = 0; k < D; ++k)
+              for (int l = 0; l < 4; ++l) a[D * j[l] + std::size_t(k)] -= aj[k][l];
+          }
+          if (moving) {
+            Double4 vij[D];
+            if constexpr (D == 2) {
+              const double* const at[4] = {v + 2 * j[0], v + 2 * j[1], v + 2 * j[2], v + 2 * j[3]};
+              Double4 vj[2];
+              simd::load_pairs(at, vj[0], vj[1]);
+              for (int k = 0; k < D; ++k) vij[k] = vi[k] - vj[k];
+            } else {
+              for (int k = 0; k < D; ++k) vij[k] = vi[k] - Double4{v[D * j[0] + k], v[D * j[1] + k], v[D * j[2] + k], v[D * j[3] + k]};
+            }
+            if (de) {
+              Double4 dot = vij[0] * Pg[0];
+              for (int k = 1; k < D; ++k) dot += vij[k] * Pg[k];
+              const Double4 work = 0.5 * dot;
+              ei += mj * work;
+              for (int l = 0; l < 4; ++l) de[j[l]] += mi * work[l];
+            }
+            if (drho) {
+              Double4 dot = vij[0] * g[0];
+              for (int k = 1; k < D; ++k) dot += vij[k] * g[k];
+              rhoi += mj * dot;
+              for (int l = 0; l < 4; ++l) drho[j[l]] += mi * dot[l];
+            }
+          }
+        }
+        double sa[D], se = simd::sum(ei), srho = simd::sum(rhoi);
+        for (int k = 0; k < D; ++k) sa[k] = simd::sum(ai[k]);
+        for (; n < row.size; ++n) {
+          const std::size_t j = row.j[n];
+          double r[D], r2 = 0.0;
+          for (int k = 0; k < D; ++k) {
+            r[k] = (xi[k] - x[D * j + std::size_t(k)]) + offset[row.image[n]][k];
+            r2 += r[k] * r[k];
+          }
+          if (r2 >= h2) continue;
+          const double f = w.minus_derivative_over_r_within(std::sqrt(r2)), mj = own ? own[j] : m, P = pi + p[j];
+          double g[D], Pg[D], dot_work = 0.0, dot_rho = 0.0;
+          for (int k = 0; k < D; ++k) {
+            g[k] = -f * r[k];
+            Pg[k] = P * g[k];
+            sa[k] += mj * -Pg[k];
+            a[D * j + std::size_t(k)] += -mi * -Pg[k];
+            const double vk = vi[k] - v[D * j + std::size_t(k)];
+            dot_work += vk * Pg[k];
+            dot_rho += vk * g[k];
+          }
+          if (de) {
+            se += mj * (0.5 * dot_work);
+            de[j] += mi * (0.5 * dot_work);
+          }
+          if (drho) {
+            srho += mj * dot_rho;
+            drho[j] += mi * dot_rho;
+          }
+        }
+        for (int k = 0; k < D; ++k) a[D * i + std::size_t(k)] += sa[k];
+        if (de) de[i] += se;
+        if (drho) drho[i] += srho;
+      }
+    }
   }
 
   // Monaghan's Pi_ij for an approaching pair (v_ij . r_ij < 0), else 0.

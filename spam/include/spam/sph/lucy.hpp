@@ -25,9 +25,12 @@ class Lucy {
   double range() const { return h_; }
 
   /// w(r).
-  double value(double r) const {
-    if (r >= h_) return 0.0;
-    const double q = r / h_, s = 1.0 - q;
+  double value(double r) const { return r >= h_ ? 0.0 : value_within(r); }
+  /// w(r) for r <= h, without the test: r a double or a simd::Double4 of four (the vector pair
+  /// loops, which zero what lies beyond h by a select).
+  template <class T>
+  [[gnu::always_inline]] T value_within(T r) const {
+    const T q = r / h_, s = 1.0 - q;
     return c_ * (1.0 + 3.0 * q) * s * s * s;
   }
   /// dw/dr = -12 C_D q (1 - q)^2 / h.
@@ -37,9 +40,11 @@ class Lucy {
     return -12.0 * c_ * q * s * s / h_;
   }
   /// -(dw/dr) / r = 12 C_D (1 - q)^2 / h^2: the radial factor of -grad w, finite at r = 0.
-  double minus_derivative_over_r(double r) const {
-    if (r >= h_) return 0.0;
-    const double s = 1.0 - r / h_;
+  double minus_derivative_over_r(double r) const { return r >= h_ ? 0.0 : minus_derivative_over_r_within(r); }
+  /// The same for r <= h without the test (as value_within).
+  template <class T>
+  [[gnu::always_inline]] T minus_derivative_over_r_within(T r) const {
+    const T s = 1.0 - r / h_;
     return 12.0 * c_ * s * s / (h_ * h_);
   }
   /// d^2 w / dr^2 = -12 C_D (1 - q)(1 - 3 q) / h^2.
