@@ -689,42 +689,30 @@ class Fluid final : public Term<D>, public Continuum<D> {
                                                        double* __restrict rho) const {
     if constexpr (vectorisable) {
       using simd::Double4;
-      const NeighbourList<D>& nl = *c.neighbours;
-      const double* __restrict x = y.x().data();
-      const Vec<D>* __restrict offset = nl.image_offsets();
       const double* const own = c.particles.mass.empty() ? nullptr : c.particles.mass.data();
       const double m = c.mass, h = w_.range(), h2 = h * h;
       const K w = w_;
-      for (std::size_t i = begin; i < end; ++i) {
-        const double mi = own ? own[i] : m;
-        double xi[D];
-        for (int k = 0; k < D; ++k) xi[k] = x[D * i + std::size_t(k)];
-        const auto row = nl.row(i);
-        Double4 sum = {};
-        std::size_t n = 0;
-        for (; n + 4 <= row.size; n += 4) {
-          std::size_t j[4];
-          Double4 r[D], r2;
-          four_partners<D>(x, xi, row, offset, n, j, r, r2);
-          const Double4 wij = r2 < h2 ? w.value_within(simd::sqrt(r2)) : Double4{};
-          sum += four_masses(own, m, j) * wij;
-          for (int l = 0; l < 4; ++l) rho[j[l]] += mi * wij[l];
-        }
-        double si = simd::sum(sum);
-        for (; n < row.size; ++n) {
-          const std::size_t j = row.j[n];
-          double r2 = 0.0;
-          for (int k = 0; k < D; ++k) {
-            const double rk = (xi[k] - x[D * j + std::size_t(k)]) + offset[row.image[n]][k];
-            r2 += rk * rk;
-          }
-          if (r2 >= h2) continue;
-          const double wij = w.value_within(std::sqrt(r2));
-          si += (own ? own[j] : m) * wij;
-          rho[j] += mi * wij;
-        }
-        rho[i] += si;
-      }
+      double mi = m, si = 0.0;  // i's mass; its sums over the partners in lanes and one by one
+      Double4 sum = {};
+      walk_rows_by_four<D>(
+          *c.neighbours, y.x().data(), begin, end,
+          [&](std::size_t i) {
+            mi = own ? own[i] : m;
+            si = 0.0;
+            sum = Double4{};
+          },
+          [&](const std::size_t (&j)[4], const Double4 (&)[D], const Double4& r2) {
+            const Double4 wij = r2 < h2 ? w.value_within(simd::sqrt(r2)) : Double4{};
+            sum += four_masses(own, m, j) * wij;
+            for (int l = 0; l < 4; ++l) rho[j[l]] += mi * wij[l];
+          },
+          [&](std::size_t j, const double (&)[D], double r2) {
+            if (r2 >= h2) return;
+            const double wij = w.value_within(std::sqrt(r2));
+            si += (own ? own[j] : m) * wij;
+            rho[j] += mi * wij;
+          },
+          [&](std::size_t i) { rho[i] += simd::sum(sum) + si; });
     }
   }
 
@@ -734,46 +722,47 @@ class Fluid final : public Term<D>, public Continuum<D> {
                                                         double* __restrict de, double* __restrict drho) const {
     if constexpr (vectorisable) {
       using simd::Double4;
-      const NeighbourList<D>& nl = *c.neighbours;
-      const double* __restrict x = y.x().data();
       const double* __restrict v = y.v().data();
       const double* __restrict p = p_.data();
-      const Vec<D>* __restrict offset = nl.image_offsets();
       const double* const own = c.particles.mass.empty() ? nullptr : c.particles.mass.data();
       const double m = c.mass, h = w_.range(), h2 = h * h;
       const bool moving = de || drho;  // the velocities are read
       const K w = w_;
-      for (std::size_t i = begin; i < end; ++i) {
-        const double mi = own ? own[i] : m, pi = p[i];
-        double xi[D], vi[D];
-        for (int k = 0; k < D; ++k) {
-          xi[k] = x[D * i + std::size_t(k)];
-          vi[k] = v[D * i + std::size_t(k)];
-        }
-        const auto row = nl.row(i);
-        Double4 ai[D] = {}, ei = {}, rhoi = {};
-        std::size_t n = 0;
-        for (; n + 4 <= row.size; n += 4) {
-          std::size_t j[4];
-          Double4 r[D], r2;
-          four_partners<D>(x, xi, row, offset, n, j, r, r2);
-          const Double4 f = r2 < h2 ? w.minus_derivative_over_r_within(simd::sqrt(r2)) : Double4{};
-          const Double4 mj = four_masses(own, m, j), P = pi + Double4{p[j[0]], p[j[1]], p[j[2]], p[j[3]]};
-          Double4 g[D], Pg[D], aj[D];
-          for (int k = 0; k < D; ++k) {
-            g[k] = -f * r[k];
-            Pg[k] = P * g[k];
-            ai[k] += mj * -Pg[k];
-            aj[k] = mi * -Pg[k];  // what j's acceleration loses
-          }
-          if constexpr (D == 2) {
-            double* const at[4] = {a + 2 * j[0], a + 2 * j[1], a + 2 * j[2], a + 2 * j[3]};
-            simd::subtract_pairs(at, aj[0], aj[1]);
-          } else {
-            for (int k = 0; k < D; ++k)
-              for (int l = 0; l < 4; ++l) a[D * j[l] + std::size_t(k)] -= aj[k][l];
-          }
-          if (moving) {
+      // Particle i's mass, p / rho^2 and velocity; its sums over the partners in lanes (ai, ei,
+      // rhoi) and one by one (sa, se, srho).
+      double mi = m, pi = 0.0, vi[D] = {}, sa[D] = {}, se = 0.0, srho = 0.0;
+      Double4 ai[D] = {}, ei = {}, rhoi = {};
+      walk_rows_by_four<D>(
+          *c.neighbours, y.x().data(), begin, end,
+          [&](std::size_t i) {
+            mi = own ? own[i] : m;
+            pi = p[i];
+            for (int k = 0; k < D; ++k) {
+              vi[k] = v[D * i + std::size_t(k)];
+              sa[k] = 0.0;
+              ai[k] = Double4{};
+            }
+            se = srho = 0.0;
+            ei = rhoi = Double4{};
+          },
+          [&](const std::size_t (&j)[4], const Double4 (&r)[D], const Double4& r2) {
+            const Double4 f = r2 < h2 ? w.minus_derivative_over_r_within(simd::sqrt(r2)) : Double4{};
+            const Double4 mj = four_masses(own, m, j), P = pi + Double4{p[j[0]], p[j[1]], p[j[2]], p[j[3]]};
+            Double4 g[D], Pg[D], aj[D];
+            for (int k = 0; k < D; ++k) {
+              g[k] = -f * r[k];
+              Pg[k] = P * g[k];
+              ai[k] += mj * -Pg[k];
+              aj[k] = mi * -Pg[k];  // what j's acceleration loses
+            }
+            if constexpr (D == 2) {
+              double* const at[4] = {a + 2 * j[0], a + 2 * j[1], a + 2 * j[2], a + 2 * j[3]};
+              simd::subtract_pairs(at, aj[0], aj[1]);
+            } else {
+              for (int k = 0; k < D; ++k)
+                for (int l = 0; l < 4; ++l) a[D * j[l] + std::size_t(k)] -= aj[k][l];
+            }
+            if (!moving) return;
             Double4 vij[D];
             if constexpr (D == 2) {
               const double* const at[4] = {v + 2 * j[0], v + 2 * j[1], v + 2 * j[2], v + 2 * j[3]};
@@ -796,42 +785,34 @@ class Fluid final : public Term<D>, public Continuum<D> {
               rhoi += mj * dot;
               for (int l = 0; l < 4; ++l) drho[j[l]] += mi * dot[l];
             }
-          }
-        }
-        double sa[D], se = simd::sum(ei), srho = simd::sum(rhoi);
-        for (int k = 0; k < D; ++k) sa[k] = simd::sum(ai[k]);
-        for (; n < row.size; ++n) {
-          const std::size_t j = row.j[n];
-          double r[D], r2 = 0.0;
-          for (int k = 0; k < D; ++k) {
-            r[k] = (xi[k] - x[D * j + std::size_t(k)]) + offset[row.image[n]][k];
-            r2 += r[k] * r[k];
-          }
-          if (r2 >= h2) continue;
-          const double f = w.minus_derivative_over_r_within(std::sqrt(r2)), mj = own ? own[j] : m, P = pi + p[j];
-          double g[D], Pg[D], dot_work = 0.0, dot_rho = 0.0;
-          for (int k = 0; k < D; ++k) {
-            g[k] = -f * r[k];
-            Pg[k] = P * g[k];
-            sa[k] += mj * -Pg[k];
-            a[D * j + std::size_t(k)] += -mi * -Pg[k];
-            const double vk = vi[k] - v[D * j + std::size_t(k)];
-            dot_work += vk * Pg[k];
-            dot_rho += vk * g[k];
-          }
-          if (de) {
-            se += mj * (0.5 * dot_work);
-            de[j] += mi * (0.5 * dot_work);
-          }
-          if (drho) {
-            srho += mj * dot_rho;
-            drho[j] += mi * dot_rho;
-          }
-        }
-        for (int k = 0; k < D; ++k) a[D * i + std::size_t(k)] += sa[k];
-        if (de) de[i] += se;
-        if (drho) drho[i] += srho;
-      }
+          },
+          [&](std::size_t j, const double (&r)[D], double r2) {
+            if (r2 >= h2) return;
+            const double f = w.minus_derivative_over_r_within(std::sqrt(r2)), mj = own ? own[j] : m, P = pi + p[j];
+            double g[D], Pg[D], dot_work = 0.0, dot_rho = 0.0;
+            for (int k = 0; k < D; ++k) {
+              g[k] = -f * r[k];
+              Pg[k] = P * g[k];
+              sa[k] += mj * -Pg[k];
+              a[D * j + std::size_t(k)] += -mi * -Pg[k];
+              const double vk = vi[k] - v[D * j + std::size_t(k)];
+              dot_work += vk * Pg[k];
+              dot_rho += vk * g[k];
+            }
+            if (de) {
+              se += mj * (0.5 * dot_work);
+              de[j] += mi * (0.5 * dot_work);
+            }
+            if (drho) {
+              srho += mj * dot_rho;
+              drho[j] += mi * dot_rho;
+            }
+          },
+          [&](std::size_t i) {
+            for (int k = 0; k < D; ++k) a[D * i + std::size_t(k)] += simd::sum(ai[k]) + sa[k];
+            if (de) de[i] += simd::sum(ei) + se;
+            if (drho) drho[i] += simd::sum(rhoi) + srho;
+          });
     }
   }
 
