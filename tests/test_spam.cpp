@@ -9,6 +9,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <random>
 
@@ -134,36 +135,30 @@ value = 1.0)";
 // pressure_only), and where the processor has AVX2 and the kernel is Lucy's, the density and
 // that loop take partners four at a time. Both must give the general loop's rates: the same
 // model with Monaghan's artificial viscosity at alpha = beta = 0 (which adds exactly zero, but
-// takes the general loop), with the vector paths off (the plain sums, the reference) and on. For
-// polytropic gases with summation density (gamma = 2, the paper's, and 1.5 with unequal masses,
-// as after rezoning), an ideal gas with the energy equation (with Lucy's kernel, and with
-// Wendland's: the plain loops only), and a Tait liquid with continuity density, gravity and
-// unequal masses, on a scrambled configuration. The plain loops take
-// the same sums in the same order (here bit for bit); the vector ones reorder each particle's
-// sum over its 30-odd partners, a round-off of a few 1e-16 of the largest rate (7e-16 measured).
-// The tolerance, 1e-14 of the largest rate, leaves a factor of 10 over that; a wrong sign, a
-// missing factor or a lost partner would be of the order of the rates themselves.
-BOOST_AUTO_TEST_CASE(the_pressure_only_loop_gives_the_general_loops_rates) {
+// takes the general loop), with the vector paths off (the plain sums, the reference) and on. In
+// 2D and 3D, for polytropic gases with summation density (gamma = 2, the paper's, and 1.5 with
+// unequal masses, as after rezoning), an ideal gas with the energy equation (with Lucy's
+// kernel, and in 2D with Wendland's: the plain loops only), and a Tait liquid with continuity
+// density and gravity, on a scrambled configuration. The plain loops take the same sums in the
+// same order (here bit for bit); the vector ones reorder each particle's sum over its 30-odd
+// partners (70-odd in 3D), a round-off of some 1e-16 of the largest rate (at most 1.6e-15
+// measured). The tolerance, 1e-14 of the largest rate, leaves a factor of 6 over that; a wrong
+// sign, a missing factor or a lost partner would be of the order of the rates themselves.
+struct PressureOnlyModel {
+  std::string term, initial;
+  bool masses;  // unequal particle masses
+};
+
+// The largest difference between the rates of each model of `models` in the scene scene(terms)
+// and those of the same with a zero artificial viscosity on the plain path, for the model as it
+// is and with that viscosity, each on the plain and (where the processor has it) the vector path.
+template <int D>
+void check_pressure_only(const std::function<std::string(const std::string&)>& scene, const std::vector<PressureOnlyModel>& models) {
   const std::string none = "[terms.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n";
-  struct Model {
-    std::string term, initial;
-    bool masses;  // unequal particle masses
-  };
-  const std::string polytrope = "[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"polytrope\"\n";
-  const std::string energy = "[[initial]]\ntype = \"field\"\nname = \"energy\"\nvalue = 1.5\n";
-  const std::vector<Model> models = {
-      {polytrope, "", false},  // P / rho^2 = K: the rates do not depend on the density
-      {polytrope + "gamma = 1.5\n", "", true},
-      {"[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n", energy, false},
-      {"[[terms]]\ntype = \"spam\"\nkernel = \"wendland_c2\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n", energy, false},
-      {"[[terms]]\ntype = \"spam\"\nh = 2.0\ndensity = \"continuity\"\n[terms.eos]\ntype = \"tait\"\nrho0 = 2.0\nc0 = 5.0\n"
-       "[terms.gravity]\nacceleration = [0.0, -0.3]\n",
-       "", true},
-  };
   const bool had_avx2 = simd::avx2();
-  for (const Model& model : models) {
+  for (const PressureOnlyModel& model : models) {
     const auto evaluate = [&](const std::string& text, bool vector) {
-      Simulation<2> s = build<2>(square_case(12, 0.7, text));
+      Simulation<D> s = build<D>(scene(text));
       scramble(s, 0.2, 0.5);
       if (model.masses) {  // the masses of a rezoned scene, each particle its own
         Particles p = s.system.particles();
@@ -175,7 +170,7 @@ BOOST_AUTO_TEST_CASE(the_pressure_only_loop_gives_the_general_loops_rates) {
         s.system.remap(p, same);
       }
       simd::avx2() = vector;
-      const State<2> f = rates(s);
+      const State<D> f = rates(s);
       simd::avx2() = had_avx2;
       return std::vector<double>(f.data().begin(), f.data().end());
     };
@@ -189,12 +184,40 @@ BOOST_AUTO_TEST_CASE(the_pressure_only_loop_gives_the_general_loops_rates) {
         BOOST_REQUIRE(f.size() == reference.size());
         double difference = 0.0;
         for (std::size_t k = 0; k < f.size(); ++k) difference = std::max(difference, std::abs(f[k] - reference[k]));
-        BOOST_TEST_MESSAGE("pressure-only loop: " << (general ? "general" : "pressure-only") << (vector ? ", vector" : ", plain")
+        BOOST_TEST_MESSAGE("pressure-only loop, " << D << "D: " << (general ? "general" : "pressure-only") << (vector ? ", vector" : ", plain")
                                                    << ": largest difference " << difference << " of rates up to " << largest);
         BOOST_TEST(difference <= 1e-14 * largest);
       }
     }
   }
+}
+
+BOOST_AUTO_TEST_CASE(the_pressure_only_loop_gives_the_general_loops_rates) {
+  const std::string polytrope = "[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"polytrope\"\n";
+  const std::string energy = "[[initial]]\ntype = \"field\"\nname = \"energy\"\nvalue = 1.5\n";
+  const std::string tait = "[[terms]]\ntype = \"spam\"\nh = 2.0\ndensity = \"continuity\"\n[terms.eos]\ntype = \"tait\"\nrho0 = 2.0\nc0 = 5.0\n"
+                           "[terms.gravity]\nacceleration = ";
+  check_pressure_only<2>([](const std::string& terms) { return square_case(12, 0.7, terms); },
+                         {
+                             {polytrope, "", false},  // P / rho^2 = K: the rates do not depend on the density
+                             {polytrope + "gamma = 1.5\n", "", true},
+                             {"[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n", energy, false},
+                             {"[[terms]]\ntype = \"spam\"\nkernel = \"wendland_c2\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n", energy,
+                              false},
+                             {tait + "[0.0, -0.3]\n", "", true},
+                         });
+  // In 3D, 500 particles on an fcc lattice at density 1 in a periodic cube of side 7.9.
+  check_pressure_only<3>(
+      [](const std::string& terms) {
+        return "[case]\nname = \"t\"\ndimension = 3\n[particles]\nlattice = \"fcc\"\ncells = [5, 5, 5]\ndensity = 1.0\n[box]\n"
+               "periodic = [true, true, true]\n" +
+               terms + "[integrator]\ntype = \"rk4\"\ndt = 0.05\n[[stages]]\nname = \"run\"\nduration = 1.0\nthermo_interval = 1.0\n";
+      },
+      {
+          {polytrope + "gamma = 1.5\n", "", true},
+          {"[[terms]]\ntype = \"spam\"\nh = 2.0\n[terms.eos]\ntype = \"ideal_gas\"\ngamma = 1.4\n", energy, false},
+          {tait + "[0.0, 0.0, -0.3]\n", "", false},
+      });
 }
 
 // Barotropic equations of state with summation density are Hamiltonian: the acceleration is

@@ -1,6 +1,7 @@
 #pragma once
-// The pair loop of the smooth-particle terms: every pair of the shared half neighbour list
-// closer than the kernel range, with its minimum-image separation.
+// The pair loops of the smooth-particle terms: every pair of the shared half neighbour list
+// closer than the kernel range, with its minimum-image separation; and the row walk of their
+// vector paths, a row's partners four at a time.
 #include "spam/core/simd.hpp"
 #include "spam/core/term.hpp"
 
