@@ -102,25 +102,8 @@ class PairForce final : public Term<D> {
         Double4 sum[D] = {};
         for (; n + 4 <= row.size; n += 4) {
           std::size_t j[4];
-          for (int l = 0; l < 4; ++l) j[l] = row.j[n + l];
-          Double4 r[D], r2 = {};
-          if constexpr (D == 2) {  // each partner's (x, y) in one load
-            const double* const at[4] = {x + 2 * j[0], x + 2 * j[1], x + 2 * j[2], x + 2 * j[3]};
-            Double4 xj[2];
-            simd::load_pairs(at, xj[0], xj[1]);
-            for (int k = 0; k < D; ++k) r[k] = xi[k] - xj[k];
-          } else {
-            for (int k = 0; k < D; ++k) {
-              const Double4 xj = {x[D * j[0] + k], x[D * j[1] + k], x[D * j[2] + k], x[D * j[3] + k]};
-              r[k] = xi[k] - xj;
-            }
-          }
-          if (row.wraps) {  // else every offset is 0 (adding it would change no bit)
-            const Vec<D>* o[4];
-            for (int l = 0; l < 4; ++l) o[l] = &offset[row.image[n + l]];
-            for (int k = 0; k < D; ++k) r[k] += Double4{(*o[0])[k], (*o[1])[k], (*o[2])[k], (*o[3])[k]};
-          }
-          for (int k = 0; k < D; ++k) r2 += r[k] * r[k];
+          Double4 r[D], r2;
+          four_partners<D>(x, xi, row, offset, n, j, r, r2);
           const Double4 f = r2 < rc2 ? p.force_over_r(r2) * inv_m : Double4{};
           Double4 fr[D];
           for (int k = 0; k < D; ++k) {
