@@ -2,6 +2,11 @@
 // The pair loops of the smooth-particle terms: every pair of the shared half neighbour list
 // closer than the kernel range, with its minimum-image separation; and the row walk of their
 // vector paths, a row's partners four at a time.
+#include <cmath>
+#include <optional>
+#include <span>
+
+#include "spam/core/simd.hpp"
 #include "spam/core/term.hpp"
 
 namespace spam::sph {
@@ -58,6 +63,62 @@ template <int D, class Start, class Four, class One, class Done>
 template <int D, class F>
 void for_pairs_within(const Context<D>& c, const State<D>& y, double range, F&& f) {
   for_pairs_within(c, y, range, 0, y.particles(), std::forward<F>(f));
+}
+
+/// f(i, j, r = x_i - x_j, -(dw/dr)/r) for every listed pair closer than the range of the kernel w
+/// with i in [begin, end).
+template <int D, class K, class F>
+void for_kernel_pairs(const K& w, const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, F&& f) {
+  for_pairs_within(c, y, w.range(), begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double r2) {
+    f(i, j, r, w.minus_derivative_over_r(std::sqrt(r2)));
+  });
+}
+
+/// Where a SPAM term's rates sit in dy/dt (offsets into its data), the same in every thread's copy
+/// of it (scatter_add): the acceleration, and the fields the model has.
+struct RateOffsets {
+  std::size_t v = 0;
+  std::optional<std::size_t> energy, density, heat;
+};
+
+/// The offsets of dydt's acceleration and of its fields of the given indices (where given).
+template <int D>
+RateOffsets rate_offsets(State<D>& dydt, std::optional<std::size_t> energy, std::optional<std::size_t> density, std::optional<std::size_t> heat) {
+  const auto offset = [&](std::span<double> part) { return std::size_t(part.data() - dydt.data().data()); };
+  RateOffsets at;
+  at.v = offset(std::span<double>(dydt.v().data(), D * dydt.particles()));
+  if (energy) at.energy = offset(dydt.field(*energy));
+  if (density) at.density = offset(dydt.field(*density));
+  if (heat) at.heat = offset(dydt.field(*heat));
+  return at;
+}
+
+/// Particle masses: the scene's mass, or each particle's own after rezoning.
+template <int D>
+auto masses(const Context<D>& c) {
+  const double* own = c.particles.mass.empty() ? nullptr : c.particles.mass.data();
+  return [own, m = c.mass](std::size_t i) { return own ? own[i] : m; };
+}
+
+/// Whether the kernel K has the branch-free forms of the vector pair loops (Lucy's has).
+template <class K>
+concept VectorKernel = requires(const K& k, simd::Double4 r) {
+  k.value_within(r);
+  k.minus_derivative_over_r_within(r);
+};
+
+/// Whether a SPAM pass takes the vector path: the processor has AVX2, the kernel the branch-free
+/// forms, and the list's images are exact. Its sums then differ from the plain loop's by their
+/// order alone (round-off).
+template <class K, int D>
+bool vector_rows(const Context<D>& c) {
+  if constexpr (VectorKernel<K>) return simd::avx2() && c.neighbours->exact_images();
+  return false;
+}
+
+/// The masses of four partners: the scene's mass m, or each particle's own (own not null).
+[[gnu::always_inline]] inline simd::Double4 four_masses(const double* own, double m, const std::size_t (&j)[4]) {
+  return own ? simd::Double4{own[j[0]], own[j[1]], own[j[2]], own[j[3]]} : simd::Double4{m, m, m, m};
 }
 
 }  // namespace spam::sph

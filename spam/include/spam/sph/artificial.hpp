@@ -1,0 +1,44 @@
+#pragma once
+// Monaghan's artificial terms as a pair sees them (the laws and their parameters are in
+// materials/transport.hpp): the artificial viscosity Pi_ij of an approaching pair, and the
+// artificial stress R_i that tension switches on against the tensile instability.
+#include <cmath>
+#include <optional>
+
+#include <Eigen/Eigenvalues>
+
+#include "spam/core/vec.hpp"
+#include "spam/materials/transport.hpp"
+
+namespace spam::sph {
+
+/// Monaghan's Pi_ij for a pair at separation r = x_i - x_j with v_ij = v_i - v_j, squared sound
+/// speeds c2 and densities rho, kernel range h: (-alpha c_ij mu + beta mu^2) / rho_ij for an
+/// approaching pair (v_ij . r < 0), mu = h v_ij . r / (r^2 + eps h^2), else 0.
+template <int D>
+double monaghan_viscosity(const materials::ArtificialViscosity& av, double c2i, double c2j, double rhoi, double rhoj, const Vec<D>& r,
+                          const Vec<D>& vij, double h) {
+  const double vr = vij.dot(r);
+  if (vr >= 0.0) return 0.0;
+  const double mu = h * vr / (r.squaredNorm() + av.epsilon * h * h);
+  const double cij = 0.5 * (std::sqrt(c2i) + std::sqrt(c2j)), rhoij = 0.5 * (rhoi + rhoj);
+  return (-av.alpha * cij * mu + av.beta * mu * mu) / rhoij;
+}
+
+/// Monaghan's artificial stress R from the elastic stress over rho^2, s = (p I - S) / rho^2
+/// (compression positive): for a solid, in the frame of its principal axes, -epsilon s_aa where
+/// s_aa < 0 (tension), else 0 (Gray, Monaghan & Swift, Comput. Methods Appl. Mech. Eng. 190, 6641
+/// (2001)); for a fluid (s = p / rho^2 I) -epsilon p / rho^2 I in tension. Zero without one.
+template <int D>
+Eigen::Matrix<double, D, D> artificial_tension(const std::optional<materials::ArtificialStress>& stress, bool solid,
+                                               const Eigen::Matrix<double, D, D>& s) {
+  using Tensor = Eigen::Matrix<double, D, D>;
+  if (!stress) return Tensor::Zero();
+  const double eps = stress->epsilon;
+  if (!solid) return s(0, 0) < 0.0 ? Tensor(-eps * s) : Tensor::Zero();
+  const Eigen::SelfAdjointEigenSolver<Tensor> eig(s);
+  const Vec<D> r = (-eps * eig.eigenvalues().array()).max(0.0);
+  return eig.eigenvectors() * r.asDiagonal() * eig.eigenvectors().transpose();
+}
+
+}  // namespace spam::sph

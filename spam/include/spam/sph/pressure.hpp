@@ -1,0 +1,163 @@
+#pragma once
+// The motion loop of a fluid whose stress is its pressure alone: no walls, viscosity, heat
+// conduction, artificial terms, XSPH or solid (Fluid::pressure_only). It takes the general loop's
+// sums (fluid.hpp) with a scalar stress, and has a vector path (pairs.hpp).
+#include <span>
+#include <vector>
+
+#include "spam/core/parallel.hpp"
+#include "spam/sph/pairs.hpp"
+
+namespace spam::sph {
+
+namespace detail {
+// add_pressure_rates' pair terms for the rows [begin, end) on the vector path: accelerations
+// into a, and the work into de and the continuity density into drho where those are not null.
+template <int D, class K>
+SPAM_TARGET_AVX2 [[gnu::flatten]] void pressure_avx2(const K& kernel, const Context<D>& c, const State<D>& y, const double* __restrict p,
+                                                      std::size_t begin, std::size_t end, double* __restrict a, double* __restrict de,
+                                                      double* __restrict drho) {
+  if constexpr (VectorKernel<K>) {
+    using simd::Double4;
+    const double* __restrict v = y.v().data();
+    const double* const own = c.particles.mass.empty() ? nullptr : c.particles.mass.data();
+    const double m = c.mass, h = kernel.range(), h2 = h * h;
+    const bool moving = de || drho;  // the velocities are read
+    const K w = kernel;
+    // Particle i's mass, p / rho^2 and velocity; its sums over the partners in lanes (ai, ei,
+    // rhoi) and one by one (sa, se, srho).
+    double mi = m, pi = 0.0, vi[D] = {}, sa[D] = {}, se = 0.0, srho = 0.0;
+    Double4 ai[D] = {}, ei = {}, rhoi = {};
+    walk_rows_by_four<D>(
+        *c.neighbours, y.x().data(), begin, end,
+        [&](std::size_t i) {
+          mi = own ? own[i] : m;
+          pi = p[i];
+          for (int k = 0; k < D; ++k) {
+            vi[k] = v[D * i + std::size_t(k)];
+            sa[k] = 0.0;
+            ai[k] = Double4{};
+          }
+          se = srho = 0.0;
+          ei = rhoi = Double4{};
+        },
+        [&](const std::size_t (&j)[4], const Double4 (&r)[D], const Double4& r2) {
+          const Double4 f = r2 < h2 ? w.minus_derivative_over_r_within(simd::sqrt(r2)) : Double4{};
+          const Double4 mj = four_masses(own, m, j), P = pi + Double4{p[j[0]], p[j[1]], p[j[2]], p[j[3]]};
+          Double4 g[D], Pg[D], aj[D];
+          for (int k = 0; k < D; ++k) {
+            g[k] = -f * r[k];
+            Pg[k] = P * g[k];
+            ai[k] += mj * -Pg[k];
+            aj[k] = mi * -Pg[k];  // what j's acceleration loses
+          }
+          if constexpr (D == 2) {
+            double* const at[4] = {a + 2 * j[0], a + 2 * j[1], a + 2 * j[2], a + 2 * j[3]};
+            simd::subtract_pairs(at, aj[0], aj[1]);
+          } else {
+            for (int k = 0; k < D; ++k)
+              for (int l = 0; l < 4; ++l) a[D * j[l] + std::size_t(k)] -= aj[k][l];
+          }
+          if (!moving) return;
+          Double4 vij[D];
+          if constexpr (D == 2) {
+            const double* const at[4] = {v + 2 * j[0], v + 2 * j[1], v + 2 * j[2], v + 2 * j[3]};
+            Double4 vj[2];
+            simd::load_pairs(at, vj[0], vj[1]);
+            for (int k = 0; k < D; ++k) vij[k] = vi[k] - vj[k];
+          } else {
+            for (int k = 0; k < D; ++k) vij[k] = vi[k] - Double4{v[D * j[0] + k], v[D * j[1] + k], v[D * j[2] + k], v[D * j[3] + k]};
+          }
+          if (de) {
+            Double4 dot = vij[0] * Pg[0];
+            for (int k = 1; k < D; ++k) dot += vij[k] * Pg[k];
+            const Double4 work = 0.5 * dot;
+            ei += mj * work;
+            for (int l = 0; l < 4; ++l) de[j[l]] += mi * work[l];
+          }
+          if (drho) {
+            Double4 dot = vij[0] * g[0];
+            for (int k = 1; k < D; ++k) dot += vij[k] * g[k];
+            rhoi += mj * dot;
+            for (int l = 0; l < 4; ++l) drho[j[l]] += mi * dot[l];
+          }
+        },
+        [&](std::size_t j, const double (&r)[D], double r2) {
+          if (r2 >= h2) return;
+          const double f = w.minus_derivative_over_r_within(std::sqrt(r2)), mj = own ? own[j] : m, P = pi + p[j];
+          double g[D], Pg[D], dot_work = 0.0, dot_rho = 0.0;
+          for (int k = 0; k < D; ++k) {
+            g[k] = -f * r[k];
+            Pg[k] = P * g[k];
+            sa[k] += mj * -Pg[k];
+            a[D * j + std::size_t(k)] += -mi * -Pg[k];
+            const double vk = vi[k] - v[D * j + std::size_t(k)];
+            dot_work += vk * Pg[k];
+            dot_rho += vk * g[k];
+          }
+          if (de) {
+            se += mj * (0.5 * dot_work);
+            de[j] += mi * (0.5 * dot_work);
+          }
+          if (drho) {
+            srho += mj * dot_rho;
+            drho[j] += mi * dot_rho;
+          }
+        },
+        [&](std::size_t i) {
+          for (int k = 0; k < D; ++k) a[D * i + std::size_t(k)] += simd::sum(ai[k]) + sa[k];
+          if (de) de[i] += simd::sum(ei) + se;
+          if (drho) drho[i] += simd::sum(rhoi) + srho;
+        });
+  }
+}
+}  // namespace detail
+
+/// The motion loop of a fluid whose stress is its pressure alone (Fluid::pressure_only), with
+/// p / rho^2 at every particle in p_over_rho2: per pair, with g = grad_i w_ij and
+/// P = p_i / rho_i^2 + p_j / rho_j^2, the motion dv_i/dt = -m_j P g, dv_j/dt = +m_i P g (Eq. 32b),
+/// and where the model has them (at.energy, at.density) the work de_i/dt = m_j P v_ij . g / 2 (and
+/// the same for j) and the continuity density drho_i/dt = m_j v_ij . g. The same sums in the same
+/// order as the general loop, whose tensor P I has zero off-diagonal terms; a scalar here instead
+/// of the 2 x 2 or 3 x 3 tensor products and the per-pair tests of the terms the model lacks (in a
+/// 2D fluid at 27 neighbours the general loop took 70% of an evaluation).
+template <int D, class K>
+void add_pressure_rates(const K& w, const Context<D>& c, const State<D>& y, const std::vector<double>& p_over_rho2, const RateOffsets& at,
+                        State<D>& dydt, ScatterScratch& scratch) {
+  const std::size_t n = y.particles();
+  const auto mass = masses(c);
+  const auto v = y.v();
+  const double* const p = p_over_rho2.data();
+  const std::size_t at_v = at.v;
+  const bool thermal = bool(at.energy), continuity = bool(at.density);
+  const std::size_t at_e = thermal ? *at.energy : 0;
+  const std::size_t at_rho = continuity ? *at.density : 0;
+  scatter_add(n, dydt.data(), scratch, [&](std::size_t begin, std::size_t end, std::span<double> out) {
+    double* const a = out.data() + at_v;
+    if (vector_rows<K>(c)) return detail::pressure_avx2(w, c, y, p, begin, end, a, thermal ? out.data() + at_e : nullptr, continuity ? out.data() + at_rho : nullptr);
+    for_kernel_pairs(w, c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
+      const Vec<D> g = -f * r;  // grad_i w_ij
+      const Vec<D> Pg = (p[i] + p[j]) * g;
+      const double mi = mass(i), mj = mass(j);
+      for (int k = 0; k < D; ++k) {
+        a[D * i + std::size_t(k)] += mj * -Pg[k];
+        a[D * j + std::size_t(k)] += -mi * -Pg[k];
+      }
+      if (thermal || continuity) {
+        const Vec<D> vij = v.col(Eigen::Index(i)) - v.col(Eigen::Index(j));
+        if (thermal) {
+          const double work = 0.5 * vij.dot(Pg);
+          out[at_e + i] += mj * work;
+          out[at_e + j] += mi * work;
+        }
+        if (continuity) {
+          const double drho = vij.dot(g);
+          out[at_rho + i] += mj * drho;
+          out[at_rho + j] += mi * drho;
+        }
+      }
+    });
+  }, c.neighbours->row_starts());
+}
+
+}  // namespace spam::sph
