@@ -81,12 +81,14 @@ State<D> rates(Simulation<D>& s) {
 
 }  // namespace
 
-// Every part at once (ideal gas with the energy equation, viscosity, conduction, Monaghan's
-// artificial viscosity, XSPH, gravity) on a scrambled configuration: sum m a = N m g, sum dx/dt =
+// Every part at once (ideal gas with the energy equation, viscosity in either form, conduction,
+// Monaghan's artificial viscosity, XSPH, gravity) on a scrambled configuration: sum m a = N m g, sum dx/dt =
 // sum v, and d/dt (K + sum m e - sum m g.x) = sum m v.a + sum m de/dt - sum m g.v = 0, each to
 // round-off relative to the sizes of the terms summed.
 BOOST_AUTO_TEST_CASE(conservation_to_round_off) {
-  const std::string terms = R"([[terms]]
+  for (const std::string form : {"tensor", "pair"}) {
+  BOOST_TEST_CONTEXT("viscosity form " << form) {
+  const std::string terms = fmt::format(R"([[terms]]
 type = "spam"
 kernel = "wendland_c2"
 h = 2.0
@@ -96,6 +98,7 @@ gamma = 2.0
 [terms.viscosity]
 shear = 0.3
 bulk = 0.1
+form = "{}"
 [terms.conduction]
 kappa = 0.7
 [terms.artificial_viscosity]
@@ -109,7 +112,7 @@ acceleration = [0.1, -0.2]
 [[initial]]
 type = "field"
 name = "energy"
-value = 1.0)";
+value = 1.0)", form);
   Simulation<2> s = build<2>(square_case(12, 0.6, terms));
   scramble(s, 0.2, 0.5);
   const State<2> f = rates(s);
@@ -129,6 +132,8 @@ value = 1.0)";
   // Gravity's work, sum m v.g, is what the potential -sum m g.x loses.
   const double gravity_work = m * Vec<2>(0.1, -0.2).dot(s.state.v().rowwise().sum());
   BOOST_TEST(std::abs(power - gravity_work) < 1e-13 * size);
+  }
+  }
 }
 
 // A fluid whose stress is its pressure alone takes a pair loop of its own (Fluid::
@@ -342,6 +347,114 @@ BOOST_AUTO_TEST_CASE(shear_wave_decays_at_the_viscous_rate) {
   const double rate = -std::log(amplitude() / a0) / t, exact = eta * k * k;
   BOOST_TEST_MESSAGE("shear wave: rate " << rate << ", continuum " << exact);
   BOOST_TEST(rate == exact, boost::test_tools::tolerance(0.03));
+}
+
+// The pair form of viscosity (viscosity.hpp) on a perfect lattice at rest density: a velocity
+// mode v_x = A sin(k . x_i) decays at the rate
+//   lambda = (m / rho^2) sum_s F(|s|) [a + b s_x^2 / |s|^2] (1 - cos k . s),  F = -w'(r) / r,
+// summed over the lattice vectors s (the sine part cancels between s and -s, and so does the
+// y component, odd in s_x), with rho = sum_s m w(|s|). The term's rates must be -lambda v_x at
+// every particle (round-off: 1e-12 of the largest), with a phase (sin(k . x + 0.3)), for shear (k along y) and compression (k
+// along x) waves and the row-to-row mode k = pi / spacing, in 2D on the square lattice and in 3D
+// on fcc, with both a shear and a bulk viscosity, so that a and b are both tested. The tensor
+// form gives the row-to-row mode no rate at all (its velocity gradient vanishes at every
+// particle): the mode the Poiseuille benchmark showed.
+template <int D>
+void check_pair_viscosity_rates(const std::string& scene, double h, const Vec<D>& k, double eta, double zeta) {
+  for (const std::string form : {"pair", "tensor"}) {
+    Simulation<D> s = build<D>(scene + fmt::format("[terms.viscosity]\nshear = {}\nbulk = {}\nform = \"{}\"\n", eta, zeta, form));
+    // Amplitude 1: the rates are linear in v, and the round-off of the pressure's sums (p / rho^2 ~
+    // 0.3 here, cancelling between s and -s) stays far below the viscous rates.
+    for (std::size_t i = 0; i < s.state.particles(); ++i) s.state.v()(0, Eigen::Index(i)) = std::sin(k.dot(s.state.x().col(Eigen::Index(i))) + 0.3);
+    const State<D> f = rates(s);
+    // The lattice sums around particle 0, by brute force over the periodic box.
+    const sph::Lucy<D> w(h);
+    const double a = D == 2 ? 2 * eta - zeta : 5 * eta / 3 - zeta, b = D == 2 ? 4 * zeta : 5 * (zeta + eta / 3);
+    double rho = 0.0, sum = 0.0;
+    for (std::size_t j = 0; j < s.state.particles(); ++j) {
+      const Vec<D> r = s.system.box().minimum_image(Vec<D>(s.state.x().col(0) - s.state.x().col(Eigen::Index(j))));
+      rho += w.value(r.norm());
+      if (j > 0) sum += w.minus_derivative_over_r(r.norm()) * (a + b * r[0] * r[0] / r.squaredNorm()) * (1 - std::cos(k.dot(r)));
+    }
+    const double lambda = sum / (rho * rho);
+    double worst = 0.0, largest = 0.0;
+    for (std::size_t i = 0; i < s.state.particles(); ++i) {
+      const Vec<D> expected = -lambda * s.state.v().col(Eigen::Index(i));
+      worst = std::max(worst, (f.v().col(Eigen::Index(i)) - expected).cwiseAbs().maxCoeff());
+      largest = std::max(largest, f.v().col(Eigen::Index(i)).cwiseAbs().maxCoeff());
+    }
+    BOOST_TEST_MESSAGE(D << "D, " << form << " form, k = " << k.transpose() << ": lattice rate " << lambda << ", largest rate " << largest
+                          << ", largest difference " << worst);
+    if (form == "pair") {
+      BOOST_TEST(lambda > 0.0);
+      BOOST_TEST(worst <= 1e-12 * largest);
+    } else if (std::abs(k.maxCoeff() - std::numbers::pi) < 1e-12) {
+      BOOST_TEST(largest < 1e-12 * lambda);  // the row-to-row mode: no rate
+    }
+  }
+}
+
+BOOST_AUTO_TEST_CASE(pair_viscosity_rates_are_the_lattice_sums) {
+  const std::string liquid = tait_liquid();
+  const std::string square = square_case(30, 1.0, liquid);
+  const double k = 2 * std::numbers::pi / 30;
+  check_pair_viscosity_rates<2>(square, 3.0, Vec<2>(0.0, k), 0.4, 0.3);                // shear wave
+  check_pair_viscosity_rates<2>(square, 3.0, Vec<2>(k, 0.0), 0.4, 0.3);                // compression wave
+  check_pair_viscosity_rates<2>(square, 3.0, Vec<2>(0.0, std::numbers::pi), 0.4, 0.0);  // rows moving alternately
+  // In 3D, 500 particles on an fcc lattice (cube side a = 1.5874, density 1) in a periodic cube of
+  // side 5a, h = 2.5: shear along z, compression along x, and alternate (001) planes (spacing a / 2).
+  const std::string fcc = "[case]\nname = \"t\"\ndimension = 3\n[particles]\nlattice = \"fcc\"\ncells = [5, 5, 5]\ndensity = 1.0\n[box]\n"
+                          "periodic = [true, true, true]\n[[terms]]\ntype = \"spam\"\nh = 2.5\n[terms.eos]\ntype = \"tait\"\nrho0 = 1.0\nc0 = 5.0\n"
+                          "[integrator]\ntype = \"rk4\"\ndt = 0.05\n[[stages]]\nname = \"run\"\nduration = 1.0\nthermo_interval = 1.0\n";
+  const double a = std::cbrt(4.0), k3 = 2 * std::numbers::pi / (5 * a);
+  check_pair_viscosity_rates<3>(fcc, 2.5, Vec<3>(0.0, 0.0, k3), 0.4, 0.3);
+  check_pair_viscosity_rates<3>(fcc, 2.5, Vec<3>(k3, 0.0, 0.0), 0.4, 0.3);
+  check_pair_viscosity_rates<3>(fcc, 2.5, Vec<3>(0.0, 0.0, 2 * std::numbers::pi / a), 0.4, 0.3);
+}
+
+// The pair form's continuum limit: for long waves the lattice rates above are nu k^2 (shear) and
+// (zeta + 2 (1 - 1/D) eta) k^2 / rho (compression), the Navier-Stokes rates of the tensor form's
+// stress. Computed from the lattice sums at k = 0.02 (k h <= 0.12: the (k h)^2 correction is below
+// 1e-3). They approach the continuum as the lattice's quadrature of the kernel's moments does.
+// Without bulk viscosity in 2D (Morris's form) only the second moment enters, within 0.5% of its
+// integral at h = 3 (test_kernels; measured 0.2% here). The bulk part (b) reads the fourth moment,
+// which the square and fcc lattices give anisotropically at small h/dp (square lattice, h = 3,
+// zeta = 0.3: the shear rate 2.4% low, the compression rate 1.0% high; fcc, h = 2.5: 2.1% high,
+// 1.6% low), converging as h/dp grows: 0.5% allowed at h = 6 (square; measured 0.17% and 0.09%) and
+// h = 4 (fcc; 0.20%, 0.16%). A coefficient off by 5%, or b's D + 2 in place of D, would fail.
+template <int D>
+void check_pair_viscosity_limit(const std::vector<Vec<D>>& lattice, double h, double zeta) {
+  const sph::Lucy<D> w(h);
+  const double eta = 0.4, kk = 0.02;
+  const double a = D == 2 ? 2 * eta - zeta : 5 * eta / 3 - zeta, b = D == 2 ? 4 * zeta : 5 * (zeta + eta / 3);
+  double rho = 0.0, shear = 0.0, compression = 0.0;
+  for (const Vec<D>& r : lattice) {
+    rho += w.value(r.norm());
+    if (r.squaredNorm() == 0.0) continue;
+    const double F = w.minus_derivative_over_r(r.norm()), e2 = r[0] * r[0] / r.squaredNorm();
+    shear += F * (a + b * e2) * (1 - std::cos(kk * r[D - 1]));
+    compression += F * (a + b * e2) * (1 - std::cos(kk * r[0]));
+  }
+  const double nu = eta / rho, longitudinal = (zeta + 2 * (1 - 1.0 / D) * eta) / rho;
+  BOOST_TEST_MESSAGE(D << "D pair viscosity, h = " << h << ", zeta = " << zeta << ", long waves: shear " << shear / (rho * rho) / (nu * kk * kk) << ", compression "
+                        << compression / (rho * rho) / (longitudinal * kk * kk) << " of the continuum rates");
+  BOOST_TEST(shear / (rho * rho) == nu * kk * kk, boost::test_tools::tolerance(0.005));
+  BOOST_TEST(compression / (rho * rho) == longitudinal * kk * kk, boost::test_tools::tolerance(0.005));
+}
+
+BOOST_AUTO_TEST_CASE(pair_viscosity_has_the_navier_stokes_limit) {
+  std::vector<Vec<2>> square;
+  for (int p = -6; p <= 6; ++p)
+    for (int q = -6; q <= 6; ++q) square.emplace_back(p, q);
+  check_pair_viscosity_limit<2>(square, 3.0, 0.0);
+  check_pair_viscosity_limit<2>(square, 6.0, 0.3);
+  std::vector<Vec<3>> fcc;
+  const double a = std::cbrt(4.0);  // density 1
+  for (int p = -4; p <= 4; ++p)
+    for (int q = -4; q <= 4; ++q)
+      for (int r = -4; r <= 4; ++r)
+        for (const Vec<3>& basis : {Vec<3>(0, 0, 0), Vec<3>(0.5, 0.5, 0), Vec<3>(0.5, 0, 0.5), Vec<3>(0, 0.5, 0.5)}) fcc.push_back(a * (Vec<3>(p, q, r) + basis));
+  check_pair_viscosity_limit<3>(fcc, 4.0, 0.3);
 }
 
 namespace {

@@ -9,8 +9,11 @@
 //
 //   density     rho_i = sum_j m w_ij, self term included (summation, Eq. 30a), or
 //               drho_i/dt = sum_j m v_ij . grad_i w_ij (continuity, Eq. 31b);
-//   gradients   (grad v)_i = sum_j m (v_j - v_i) grad_i w_ij / rho_i (only with viscosity);
-//   stress      P_i = p(rho_i, e_i) I - eta (grad v + grad v^T - (2/D) div v I) - zeta div v I;
+//   gradients   (grad v)_i = sum_j m (v_j - v_i) grad_i w_ij / rho_i (only with the tensor form
+//               of viscosity, or a solid);
+//   stress      P_i = p(rho_i, e_i) I - eta (grad v + grad v^T - (2/D) div v I) - zeta div v I
+//               (viscosity's tensor form; its pair form adds a pair sum on v_ij to the motion
+//               and its heating to the energy instead: viscosity.hpp);
 //   motion      dv_i/dt = -sum_j m [(P/rho^2)_i + (P/rho^2)_j + Pi_ij I] . grad_i w_ij  (Eq. 32b),
 //               Pi_ij Monaghan's artificial viscosity (if set), and his artificial stress
 //               (R_i + R_j) f_ij^n against the tensile instability (if set; transport.hpp);
@@ -68,6 +71,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     for (const Mirror& mirror : m_.mirrors) walls_.emplace_back(mirror);
     for (std::size_t a = 0; a < m_.gravity.size(); ++a) g_[Eigen::Index(a)] = m_.gravity[a];
     if (m_.artificial_stress) w_spacing_ = w_.value(m_.artificial_stress->spacing);
+    if (m_.viscosity && m_.viscosity_form == ViscosityForm::pair) pair_viscosity_.emplace(*m_.viscosity);
   }
 
   std::string_view name() const override { return "spam"; }
@@ -133,7 +137,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
       return;
     }
     s_.resize(n);
-    if (m_.viscosity || m_.solid)
+    if (tensor_viscosity() || m_.solid)
       velocity_gradients(w_, walls_, c, y, rho_, gradv_, scratch_);
     else
       gradv_.assign(n, Tensor::Zero());
@@ -174,6 +178,11 @@ class Fluid final : public Term<D>, public Continuum<D> {
       const Vec<D> Ag = A * g;
       const double heat = kappa > 0.0 ? brookshaw_heat(kappa, T(i), T_o, f, rho_[i], rho_o) : 0.0;
       Effect out{-Ag, Vec<D>::Zero(), 0.5 * vio.dot(Ag), heat, vio.dot(g), remedy};
+      if (pair_viscosity_) {
+        const Vec<D> a = pair_viscosity_->acceleration(r, vio, f, rho_[i], rho_o);
+        out.accel += a;
+        out.work -= 0.5 * vio.dot(a);  // the pair's share of the heating, >= 0
+      }
       if (m_.xsph) {
         const double mean = m_.xsph->geometric ? std::sqrt(rho_[i] * rho_o) : 0.5 * (rho_[i] + rho_o);
         out.drift = -(m_.xsph->epsilon * w_.value(r.norm()) / mean) * vio;
@@ -372,9 +381,10 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (m_.solid) s -= solid_.deviator(y, i) / (rho * rho);
     return s;
   }
+  bool tensor_viscosity() const { return m_.viscosity && m_.viscosity_form == ViscosityForm::tensor; }
   // The stress over rho^2: the elastic part less the viscous stress of the tensor form.
   Tensor stress(const Tensor& elastic, double rho, const Tensor& G) const {
-    if (!m_.viscosity) return elastic;
+    if (!tensor_viscosity()) return elastic;
     return with_viscous_stress<D>(*m_.viscosity, elastic, rho, G);
   }
   typename SolidFields<D>::Energies solid_energies(const Context<D>& c, const State<D>& y, const std::vector<double>& rho) const {
@@ -386,6 +396,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   FluidModel m_;
   std::vector<Wall> walls_;
   SolidFields<D> solid_;
+  std::optional<PairViscosity<D>> pair_viscosity_;
   Vec<D> g_ = Vec<D>::Zero();
   double w_spacing_ = 1.0;  // w(spacing), for the artificial stress
   std::size_t density_field_ = 0, energy_field_ = 0;

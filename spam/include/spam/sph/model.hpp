@@ -40,12 +40,18 @@ struct Mirror {
   std::optional<double> temperature;  ///< kT_w, for the ideal gas with the energy equation
 };
 
+/// How the viscous stress is discretised (viscosity.hpp): as the divergence of a stress built from
+/// the velocity gradient (the paper's form), or as a pair sum on the velocity differences
+/// (Morris, Fox & Zhu 1997; Espanol & Revenga 2003), which damps every mode of the lattice.
+enum class ViscosityForm { tensor, pair };
+
 /// What the fluid is made of and which equations it uses: the case lists only what the scene needs.
 struct FluidModel {
   materials::EquationOfState eos{materials::Polytrope{}};
   bool continuity = false;  ///< density from Eq. 31b (a state field) instead of the sum Eq. 30a
   std::optional<double> start_density;  ///< continuity: the initial density (else the summation density)
   std::optional<materials::Viscosity> viscosity;
+  ViscosityForm viscosity_form = ViscosityForm::tensor;
   std::optional<materials::Conduction> conduction;
   std::optional<materials::ArtificialViscosity> artificial;
   std::optional<materials::ArtificialStress> artificial_stress;

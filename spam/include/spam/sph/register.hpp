@@ -42,6 +42,7 @@ inline FluidModel fluid_model(const ConfigTable& t) {
   }
   if (const auto v = t.optional_table("viscosity")) {
     m.viscosity = materials::Viscosity{v->number_or("shear", 0.0, Range::non_negative()), v->number_or("bulk", 0.0, Range::non_negative())};
+    m.viscosity_form = v->choice_or("form", "tensor", {"tensor", "pair"}) == "pair" ? ViscosityForm::pair : ViscosityForm::tensor;
     v->finish();
   }
   if (const auto c = t.optional_table("conduction")) {
@@ -152,6 +153,9 @@ void register_terms(TermRegistry<D>& r) {
   r.add("spam", [](const ConfigTable& t, const Scene<D>& scene) -> std::unique_ptr<Term<D>> {
     FluidModel model = detail::fluid_model(t);
     detail::read_gravity<D>(t, scene, model);
+    if (model.viscosity && model.viscosity_form == ViscosityForm::pair && !PairViscosity<D>::dissipative(*model.viscosity))
+      t.table("viscosity").fail("bulk", fmt::format("the pair form of viscosity heats the fluid only while bulk <= {} shear (its a >= 0); "
+                                                   "take form = \"tensor\" for a larger bulk viscosity", (D + 2.0) / D));
     if (model.artificial_stress && !(model.artificial_stress->spacing < t.number("h", Range::positive())))
       t.fail("artificial_stress", "expected a spacing shorter than the kernel range h");
     for (const Mirror& mirror : model.mirrors) {

@@ -1,12 +1,31 @@
 #pragma once
-// Newtonian viscosity (materials::Viscosity: shear eta, bulk zeta) in SPAM, in the tensor form:
-// the velocity gradient at every particle from its real and image neighbours,
+// Newtonian viscosity (materials::Viscosity: shear eta, bulk zeta) in SPAM, in one of two forms
+// (FluidModel::viscosity_form, the case's `viscosity.form`).
+//
+// The tensor form (the paper's): the velocity gradient at every particle from its real and image
+// neighbours,
 //   (grad v)_i = sum_j m_j (v_j - v_i) grad_i w_ij / rho_i   (d v_b / d x_a at (a, b)),
 // and the viscous stress it gives, which the motion equation (Eq. 32b) takes with the pressure:
 //   P_i = p_i I - eta (grad v + grad v^T - (2/D) div v I) - zeta div v I.
-// It carries the full stress tensor (the paper's scenes, and a solid's Jaumann rate reads the
-// same gradient), but as the divergence of a gradient it leaves the odd-even mode of a shear flow
-// undamped.
+// It carries the full stress tensor (a solid's Jaumann rate reads the same gradient), but as the
+// divergence of a gradient it leaves the odd-even mode of a shear flow undamped: rows moving
+// alternately see a zero gradient at every particle.
+//
+// The pair form: a sum over pairs of the velocity difference v_ij = v_i - v_j, with F_ij =
+// -w'(r_ij) / r_ij and e_ij = r_ij / |r_ij|,
+//   dv_i/dt = -sum_j m_j F_ij / (rho_i rho_j) [a v_ij + b e_ij (e_ij . v_ij)],
+//   a = (D + 2) eta / D - zeta,  b = (D + 2) (zeta + (D - 2) eta / D)   (D = 2, 3),
+// which in the continuum limit is (eta lap v + (zeta + (1 - 2/D) eta) grad div v) / rho, the
+// divergence of the tensor form's stress (Espanol & Revenga, Phys. Rev. E 67, 026705 (2003),
+// there in 3D: a = 5 eta / 3 - zeta, b = 5 (zeta + eta / 3)). The lattice sums behind it:
+// sum_j m_j / rho_j F r_a r_b -> delta_ab and sum_j m_j / rho_j F r_a r_b r_c r_d / r^2 -> (delta_ab
+// delta_cd + delta_ac delta_bd + delta_ad delta_bc) / (D + 2). In 2D without bulk viscosity it is
+// Morris, Fox & Zhu's laminar form (J. Comput. Phys. 136, 214 (1997), their Eq. 8, 2 eta for
+// mu_i + mu_j, without their 0.01 h^2 in r^2: F is finite at r = 0 for every kernel here); in 1D,
+// where there is no shear, a = 0 and b = 2 zeta. Its heating, m_j F / (rho_i rho_j) v_ij . [a v_ij +
+// b e (e . v_ij)] / 2 to each of the pair per unit mass of the other, goes into the energy
+// equation, so that the pair conserves K + sum m e exactly; it is >= 0 (the second law) while
+// a >= 0 and a + b >= 0, that is zeta <= (D + 2) eta / D, which the case loader requires.
 #include <span>
 #include <vector>
 
@@ -53,5 +72,35 @@ Eigen::Matrix<double, D, D> with_viscous_stress(const materials::Viscosity& visc
   const Tensor shear = G + G.transpose() - (2.0 / D) * div * Tensor::Identity();
   return elastic - (viscosity.shear * shear + viscosity.bulk * div * Tensor::Identity()) / (rho * rho);
 }
+
+/// The pair form's coefficients for a fluid of shear and bulk viscosity `viscosity`.
+template <int D>
+class PairViscosity {
+ public:
+  explicit PairViscosity(const materials::Viscosity& viscosity) {
+    const double eta = viscosity.shear, zeta = viscosity.bulk;
+    if constexpr (D == 1) {
+      a_ = 0.0, b_ = 2.0 * zeta;
+    } else {
+      a_ = (D + 2.0) * eta / D - zeta;
+      b_ = (D + 2.0) * (zeta + (D - 2.0) * eta / D);
+    }
+  }
+  /// Whether the pair form's heating is never negative: zeta <= (D + 2) eta / D (in 2D and 3D).
+  static bool dissipative(const materials::Viscosity& viscosity) {
+    return D == 1 || viscosity.bulk <= (D + 2.0) * viscosity.shear / D;
+  }
+  /// What particle i's acceleration gains per unit mass of its partner o, at r = x_i - x_o with
+  /// v_io = v_i - v_o, f = -(dw/dr) / r and densities rho_i, rho_o.
+  Vec<D> acceleration(const Vec<D>& r, const Vec<D>& vio, double f, double rhoi, double rhoo) const {
+    const double F = f / (rhoi * rhoo), r2 = r.squaredNorm();
+    Vec<D> a = a_ * vio;
+    if (b_ != 0.0 && r2 > 0.0) a += (b_ * r.dot(vio) / r2) * r;
+    return -F * a;
+  }
+
+ private:
+  double a_ = 0.0, b_ = 0.0;
+};
 
 }  // namespace spam::sph
