@@ -59,6 +59,11 @@ check_scene nose-hoover INT "$source/cases/nose-hoover-oscillator" --set integra
 check_scene chain-verlet INT "$source/cases/harmonic-chain" --set integrator.type=verlet --set stages.0.duration=32000 \
   --set stages.0.frame_interval=3200
 
+# The leapfrog (the rates of the last step kept), dissipative SPAM with the energy equation,
+# mirror walls and reflecting operations (each a sync that evaluates anew).
+check_scene rb-leapfrog KILL "$source/cases/rayleigh-benard/small.toml" --set integrator.type=leapfrog \
+  --set stages.0.duration=600 --set stages.0.frame_interval=100 --set checkpoint.interval_steps=200
+
 # Corrupted and truncated checkpoints are refused, and the outputs are left as they were.
 for damage in corrupt truncate; do
   d="$out/$damage"

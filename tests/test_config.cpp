@@ -98,7 +98,7 @@ BOOST_AUTO_TEST_CASE(wrong_types_and_ranges_say_what_was_expected) {
   e = error_of(replaced(kChain, "count = 8", "count = 8.5"));
   BOOST_TEST(contains(e, "particles.count: expected an integer"));
   e = error_of(replaced(kChain, "type = \"rk4\"", "type = \"rk5\""));
-  BOOST_TEST(contains(e, "integrator.type: expected one of gear, rk4, verlet, got \"rk5\""));
+  BOOST_TEST(contains(e, "integrator.type: expected one of gear, leapfrog, rk4, verlet, got \"rk5\""));
   e = error_of(replaced(kChain, "periodic = [false]", "periodic = [false, true]"));
   BOOST_TEST(contains(e, "box.periodic: expected an array of 1 booleans, got 2 elements"));
 }

@@ -26,6 +26,24 @@ class Oscillator final : public Term<1> {
   bool rider_;
 };
 
+// Friction on the oscillator, x'' = -x - 2 gamma x' (exact: underdamped cosine), a
+// velocity-dependent force.
+class Damping final : public Term<1> {
+ public:
+  explicit Damping(double gamma) : gamma_(gamma) {}
+  std::string_view name() const override { return "damping"; }
+  TermTraits traits() const override {
+    TermTraits t;
+    t.velocity_dependent = true;
+    t.conservative = false;
+    return t;
+  }
+  void add_rates(const Context<1>&, const State<1>& y, State<1>& dydt) const override { dydt.v()(0, 0) -= 2 * gamma_ * y.v()(0, 0); }
+
+ private:
+  double gamma_;
+};
+
 System<1> oscillator_system(bool rider) {
   Particles p;
   p.id = {0};
@@ -56,6 +74,22 @@ double observed_order(Integrator<1>& method, double dt, bool rider) {
   return 0.5 * (std::log2(e1 / e2) + std::log2(e2 / e3));
 }
 
+// The damped oscillator from x = 1, v = 0 with gamma = 0.2: x = e^{-gamma t} (cos w t + gamma / w
+// sin w t), w = sqrt(1 - gamma^2); the error in (x, v) at t = T = 10.
+double damped_error_at(Integrator<1>& method, double dt) {
+  const double gamma = 0.2, w = std::sqrt(1 - gamma * gamma), T = 10.0;
+  System<1> s = oscillator_system(false);
+  s.add(std::make_unique<Damping>(gamma));
+  State<1> y(1, s.layout());
+  y.x()(0, 0) = 1.0;
+  method.start(s, y, 0.0, dt);
+  const int n = int(std::lround(T / dt));
+  for (int k = 0; k < n; ++k) method.step(s, y, k * dt, dt);
+  const double e = std::exp(-gamma * T), x = e * (std::cos(w * T) + gamma / w * std::sin(w * T));
+  const double v = -e * (1 + gamma * gamma / (w * w)) * w * std::sin(w * T);
+  return std::hypot(y.x()(0, 0) - x, y.v()(0, 0) - v);
+}
+
 }  // namespace
 
 // Classical RK4 is fourth order: the global error falls 16-fold per halving of dt. The tolerance
@@ -79,6 +113,40 @@ BOOST_AUTO_TEST_CASE(verlet_is_second_order) {
 BOOST_AUTO_TEST_CASE(gear_is_fourth_order) {
   Gear5<1> g;
   BOOST_TEST(observed_order(g, 0.0125, true) == 4.0, boost::test_tools::tolerance(0.15 / 4.0));
+}
+
+// The leapfrog with predicted variables (leapfrog.hpp) is second order on the oscillator with its
+// first-order rider z' = x (an extra variable, kicked like v) and on the damped oscillator (a
+// velocity-dependent force, taken at the predicted velocity): the error falls fourfold per
+// halving of dt, within 0.1 of order 2 at dt = 0.1 ... 0.025 (a first-order prediction error
+// leaking into the result would show as order 1).
+BOOST_AUTO_TEST_CASE(leapfrog_is_second_order) {
+  Leapfrog<1> lf;
+  BOOST_TEST(observed_order(lf, 0.1, true) == 2.0, boost::test_tools::tolerance(0.05));
+  const double e1 = damped_error_at(lf, 0.1), e2 = damped_error_at(lf, 0.05), e3 = damped_error_at(lf, 0.025);
+  BOOST_TEST_MESSAGE("leapfrog, damped: errors " << e1 << " " << e2 << " " << e3);
+  BOOST_TEST(0.5 * (std::log2(e1 / e2) + std::log2(e2 / e3)) == 2.0, boost::test_tools::tolerance(0.05));
+}
+
+// On a Hamiltonian model the leapfrog is velocity Verlet: the same trajectory to round-off (the
+// two sum x + dt (v + dt/2 a) in another order), 1000 steps.
+BOOST_AUTO_TEST_CASE(leapfrog_is_verlet_on_a_hamiltonian_model) {
+  System<1> s = oscillator_system(false), s2 = oscillator_system(false);
+  State<1> y(1, s.layout());
+  y.x()(0, 0) = 0.3;
+  y.v()(0, 0) = -0.7;
+  State<1> y2 = y;
+  Leapfrog<1> lf;
+  VelocityVerlet<1> vv;
+  const double dt = 0.1;
+  lf.start(s, y, 0.0, dt);
+  vv.start(s2, y2, 0.0, dt);
+  for (int k = 0; k < 1000; ++k) {
+    lf.step(s, y, k * dt, dt);
+    vv.step(s2, y2, k * dt, dt);
+  }
+  BOOST_TEST(std::abs(y.x()(0, 0) - y2.x()(0, 0)) < 1e-12);
+  BOOST_TEST(std::abs(y.v()(0, 0) - y2.v()(0, 0)) < 1e-12);
 }
 
 // Time reversibility of Verlet (CabanaMD tstIntegrator): forward n steps, flip v, n steps back,

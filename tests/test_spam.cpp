@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
+#include "spam/core/leapfrog.hpp"
 #include "spam/sph/gradient.hpp"
 #include "spam/sph/lucy.hpp"
 
@@ -134,6 +135,61 @@ value = 1.0)", form);
   BOOST_TEST(std::abs(power - gravity_work) < 1e-13 * size);
   }
   }
+}
+
+// The leapfrog with predicted variables (core/leapfrog.hpp) on a dissipative fluid with every
+// part that makes it velocity-dependent or gives it extra variables (the ideal gas's energy, the
+// continuity density, viscosity in the pair form, conduction, XSPH's dx/dt, gravity), scrambled: every step's update is linear
+// in the rates, so the momentum changes by N m g t to round-off (1e-12 of the momenta summed), and
+// the conserved energy K + sum m e - sum m g.x (the ideal gas) drifts by the integrator's error
+// alone, O(dt^2): halving dt from 0.004 to 0.002 must cut it 3.5-4.5 fold (second order; a
+// first-order slip in the predicted variables would give 2).
+BOOST_AUTO_TEST_CASE(the_leapfrog_keeps_momentum_and_converges_in_energy) {
+  const std::string terms = R"([[terms]]
+type = "spam"
+kernel = "wendland_c2"
+h = 2.0
+density = "continuity"
+[terms.eos]
+type = "ideal_gas"
+gamma = 2.0
+[terms.viscosity]
+shear = 0.3
+bulk = 0.1
+form = "pair"
+[terms.conduction]
+kappa = 0.7
+[terms.xsph]
+epsilon = 0.5
+[terms.gravity]
+acceleration = [0.1, -0.2]
+[[initial]]
+type = "field"
+name = "energy"
+value = 1.0)";
+  const auto run = [&](double dt) {
+    Simulation<2> s = build<2>(square_case(12, 0.6, terms));
+    s.integrator = std::make_unique<Leapfrog<2>>();
+    scramble(s, 0.1, 0.3);
+    s.system.prepare(s.state);  // the continuity density from the scrambled positions
+    const double m = s.system.mass(), T = 0.4;
+    const auto energy = [&] { return s.system.kinetic_energy(s.state) + s.system.potential_energy(0.0, s.state); };
+    const double e0 = energy();
+    const Vec<2> p0 = m * s.state.v().rowwise().sum();
+    s.integrator->start(s.system, s.state, 0.0, dt);
+    const long n = std::lround(T / dt);
+    for (long k = 0; k < n; ++k) {
+      if (const auto perm = s.system.begin_step(s.state); !perm.empty()) s.integrator->permute(perm);
+      s.integrator->step(s.system, s.state, double(k) * dt, dt);
+    }
+    const Vec<2> dp = m * s.state.v().rowwise().sum() - p0 - double(s.state.particles()) * m * T * Vec<2>(0.1, -0.2);
+    BOOST_TEST(dp.norm() < 1e-12 * m * s.state.v().cwiseAbs().sum());
+    return std::abs(energy() - e0);
+  };
+  const double coarse = run(0.004), fine = run(0.002);
+  BOOST_TEST_MESSAGE("leapfrog, dissipative ideal gas: energy error " << coarse << " at dt = 0.004, " << fine << " at 0.002");
+  BOOST_TEST(coarse / fine > 3.5);
+  BOOST_TEST(coarse / fine < 4.5);
 }
 
 // A fluid whose stress is its pressure alone takes a pair loop of its own (Fluid::
