@@ -559,6 +559,90 @@ BOOST_AUTO_TEST_CASE(mirror_walls_leave_no_surface) {
   BOOST_TEST(f_w.v().cwiseAbs().maxCoeff() < 1e-12);
 }
 
+// Density diffusion (diffusion.hpp) on particles at rest (so the continuity term is zero), no
+// gravity: the density rates must be drho_i/dt = sum_j (m / rho_j) 2 delta (h/2) c0 (rho_j - rho_i)
+// F(r_ij), summed here by brute force over the periodic lattice (1e-12 of the largest rate: the
+// same sums in another order), for a density wave rho = 1 + A sin(k x + 0.3), A = 0.01, at two
+// wavelengths. For long waves the rate is the continuum diffusion delta (h/2) c0 k^2: the
+// lattice rate 2 delta (h/2) c0 sum_s F(s) (1 - cos k s_x) within 1% of it at k h = 0.63 (the
+// lattice's second moment at h = 3 is within 0.5%, test_kernels; the (k h)^2 correction another
+// 0.5%; measured 0.8% low). Volume is kept: sum_i V_i drho_i/dt = 0 to round-off, on a scrambled
+// configuration with random densities.
+BOOST_AUTO_TEST_CASE(density_diffusion_is_a_pair_laplacian) {
+  const std::string liquid = "[[terms]]\ntype = \"spam\"\nh = 3.0\ndensity = \"continuity\"\n[terms.eos]\ntype = \"tait\"\nrho0 = 1.0\nc0 = 5.0\n"
+                             "[terms.density_diffusion]\ndelta = 0.1\n[[terms]]\ntype = \"fixed\"\ngroups = [\"all\"]\n";
+  const double c0 = 5.0, delta = 0.1, h = 3.0, coefficient = 2 * delta * 0.5 * h * c0;
+  const sph::Lucy<2> w(h);
+  for (const double k : {2 * std::numbers::pi / 30, 2 * std::numbers::pi / 3}) {
+    Simulation<2> s = build<2>(square_case(30, 1.0, liquid));
+    auto rho = s.state.field(s.state.field_index("density"));
+    for (std::size_t i = 0; i < rho.size(); ++i) rho[i] = 1.0 + 0.01 * std::sin(k * s.state.x()(0, Eigen::Index(i)) + 0.3);
+    const State<2> f = rates(s);
+    const auto drho = f.field(f.field_index("density"));
+    double worst = 0.0, largest = 0.0;
+    for (std::size_t i = 0; i < rho.size(); ++i) {
+      double expected = 0.0;
+      for (std::size_t j = 0; j < rho.size(); ++j) {
+        const Vec<2> r = s.system.box().minimum_image(Vec<2>(s.state.x().col(Eigen::Index(i)) - s.state.x().col(Eigen::Index(j))));
+        if (j != i) expected += coefficient * (rho[j] - rho[i]) * w.minus_derivative_over_r(r.norm()) / rho[j];
+      }
+      worst = std::max(worst, std::abs(drho[i] - expected));
+      largest = std::max(largest, std::abs(drho[i]));
+    }
+    double sum = 0.0;
+    for (int p = -3; p <= 3; ++p)
+      for (int q = -3; q <= 3; ++q)
+        if (p || q) sum += w.minus_derivative_over_r(std::hypot(p, q)) * (1 - std::cos(k * p));
+    const double lattice = coefficient * sum, continuum = delta * 0.5 * h * c0 * k * k;
+    BOOST_TEST_MESSAGE("density diffusion, k = " << k << ": lattice rate " << lattice << ", continuum " << continuum << "; largest rate " << largest
+                                                  << ", largest difference from the pair sums " << worst);
+    BOOST_TEST(largest > 0.0);
+    BOOST_TEST(worst <= 1e-12 * largest);
+    if (k < 1.0) BOOST_TEST(lattice == continuum, boost::test_tools::tolerance(0.01));
+  }
+  Simulation<2> s = build<2>(square_case(12, 1.0, liquid));
+  scramble(s, 0.2, 0.0);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.95, 1.05);
+  auto rho = s.state.field(s.state.field_index("density"));
+  for (double& r : rho) r = u(rng);
+  const State<2> f = rates(s);
+  const auto drho = f.field(f.field_index("density"));
+  double volume = 0.0, size = 0.0;
+  for (std::size_t i = 0; i < rho.size(); ++i) volume += drho[i] / rho[i], size += std::abs(drho[i] / rho[i]);
+  BOOST_TEST(std::abs(volume) < 1e-13 * size);
+}
+
+// The hydrostatic correction at a wall: a Tait liquid at rest above a mirror floor under
+// gravity, its continuity density the hydrostatic profile (dp = c^2 drho = -rho g dy). The pair
+// terms subtract the hydrostatic difference, and the floor's images carry the density of their
+// depth (mirrors.hpp), so the bottom rows' diffusion vanishes up to the profile's curvature over
+// a kernel range, O(g h / c0^2)^2: below 1e-2 of the rate the same rows get from plain delta-SPH
+// (hydrostatic = false: images copying their originals' density, no correction).
+BOOST_AUTO_TEST_CASE(density_diffusion_leaves_a_hydrostatic_floor_alone) {
+  const double g = 0.05, c0 = 10.0;
+  const auto bottom_rate = [&](bool hydrostatic) {
+    Simulation<2> s = build<2>(walled_case(16, "type = \"tait\"\nrho0 = 1.0\nc0 = 10.0",
+                                           fmt::format("density = \"continuity\"\n[terms.density_diffusion]\ndelta = 0.1\nhydrostatic = {}\n"
+                                                       "[terms.gravity]\nacceleration = [0.0, -{}]",
+                                                       hydrostatic, g),
+                                           "[[terms]]\ntype = \"fixed\"\ngroups = [\"all\"]"));
+    auto rho = s.state.field(s.state.field_index("density"));
+    // dp = c^2 drho = -rho g dy with Tait's c^2 = c0^2 rho^6: rho^6 = 1 + 6 g (16 - y) / c0^2.
+    for (std::size_t i = 0; i < rho.size(); ++i) rho[i] = std::pow(1.0 + 6.0 * g * (16.0 - s.state.x()(1, Eigen::Index(i))) / (c0 * c0), 1.0 / 6.0);
+    const State<2> f = rates(s);
+    const auto drho = f.field(f.field_index("density"));
+    double worst = 0.0;
+    for (std::size_t i = 0; i < rho.size(); ++i)
+      if (s.state.x()(1, Eigen::Index(i)) < 3.0) worst = std::max(worst, std::abs(drho[i]));
+    return worst;
+  };
+  const double corrected = bottom_rate(true), copied = bottom_rate(false);
+  BOOST_TEST_MESSAGE("density diffusion at a floor: bottom rows' rate " << corrected << " with the hydrostatic images, " << copied << " without");
+  BOOST_TEST(copied > 0.0);
+  BOOST_TEST(corrected < 1e-2 * copied);
+}
+
 // Conduction between mirror walls at kT = 1 (y = 0) and kT = 2 (y = H = 16), particles held
 // fixed (ideal gas, gamma = 2, kappa = 1, D_T = 1): the images continue a linear profile
 // exactly, so T = 1 + y / H is the steady state, reached from T = 1.5 after t = 400 (the slowest

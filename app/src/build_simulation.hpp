@@ -5,7 +5,9 @@
 // compiler processes (in parallel, and each within a third of the memory).
 #include "spam/app/case_loader.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <unistd.h>
@@ -320,11 +322,37 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   sim.state = State<D>(arrangement.particles.size(), layout);
   sim.state.x() = arrangement.x;
   sim.system.bind(sim.state);
-  if (root.has("initial")) {
-    for (const ConfigTable& t : root.tables("initial")) apply_initial<D>(t, scene, sim.state);
+  // The fields the initial conditions set, which the terms' prepare() then leaves alone. A
+  // continuity density given so must be given for every particle (it has no other start) and
+  // not also by a start_density: the field starts as NaN to find the particles it missed.
+  std::vector<std::string> given;
+  const auto& fields = layout.fields;
+  const bool density_field = std::find(fields.begin(), fields.end(), "density") != fields.end();
+  if (density_field) std::ranges::fill(sim.state.field(sim.state.field_index("density")), std::numeric_limits<double>::quiet_NaN());
+  std::vector<ConfigTable> initial_tables;
+  if (root.has("initial")) initial_tables = root.tables("initial");
+  const ConfigTable* density_initial = nullptr;  // the last [[initial]] on the density
+  for (const ConfigTable& t : initial_tables) {
+    apply_initial<D>(t, scene, sim.state);
+    if (t.string("type") != "field" || !density_field || t.string("name") != "density") continue;
+    density_initial = &t;
+    for (const ConfigTable& term : term_tables)
+      if (term.has("start_density"))
+        t.fail("name", "the start density is given twice: by this [[initial]] field and by the spam term's start_density; keep one");
+  }
+  if (density_initial) {
+    given.push_back("density");
+    const auto rho = sim.state.field(sim.state.field_index("density"));
+    const auto missed = std::count_if(rho.begin(), rho.end(), [](double r) { return std::isnan(r); });
+    if (missed > 0)
+      density_initial->fail("name", fmt::format("{} of {} particles were given no initial density: an [[initial]] field on the continuity density "
+                                                "must cover every particle",
+                                                missed, rho.size()));
+    if (std::any_of(rho.begin(), rho.end(), [](double r) { return !(r > 0.0); }))
+      density_initial->fail("value", "expected an initial density above zero at every particle");
   }
   for (const Term<D>* t : sim.system.terms()) t->initialise(sim.system.particles(), sim.state);
-  sim.system.prepare(sim.state);
+  sim.system.prepare(sim.state, given);
 
   const ConfigTable it = root.table("integrator");
   const double dt = it.number("dt", Range::positive());

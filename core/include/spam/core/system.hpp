@@ -126,11 +126,12 @@ class System {
     return k;
   }
 
-  /// Lets every term set the variables that follow from the initial configuration (Term::prepare).
-  void prepare(State<D>& y) {
+  /// Lets every term set the variables that follow from the initial configuration (Term::prepare),
+  /// but for the fields the initial conditions gave.
+  void prepare(State<D>& y, const std::vector<std::string>& given = {}) {
     refresh_neighbours(y);
     const Context<D> c = context(0.0);
-    for (const Entry& e : terms_) e.term->prepare(c, y);
+    for (const Entry& e : terms_) e.term->prepare(c, y, given);
   }
 
   /// Every active term's projection after a step (Term::after_step); true if any changed y.

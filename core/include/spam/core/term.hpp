@@ -56,8 +56,9 @@ class Term {
   /// Imposes the term's conditions on the initial state (e.g. fixed particles at rest).
   virtual void initialise(const Particles&, State<D>&) const {}
   /// Once before the run, with the neighbour list built for the initial state: sets variables
-  /// that follow from the configuration (a continuity density from the summation density).
-  virtual void prepare(const Context<D>&, State<D>&) const {}
+  /// that follow from the configuration (a continuity density from the summation density),
+  /// leaving alone the fields the case's initial conditions set (`given`, by name).
+  virtual void prepare(const Context<D>&, State<D>&, const std::vector<std::string>& /*given*/) const {}
   /// Adds this term's rates to dydt (dx/dt, dv/dt = force / m, field and global rates).
   virtual void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const = 0;
   /// After every step (before the step operations): a projection of the term's own variables

@@ -51,6 +51,7 @@
 #include "spam/core/term.hpp"
 #include "spam/sph/artificial.hpp"
 #include "spam/sph/density.hpp"
+#include "spam/sph/diffusion.hpp"
 #include "spam/sph/heat.hpp"
 #include "spam/sph/mirrors.hpp"
 #include "spam/sph/model.hpp"
@@ -65,13 +66,16 @@ template <int D, class K>
 class Fluid final : public Term<D>, public Continuum<D> {
  public:
   using Tensor = Eigen::Matrix<double, D, D>;
-  using Wall = MirrorWall<D>;
+  using Image = MirrorImage<D>;
 
   Fluid(K kernel, FluidModel model) : w_(kernel), m_(std::move(model)) {
-    for (const Mirror& mirror : m_.mirrors) walls_.emplace_back(mirror);
+    std::vector<MirrorWall<D>> walls;
+    for (const Mirror& mirror : m_.mirrors) walls.emplace_back(mirror);
+    images_ = mirror_images(walls);
     for (std::size_t a = 0; a < m_.gravity.size(); ++a) g_[Eigen::Index(a)] = m_.gravity[a];
     if (m_.artificial_stress) w_spacing_ = w_.value(m_.artificial_stress->spacing);
     if (m_.viscosity && m_.viscosity_form == ViscosityForm::pair) pair_viscosity_.emplace(*m_.viscosity);
+    c0_ = std::sqrt(m_.eos.sound_speed2(m_.eos.zero_pressure_density(), 0.0));
   }
 
   std::string_view name() const override { return "spam"; }
@@ -103,9 +107,10 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (m_.solid) solid_.bind(y);
   }
   /// A continuity density starts from the summation density of the initial positions, or from
-  /// the model's start_density (a solid's free surface then starts at its bulk density).
-  void prepare(const Context<D>& c, State<D>& y) const override {
-    if (!m_.continuity) return;
+  /// the model's start_density (a solid's free surface then starts at its bulk density), unless
+  /// the case's initial conditions gave it (a hydrostatic start).
+  void prepare(const Context<D>& c, State<D>& y, const std::vector<std::string>& given) const override {
+    if (!m_.continuity || std::find(given.begin(), given.end(), "density") != given.end()) return;
     auto f = y.field(density_field_);
     if (m_.start_density) return std::fill(f.begin(), f.end(), *m_.start_density);
     std::vector<double> rho;
@@ -128,7 +133,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     parallel_for(n, [&](std::size_t i) {
       const double ei = e.empty() ? 0.0 : e[i];
       p_[i] = pressure(y, i, rho_[i], ei) / (rho_[i] * rho_[i]);
-      if (m_.artificial) c2_[i] = m_.eos.sound_speed2(rho_[i], ei);  // only the artificial viscosity reads it
+      if (m_.artificial || m_.density_diffusion) c2_[i] = m_.eos.sound_speed2(rho_[i], ei);  // only these read it
     });
     const RateOffsets at = rate_offsets(dydt, thermal_field(), continuity_field(), m_.solid ? std::optional(solid_.heat()) : std::nullopt);
     if (pressure_only()) {
@@ -138,7 +143,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     }
     s_.resize(n);
     if (tensor_viscosity() || m_.solid)
-      velocity_gradients(w_, walls_, c, y, rho_, gradv_, scratch_);
+      velocity_gradients(w_, images_, c, y, rho_, gradv_, scratch_);
     else
       gradv_.assign(n, Tensor::Zero());
     R_.resize(n);
@@ -159,6 +164,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     struct Effect {
       Vec<D> accel, drift;
       double work, heat, drho, remedy;
+      double diffusion = 0.0;  // delta-SPH's psi: per unit volume of the partner
     };
     const double kappa = m_.conduction ? m_.conduction->kappa : 0.0;
     const auto interact = [&](std::size_t i, const Tensor& s_o, double T_o, const Vec<D>& v_o, double rho_o, double c2_o,
@@ -187,40 +193,53 @@ class Fluid final : public Term<D>, public Continuum<D> {
         const double mean = m_.xsph->geometric ? std::sqrt(rho_[i] * rho_o) : 0.5 * (rho_[i] + rho_o);
         out.drift = -(m_.xsph->epsilon * w_.value(r.norm()) / mean) * vio;
       }
+      if (m_.density_diffusion) out.diffusion = density_diffusion<D>(*m_.density_diffusion, rho_[i], rho_o, c2_[i], c2_o, r, f, h, c0_, g_);
       return out;
     };
     scatter_add(n, dydt.data(), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
       ColumnsMap<D> a(out.data() + at_v, D, Eigen::Index(n)), dx(out.data(), D, Eigen::Index(n));
-      // i's share of the effect x, whose partner has mass mp; sign -1 for the partner's share.
-      const auto apply = [&](std::size_t i, const Effect& x, double sign, double mp) {
+      // i's share of the effect x, whose partner has mass mp and density rhop; sign -1 for the
+      // partner's share.
+      const auto apply = [&](std::size_t i, const Effect& x, double sign, double mp, double rhop) {
         a.col(Eigen::Index(i)) += (sign * mp) * x.accel;
         if (m_.eos.thermal()) out[at_e + i] += mp * (x.work + sign * x.heat);
         if (m_.continuity) out[at_rho + i] += mp * x.drho;
+        if (m_.density_diffusion) out[at_rho + i] += sign * mp / rhop * x.diffusion;
         if (at_heat) out[at_heat + i] += mp * x.remedy;
         if (m_.xsph) dx.col(Eigen::Index(i)) += (sign * mp) * x.drift;
       };
       for_kernel_pairs(w_, c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
         const Effect x = interact(i, s_[j], kappa > 0.0 ? T(j) : 0.0, v.col(Eigen::Index(j)), rho_[j], c2_[j], R_[j], tensile_[j], r, f);
-        apply(i, x, 1.0, mass(j));
-        apply(j, x, -1.0, mass(i));
+        apply(i, x, 1.0, mass(j), rho_[j]);
+        apply(j, x, -1.0, mass(i), rho_[i]);
       });
       // An image at a wall temperature has the mirrored temperature T' = 2 T_w - T in its
       // pressure too (taken as 0 where that is negative), so that the pressure continues through
       // the wall as the temperature does: a hydrostatic gradient, which the walls must hold
-      // against gravity, is then the same at the wall as in the bulk.
-      for_images(w_, walls_, c, y, begin, end, [&](std::size_t i, std::size_t j, const Wall& wall, const Vec<D>& r, double f) {
+      // against gravity, is then the same at the wall as in the bulk. Other images under gravity
+      // take the hydrostatic pressure of their depth beyond the wall (mirrors.hpp).
+      for_images(w_, images_, c, y, begin, end, [&](std::size_t i, std::size_t j, const Image& image, const Vec<D>& r, double f) {
         double p_o = p_[j], c2_o = c2_[j];
-        if (wall.temperature) {
-          const double e_o = m_.eos.energy_at(std::max(0.0, wall.image_temperature(T(j))));
+        if (image.heated) {
+          const double e_o = m_.eos.energy_at(std::max(0.0, image.temperature(T(j))));
           p_o = m_.eos.pressure(rho_[j], e_o) / (rho_[j] * rho_[j]);
           c2_o = m_.eos.sound_speed2(rho_[j], e_o);
+        } else if (!m_.gravity.empty()) {
+          p_o += image.head(y.x().col(Eigen::Index(j)), g_) / rho_[j];
         }
         // The image's elastic stress is the reflection R s R of j's.
-        const Tensor elastic_o = wall.R * elastic_stress(y, j, p_o, rho_[j]) * wall.R;
-        const Tensor s_o = stress(elastic_o, rho_[j], wall.image_gradient(gradv_[j]));
-        const double T_o = kappa > 0.0 ? wall.image_temperature(T(j)) : 0.0;
+        const Tensor elastic_o = image.R * elastic_stress(y, j, p_o, rho_[j]) * image.R;
+        const Tensor s_o = stress(elastic_o, rho_[j], image.gradient(gradv_[j]));
+        const double T_o = kappa > 0.0 ? image.temperature(T(j)) : 0.0;
         const Tensor R_o = artificial_tension<D>(m_.artificial_stress, bool(m_.solid), elastic_o);
-        apply(i, interact(i, s_o, T_o, wall.image_velocity(v.col(Eigen::Index(j))), rho_[j], c2_o, R_o, !R_o.isZero(0.0), r, f), 1.0, mass(j));
+        Effect x = interact(i, s_o, T_o, image.velocity(v.col(Eigen::Index(j))), rho_[j], c2_o, R_o, !R_o.isZero(0.0), r, f);
+        if (m_.density_diffusion && m_.density_diffusion->hydrostatic && !m_.gravity.empty()) {
+          // The image's density is that of its depth (as its pressure), so that its diffusion
+          // with i is that of j's hydrostatic column continued through the wall.
+          const double rho_o = rho_[j] * (1.0 + image.head(y.x().col(Eigen::Index(j)), g_) / c2_[j]);
+          x.diffusion = density_diffusion<D>(*m_.density_diffusion, rho_[i], rho_o, c2_[i], c2_[j], r, f, h, c0_, g_);
+        }
+        apply(i, x, 1.0, mass(j), rho_[j]);
       });
     }, c.neighbours->row_starts());
     if (!m_.gravity.empty()) dydt.v().colwise() += g_;
@@ -231,7 +250,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
   /// conduction, artificial viscosity or stress, XSPH or solid. add_rates then takes the pair
   /// loop of add_pressure_rates (pressure.hpp), the general one's terms with the stress a scalar.
   bool pressure_only() const {
-    return !m_.viscosity && !m_.conduction && !m_.artificial && !m_.artificial_stress && !m_.xsph && !m_.solid && walls_.empty();
+    return !m_.viscosity && !m_.conduction && !m_.artificial && !m_.artificial_stress && !m_.xsph && !m_.solid && !m_.density_diffusion &&
+           images_.empty();
   }
 
   /// The solid's radial return onto the yield surface, then its failure test, after each step
@@ -315,19 +335,21 @@ class Fluid final : public Term<D>, public Continuum<D> {
       return {{"volumetric_energy", s.volumetric}, {"shear_energy", s.shear},     {"plastic_work", s.plastic},
               {"failure_energy", s.failure},       {"heat", s.heat},              {"damaged_fraction", solid_.damaged_fraction(y, masses(c))}};
     }
-    if (!m_.conduction || walls_.empty()) return {};
-    std::vector<double> rho, heat(walls_.size(), 0.0);
+    if (!m_.conduction || m_.mirrors.empty()) return {};
+    std::vector<double> rho, heat(m_.mirrors.size(), 0.0);
     densities(c, y, rho);
     const auto mass = masses(c);
     const auto e = y.field(energy_field_);
     const double kappa = m_.conduction->kappa;
-    for_images(w_, walls_, c, y, [&](std::size_t i, std::size_t j, const Wall& wall, const Vec<D>&, double f) {
-      const double Ti = m_.eos.temperature(e[i]), To = wall.image_temperature(m_.eos.temperature(e[j]));
-      heat[std::size_t(&wall - walls_.data())] += mass(i) * brookshaw_heat(kappa * mass(j), Ti, To, f, rho[i], rho[j]);
+    // A corner image's heat is shared equally by its walls.
+    for_images(w_, images_, c, y, [&](std::size_t i, std::size_t j, const Image& image, const Vec<D>&, double f) {
+      const double Ti = m_.eos.temperature(e[i]), To = image.temperature(m_.eos.temperature(e[j]));
+      const double q = mass(i) * brookshaw_heat(kappa * mass(j), Ti, To, f, rho[i], rho[j]);
+      for (const std::size_t k : image.index) heat[k] += image.index.size() == 1 ? q : q / double(image.index.size());
     });
     std::vector<std::pair<std::string, double>> out;
-    for (std::size_t k = 0; k < walls_.size(); ++k)
-      if (walls_[k].temperature) out.emplace_back("wall_heat_" + std::to_string(k), heat[k]);
+    for (std::size_t k = 0; k < m_.mirrors.size(); ++k)
+      if (m_.mirrors[k].temperature) out.emplace_back("wall_heat_" + std::to_string(k), heat[k]);
     if (const auto layer = heated_layer(m_); layer && layer->hot > layer->cold) {
       double area = 1.0;
       for (int d = 0; d < D; ++d)
@@ -355,7 +377,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
 
   /// Summation density (Eq. 30a) at every particle, self term and images included (density.hpp).
   void summation_density(const Context<D>& c, const State<D>& y, std::vector<double>& rho) const {
-    sph::summation_density(w_, walls_, c, y, rho, scratch_);
+    sph::summation_density(w_, images_, c, y, rho, scratch_);
   }
 
  private:
@@ -394,9 +416,10 @@ class Fluid final : public Term<D>, public Continuum<D> {
 
   K w_;
   FluidModel m_;
-  std::vector<Wall> walls_;
+  std::vector<Image> images_;  // the mirrors' images, corners included
   SolidFields<D> solid_;
   std::optional<PairViscosity<D>> pair_viscosity_;
+  double c0_ = 0.0;  // a liquid's sound speed at its rest density (density diffusion)
   Vec<D> g_ = Vec<D>::Zero();
   double w_spacing_ = 1.0;  // w(spacing), for the artificial stress
   std::size_t density_field_ = 0, energy_field_ = 0;

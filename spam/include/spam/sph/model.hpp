@@ -11,6 +11,7 @@
 #include "spam/materials/eos.hpp"
 #include "spam/materials/solid.hpp"
 #include "spam/materials/transport.hpp"
+#include "spam/sph/diffusion.hpp"
 
 namespace spam::sph {
 
@@ -30,8 +31,10 @@ struct Xsph {
 ///   temperature T' = 2 T_w - T with a wall temperature T_w; T' = T (no heat flux) without one.
 /// The images carry the mirrored velocity and temperature gradients, and the wall acts on the
 /// real particles only: it takes up momentum, and with T_w exchanges heat. n is the unit normal
-/// pointing into the fluid (any orientation); the fluid is where n.x > offset. Images of images
-/// (corners of two walls) are not made: walls should be more than 2h apart where they meet.
+/// pointing into the fluid (any orientation); the fluid is where n.x > offset. Where walls meet
+/// at right angles a particle near both also has a corner image (mirrors.hpp); walls meeting at
+/// other angles should meet more than 2h from the fluid. Under gravity an image takes the
+/// hydrostatic pressure of its depth beyond the wall.
 struct Mirror {
   std::vector<double> normal;         ///< D components, normalised on construction
   double offset = 0.0;
@@ -54,6 +57,7 @@ struct FluidModel {
   ViscosityForm viscosity_form = ViscosityForm::tensor;
   std::optional<materials::Conduction> conduction;
   std::optional<materials::ArtificialViscosity> artificial;
+  std::optional<DensityDiffusion> density_diffusion;  ///< delta-SPH, for a continuity density
   std::optional<materials::ArtificialStress> artificial_stress;
   std::optional<Xsph> xsph;
   std::vector<Mirror> mirrors;

@@ -56,6 +56,13 @@ inline FluidModel fluid_model(const ConfigTable& t) {
                                                   a->number_or("epsilon", 0.01, Range::positive())};
     a->finish();
   }
+  if (const auto d = t.optional_table("density_diffusion")) {
+    m.density_diffusion = DensityDiffusion{d->number_or("delta", 0.1, Range::positive()), d->boolean_or("hydrostatic", true)};
+    d->finish();
+    if (!m.continuity) t.fail("density_diffusion", "density diffusion (delta-SPH) needs density = \"continuity\"; a summation density has no noise of its own to damp");
+    if (!(m.eos.zero_pressure_density() > 0.0))
+      t.fail("density_diffusion", "density diffusion needs a liquid's equation of state with a rest density (tait or polynomial)");
+  }
   if (const auto a = t.optional_table("artificial_stress")) {
     m.artificial_stress = materials::ArtificialStress{a->number_or("epsilon", 0.2, Range::positive()),
                                                       a->number_or("exponent", 4.0, Range::positive()),

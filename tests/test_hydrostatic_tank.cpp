@@ -1,0 +1,107 @@
+// cases/hydrostatic-tank: a liquid at rest in a tank of mirror walls (a floor and two side walls,
+// corner images where they meet) under gravity, after it has settled with friction and then stood
+// free for 20 sqrt(H / g). The exact state is hydrostatic whatever the equation of state: the
+// pressure at height y is g times the mass per unit width above y, p(y) = g m N_above / W (a
+// row's own mass counted half), and the floor carries the whole weight, p(0) = g M / W = rho g H.
+// Checked on the pressure averaged over the frames of the free stage, row by row away from the
+// free surface (whose last kernel range below it SPH does not resolve: its rows sit 2-60% above
+// the exact values, measured, a known truncation of the kernel there), and on the last frame.
+#define BOOST_TEST_MODULE hydrostatic_tank
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "spam/app/case_loader.hpp"
+
+using namespace spam;
+
+namespace {
+
+// The rest stage's frames: the pressure summed by particle row (rows at spacing 1), and at the
+// last frame the largest speed and the bottom corner particles' pressure against their row's.
+struct Watch : Observer<2> {
+  double from = 0.0;
+  std::map<long, std::pair<double, long>> rows;
+  double speed = 0.0, corner = 0.0;
+  void frame(System<2>& s, const State<2>& y, std::uint64_t, double t) override {
+    if (t < from) return;
+    std::vector<double> p;
+    for (auto& [name, values] : s.particle_arrays(t, y))
+      if (name == "pressure") p = std::move(values);
+    std::map<long, std::pair<double, long>> now;
+    speed = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const long k = long(std::floor(y.x()(1, Eigen::Index(i))));
+      rows[k].first += p[i], ++rows[k].second;
+      now[k].first += p[i], ++now[k].second;
+      speed = std::max(speed, y.v().col(Eigen::Index(i)).norm());
+    }
+    // The two bottom corners: the particles nearest (0, 0) and (W, 0).
+    const double W = s.box().hi[0];
+    std::size_t left = 0, right = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec<2> x = y.x().col(Eigen::Index(i));
+      if (x.norm() < y.x().col(Eigen::Index(left)).norm()) left = i;
+      if ((x - Vec<2>(W, 0.0)).norm() < (y.x().col(Eigen::Index(right)) - Vec<2>(W, 0.0)).norm()) right = i;
+    }
+    const auto& bottom = now[long(std::floor(y.x()(1, Eigen::Index(left))))];
+    corner = std::max(std::abs(p[left] - bottom.first / double(bottom.second)), std::abs(p[right] - bottom.first / double(bottom.second)));
+  }
+};
+
+struct Tank {
+  double W, H, g;
+};
+
+// Runs the case at width W and depth H (spacing 1, m = 1) with g = 1 / H (sqrt(g H) = 1): settling
+// for 15 sqrt(H / g), then free for 20 sqrt(H / g), frames every 5 time units of the free stage.
+void check_tank(const Tank& t) {
+  const double settle = 15 * std::sqrt(t.H / t.g), rest = 20 * std::sqrt(t.H / t.g);
+  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/hydrostatic-tank/case.toml",
+                                  {fmt::format("particles.columns={}", t.W), fmt::format("particles.rows={}", t.H),
+                                   fmt::format("box.hi=[{}, {}]", t.W, 1.5 * t.H), fmt::format("terms.0.mirrors.2.offset=-{}", t.W),
+                                   fmt::format("terms.0.gravity.acceleration=[0.0, -{}]", t.g), fmt::format("operations.2.position={}", t.W),
+                                   fmt::format("stages.0.duration={}", settle), fmt::format("stages.1.duration={}", rest), "stages.1.frame_interval=5",
+                                   fmt::format("diagnostics.0.start={}", settle), fmt::format("diagnostics.0.to={}", t.H + 1)});
+  Simulation<2> sim = app::build_simulation<2>(doc.root());
+  Watch watch;
+  watch.from = settle + 1.0;
+  BOOST_REQUIRE(run(sim, watch).exit == "completed");
+  const double rho_g_H = t.g * t.H;  // = g M / W: the floor's pressure
+  double worst = 0.0, alternation = 0.0;
+  std::vector<double> mean;
+  for (long k = 0; k < long(t.H); ++k) {
+    const auto& [sum, n] = watch.rows.at(k);
+    mean.push_back(sum / double(n));
+  }
+  // Rows more than the kernel range (4) below the surface.
+  const long interior = long(t.H) - 5;
+  for (long k = 0; k < interior; ++k) worst = std::max(worst, std::abs(mean[std::size_t(k)] - t.g * (t.H - double(k) - 0.5)));
+  for (long k = 1; k + 1 < interior; ++k)
+    alternation = std::max(alternation, std::abs(mean[std::size_t(k)] - 0.5 * (mean[std::size_t(k - 1)] + mean[std::size_t(k + 1)])));
+  const double floor = mean[0] + 0.5 * t.g;  // the bottom row is half a spacing above the floor
+  BOOST_TEST_MESSAGE(fmt::format("tank {} x {}: floor pressure {:.6f} (rho g H = {}), largest row error {:.2e} and alternation {:.2e} of rho g H, "
+                                 "largest speed {:.2e} sqrt(g H), corner against its row {:.2e} rho g H",
+                                 t.W, t.H, floor, rho_g_H, worst / rho_g_H, alternation / rho_g_H, watch.speed, watch.corner / rho_g_H));
+  // The benchmark's bounds: the floor within 1% of rho g H, no row-to-row alternation above 1%,
+  // speeds below 1e-3 sqrt(g H). Measured on the 20 x 10 tank: floor 1e-4, alternation 5e-4,
+  // speeds 1.9e-4; on the 40 x 20: 3e-5, 2e-4, 1.1e-4. A gravity or a floor image pressure off by
+  // 1% would fail the floor. Rows within 0.5% of rho g H of their hydrostatic pressure (measured
+  // 0.28% and 0.15%, largest in the rows nearest the surface's influence); each bottom corner
+  // particle within 2% of its row (measured 3e-4 and 5e-4: without corner images a corner
+  // particle misses a quarter of its neighbourhood).
+  BOOST_TEST(std::abs(floor - rho_g_H) < 0.01 * rho_g_H);
+  BOOST_TEST(worst < 0.005 * rho_g_H);
+  BOOST_TEST(alternation < 0.01 * rho_g_H);
+  BOOST_TEST(watch.speed < 1e-3);
+  BOOST_TEST(watch.corner < 0.02 * rho_g_H);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_small_tank_stays_hydrostatic) { check_tank({20, 10, 0.1}); }
+
+BOOST_AUTO_TEST_CASE(the_shipped_tank_stays_hydrostatic, *boost::unit_test::label("long")) { check_tank({40, 20, 0.05}); }
