@@ -1,5 +1,6 @@
 #pragma once
-// Shape of a gravitational column (Sec. VI, Fig. 8), as thermo columns:
+// Shape of a gravitational column (Sec. VI, Fig. 8), as thermo columns (and the front of any
+// spreading body, below):
 //   column_height   the 99th percentile of y: the height of the bulk, ignoring evaporated
 //                   particles above it;
 //   front_position  the 99th percentile of |x - x_c|, x_c the middle of the box along x: how far
@@ -7,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "spam/core/diagnostic.hpp"
@@ -41,6 +43,29 @@ class ColumnShape final : public Diagnostic<D> {
 
  private:
   double centre_;
+};
+
+/// The front of a spreading body along one axis, as a thermo column `name`: the q-quantile of
+/// the particles' coordinate along `axis` (the leading particle at q = 1), or, with direction -1,
+/// of minus it (a front moving towards lower coordinates, reported as the coordinate). Nothing
+/// about the body's centre is assumed (a dam break's surge front from a wall, a column collapsing
+/// to one side); q below 1 ignores the leading (1 - q) of the particles (spray).
+template <int D>
+class Front final : public Diagnostic<D> {
+ public:
+  Front(std::string name, int axis, int direction, double q) : name_(std::move(name)), axis_(axis), direction_(direction), q_(q) {}
+  std::string_view name() const override { return "front"; }
+  std::vector<std::string> columns() const override { return {name_}; }
+  void values(System<D>&, const State<D>& y, double, std::vector<double>& out) override {
+    std::vector<double> x(y.particles());
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = direction_ * y.x()(axis_, Eigen::Index(i));
+    out.push_back(direction_ * quantile(std::move(x), q_));
+  }
+
+ private:
+  std::string name_;
+  int axis_, direction_;
+  double q_;
 };
 
 }  // namespace spam::md

@@ -1,0 +1,73 @@
+// cases/dam-break: the surge front of the 2D dam break (n^2 = 2) against the measurements of
+// Martin & Moyce (Phil. Trans. R. Soc. Lond. A 244, 312 (1952), Fig. 3, a = 2.25 in; the points
+// as digitised in PySPH's examples/db_exp_data.py): Z = x_front / a against T = t sqrt(2 g / a),
+// t = 0 at the release (no shift of the time origin), the front the leading particle's x (the
+// `front` diagnostic), linearly interpolated between thermo rows.
+#define BOOST_TEST_MODULE dam_break
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "spam/app/case_loader.hpp"
+
+using namespace spam;
+
+namespace {
+
+// (T, Z) of Martin & Moyce for T <= 3.
+const std::vector<std::pair<double, double>> martin_moyce = {{0.832, 1.217}, {1.219, 1.474}, {1.997, 2.292}, {2.547, 2.995}};
+
+struct Front : Observer<2> {
+  std::size_t column = 0;
+  std::vector<double> t, x;
+  void columns(const std::vector<std::string>& names) override {
+    for (std::size_t k = 0; k < names.size(); ++k)
+      if (names[k] == "front_position") column = k;
+  }
+  void thermo(const ThermoRow& r) override {
+    t.push_back(r.time);
+    x.push_back(r.extra.at(column));
+  }
+};
+
+// The RMS relative error of Z against Martin & Moyce for the column of width a (spacing 1) with
+// g = 1 / a (sqrt(g a) = 1), the tank and the hydrostatic start scaled with it.
+double front_error(int a) {
+  const double g = 1.0 / a, c0 = 30.0, T = 3.0, duration = std::ceil(T / std::sqrt(2 * g / a) / 0.5 + 1) * 0.5;
+  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/dam-break/case.toml",
+                                  {fmt::format("particles.columns={}", a), fmt::format("particles.rows={}", 2 * a),
+                                   fmt::format("box.hi=[{}, {}]", 6 * a, 3 * a), fmt::format("terms.0.mirrors.2.offset=-{}", 6 * a),
+                                   fmt::format("operations.2.position={}", 6 * a), fmt::format("terms.0.gravity.acceleration=[0.0, -{}]", g),
+                                   fmt::format("initial.0.value={}", 1 + g * 2 * a / (c0 * c0)), fmt::format("initial.0.gradient=[0.0, -{}]", g / (c0 * c0)),
+                                   fmt::format("stages.0.duration={}", duration), fmt::format("stages.0.frame_interval={}", duration)});
+  Simulation<2> sim = app::build_simulation<2>(doc.root());
+  Front front;
+  BOOST_REQUIRE(run(sim, front).exit == "completed");
+  double sum = 0.0;
+  for (const auto& [Tm, Zm] : martin_moyce) {
+    const double t = Tm / std::sqrt(2 * g / a);
+    std::size_t k = 1;
+    while (k + 1 < front.t.size() && front.t[k] < t) ++k;
+    const double s = (t - front.t[k - 1]) / (front.t[k] - front.t[k - 1]);
+    const double Z = ((1 - s) * front.x[k - 1] + s * front.x[k]) / a;
+    BOOST_TEST_MESSAGE(fmt::format("a = {}: T = {}: Z = {:.3f}, Martin & Moyce {}", a, Tm, Z, Zm));
+    sum += (Z / Zm - 1) * (Z / Zm - 1);
+  }
+  const double rms = std::sqrt(sum / double(martin_moyce.size()));
+  BOOST_TEST_MESSAGE(fmt::format("a = {}: RMS error of the front {:.2f}%", a, 100 * rms));
+  return rms;
+}
+
+}  // namespace
+
+// The shipped case, a = 25 dp: within 5% RMS for T <= 3 (the benchmark's usual target; measured
+// 3.3%). A gravity 10% off moves Z by about 5% at T = 2.5 (Z - 1 ~ T^2 g early, ~ T sqrt(g) later).
+BOOST_AUTO_TEST_CASE(the_surge_front_follows_martin_and_moyce, *boost::unit_test::label("long")) { BOOST_TEST(front_error(25) < 0.05); }
+
+// At a = 12 dp (300 particles), the suite's: the artificial viscosity's alpha h c0 is twice as
+// large against the column's a sqrt(g a), and the front lags, 6.1% RMS (measured): 10% allowed.
+BOOST_AUTO_TEST_CASE(a_coarse_dam_break_runs_and_follows) { BOOST_TEST(front_error(12) < 0.10); }
