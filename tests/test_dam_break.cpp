@@ -18,6 +18,19 @@ using namespace spam;
 
 namespace {
 
+// The case at width a (spacing 1) with g = 1 / a (sqrt(g a) = 1), the tank and the hydrostatic
+// start scaled with it, run for `duration`, with further overrides.
+Simulation<2> dam_break(int a, double duration, const std::vector<std::string>& more = {}) {
+  const double g = 1.0 / a, c0 = 30.0;
+  std::vector<std::string> set = {fmt::format("particles.columns={}", a), fmt::format("particles.rows={}", 2 * a),
+                                  fmt::format("box.hi=[{}, {}]", 6 * a, 3 * a), fmt::format("terms.0.mirrors.2.offset=-{}", 6 * a),
+                                  fmt::format("operations.2.position={}", 6 * a), fmt::format("terms.0.gravity.acceleration=[0.0, -{}]", g),
+                                  fmt::format("initial.0.value={}", 1 + g * 2 * a / (c0 * c0)), fmt::format("initial.0.gradient=[0.0, -{}]", g / (c0 * c0)),
+                                  fmt::format("stages.0.duration={}", duration), fmt::format("stages.0.frame_interval={}", duration)};
+  set.insert(set.end(), more.begin(), more.end());
+  return app::build_simulation<2>(app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/dam-break/case.toml", set).root());
+}
+
 // (T, Z) of Martin & Moyce for T <= 3.
 const std::vector<std::pair<double, double>> martin_moyce = {{0.832, 1.217}, {1.219, 1.474}, {1.997, 2.292}, {2.547, 2.995}};
 
@@ -34,17 +47,10 @@ struct Front : Observer<2> {
   }
 };
 
-// The RMS relative error of Z against Martin & Moyce for the column of width a (spacing 1) with
-// g = 1 / a (sqrt(g a) = 1), the tank and the hydrostatic start scaled with it.
+// The RMS relative error of Z against Martin & Moyce for the column of width a.
 double front_error(int a) {
-  const double g = 1.0 / a, c0 = 30.0, T = 3.0, duration = std::ceil(T / std::sqrt(2 * g / a) / 0.5 + 1) * 0.5;
-  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/dam-break/case.toml",
-                                  {fmt::format("particles.columns={}", a), fmt::format("particles.rows={}", 2 * a),
-                                   fmt::format("box.hi=[{}, {}]", 6 * a, 3 * a), fmt::format("terms.0.mirrors.2.offset=-{}", 6 * a),
-                                   fmt::format("operations.2.position={}", 6 * a), fmt::format("terms.0.gravity.acceleration=[0.0, -{}]", g),
-                                   fmt::format("initial.0.value={}", 1 + g * 2 * a / (c0 * c0)), fmt::format("initial.0.gradient=[0.0, -{}]", g / (c0 * c0)),
-                                   fmt::format("stages.0.duration={}", duration), fmt::format("stages.0.frame_interval={}", duration)});
-  Simulation<2> sim = app::build_simulation<2>(doc.root());
+  const double g = 1.0 / a, T = 3.0;
+  Simulation<2> sim = dam_break(a, std::ceil(T / std::sqrt(2 * g / a) / 0.5 + 1) * 0.5);
   Front front;
   BOOST_REQUIRE(run(sim, front).exit == "completed");
   double sum = 0.0;
@@ -71,3 +77,24 @@ BOOST_AUTO_TEST_CASE(the_surge_front_follows_martin_and_moyce, *boost::unit_test
 // At a = 12 dp (300 particles), the suite's: the artificial viscosity's alpha h c0 is twice as
 // large against the column's a sqrt(g a), and the front lags, 6.1% RMS (measured): 10% allowed.
 BOOST_AUTO_TEST_CASE(a_coarse_dam_break_runs_and_follows) { BOOST_TEST(front_error(12) < 0.10); }
+
+// Without artificial viscosity the coarse dam break fails: a particle squeezed at the floor
+// compresses without bound within a step. The run must stop on the CFL check at the first step
+// past it, whether thermo rows (where the check used to run) come every step or once at the end:
+// the same step, the same particle (the check after every step reads the sound speeds the
+// evaluation found, Term::evaluated_signal_rate).
+BOOST_AUTO_TEST_CASE(a_failing_run_stops_at_its_first_step_past_the_cfl_limit) {
+  const auto stop = [](const std::string& thermo) {
+    Simulation<2> sim = dam_break(12, 40.0, {"terms.0.artificial_viscosity.alpha=0.0", "stages.0.thermo_interval=" + thermo});
+    Observer<2> quiet;
+    const RunResult r = run(sim, quiet);
+    BOOST_REQUIRE(r.stop);
+    BOOST_TEST(r.stop->reason.find("CFL") != std::string::npos);
+    return std::make_pair(r.stop->step, r.stop->particle);
+  };
+  const auto every = stop("0.0125"), once = stop("40.0");
+  BOOST_TEST_MESSAGE("stopped at step " << every.first << ", particle " << every.second);
+  BOOST_TEST(every.first < 3200u);  // before the end
+  BOOST_TEST(once.first == every.first);
+  BOOST_TEST(once.second == every.second);
+}

@@ -192,6 +192,57 @@ value = 1.0)";
   BOOST_TEST(coarse / fine < 4.5);
 }
 
+// The neighbour skin defaults to a tenth of the kernel range (System::kSkinFraction), so that a
+// scene in small units (spacing 0.01, h = 0.03, a periodic box 0.12 wide: an absolute 0.3 would
+// need a box of 0.66) builds, and its rates are those of the same scene in units of the spacing
+// with lengths scaled by 0.01 and masses by 1e-4 (the same density and pressure, so dv/dt =
+// -grad p / rho grows as 1 / length: 0.01 times the small scene's equals the unit scene's), to
+// round-off.
+BOOST_AUTO_TEST_CASE(the_default_skin_is_in_the_scenes_units) {
+  const auto scene = [](double a) {
+    return fmt::format(R"(
+[case]
+name = "t"
+dimension = 2
+[particles]
+lattice = "square"
+columns = 12
+rows = 12
+spacing = {0}
+mass = {1}
+[box]
+periodic = [true, true]
+lo = [0.0, 0.0]
+hi = [{2}, {2}]
+[[terms]]
+type = "spam"
+h = {3}
+[terms.eos]
+type = "tait"
+rho0 = 1.0
+c0 = 5.0
+[integrator]
+type = "rk4"
+dt = 0.05
+[[stages]]
+name = "run"
+duration = 1.0
+thermo_interval = 1.0
+)",
+                       a, a * a, 12 * a, 3 * a);
+  };
+  Simulation<2> small = build<2>(scene(0.01)), unit = build<2>(scene(1.0));
+  BOOST_TEST(small.system.neighbours()->skin() == 0.003, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(unit.system.neighbours()->skin() == 0.3, boost::test_tools::tolerance(1e-12));
+  // The same relative scramble: positions scaled by 0.01, velocities zero.
+  scramble(unit, 0.2, 0.0);
+  small.state.x() = 0.01 * unit.state.x();
+  const State<2> fs = rates(small), fu = rates(unit);
+  const double scale = fu.v().cwiseAbs().maxCoeff();
+  BOOST_TEST(scale > 0.0);
+  BOOST_TEST((0.01 * fs.v() - fu.v()).cwiseAbs().maxCoeff() < 1e-10 * scale);
+}
+
 // A fluid whose stress is its pressure alone takes a pair loop of its own (Fluid::
 // pressure_only), and where the processor has AVX2 and the kernel is Lucy's, the density and
 // that loop take partners four at a time. Both must give the general loop's rates: the same

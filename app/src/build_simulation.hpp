@@ -266,9 +266,9 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   Box<D> box = arrangement.box;
   read_box<D>(root.optional_table("box"), box);
 
-  double skin = 0.3;
+  std::optional<double> skin;  // none: a fraction of the largest cutoff (System::kSkinFraction)
   if (const auto nb = root.optional_table("neighbour")) {
-    skin = nb->number_or("skin", skin, Range::non_negative());
+    if (nb->has("skin")) skin = nb->number("skin", Range::non_negative());
     nb->finish();
   }
 

@@ -209,13 +209,17 @@ std::pair<double, long> fastest_mode(Simulation<D>& sim) {
 // The CFL check: a stop if dt times the fastest signal rate of the continuum terms is above
 // limits.max_courant.
 template <int D>
-std::optional<Stop> courant_stop(Simulation<D>& sim, double dt) {
-  const auto [rate, who] = sim.system.signal_rate(sim.time, sim.state);
+std::optional<Stop> courant_stop(Simulation<D>& sim, double dt, std::pair<double, long> signal) {
+  const auto [rate, who] = signal;
   if (rate * dt <= sim.limits.max_courant) return std::nullopt;
   return Stop{fmt::format("time step too large for the sound speed (CFL): dt (c + |v|) / h = {:.4g} > limits.max_courant = {:.4g}",
                           rate * dt, sim.limits.max_courant),
               sim.step, who < 0 ? std::int64_t(-1) : sim.system.particles().id[std::size_t(who)],
               fmt::format("use dt <= {:.4g}, or a longer kernel range h", sim.limits.max_courant / rate)};
+}
+template <int D>
+std::optional<Stop> courant_stop(Simulation<D>& sim, double dt) {
+  return courant_stop(sim, dt, sim.system.signal_rate(sim.time, sim.state));
 }
 
 template <int D>
@@ -320,6 +324,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); bad >= 0) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
       }
+      if (auto s = detail::courant_stop(sim, stage.dt, sim.system.evaluated_signal_rate())) return stop(std::move(*s), &good);
       if (const auto v = sim.system.violation(sim.time, sim.state)) {
         return stop({v->second, sim.step, id(long(v->first)), "the particle went through the wall: reduce the time step or stiffen the wall"}, &good);
       }

@@ -20,14 +20,17 @@ namespace spam {
 template <int D>
 class System {
  public:
-  System(Box<D> box, Particles particles, double mass, double skin)
+  /// The neighbour list's Verlet skin: `skin`, or where none is given kSkinFraction of the
+  /// largest cutoff (LAMMPS's 0.3 sigma at a Lennard-Jones cutoff of 2.5 sigma is 12%).
+  static constexpr double kSkinFraction = 0.1;
+  System(Box<D> box, Particles particles, double mass, std::optional<double> skin)
       : box_(box), particles_(std::move(particles)), mass_(mass), skin_(skin) {}
 
   /// Adds a term, active in the named stages only (every stage if `stages` is empty).
   void add(std::unique_ptr<Term<D>> term, std::vector<std::string> stages = {}) {
     if (term->cutoff() > 0.0) {
       const double rc = std::max(term->cutoff(), neighbours_ ? neighbours_->cutoff() : 0.0);
-      neighbours_.emplace(rc, skin_);
+      neighbours_.emplace(rc, skin_ ? *skin_ : kSkinFraction * rc);
     }
     // Conservative terms run first (so that their forces can be handed to the terms that need
     // them), constraints last (so that they see, and may overwrite, every other term's rates).
@@ -145,6 +148,16 @@ class System {
     }
     if (changed) measured_.reset();
     return changed;
+  }
+
+  /// The largest signal rate any active term found at its last evaluation
+  /// (Term::evaluated_signal_rate), and where.
+  std::pair<double, long> evaluated_signal_rate() const {
+    std::pair<double, long> best{0.0, -1};
+    for (const Entry& e : terms_) {
+      if (e.active) best = std::max(best, e.term->evaluated_signal_rate());
+    }
+    return best;
   }
 
   /// The largest signal rate of any active term (Term::signal_rate) and where it is reached.
@@ -405,7 +418,7 @@ class System {
   Box<D> box_;
   Particles particles_;
   double mass_;
-  double skin_;
+  std::optional<double> skin_;
   std::vector<Entry> terms_;
   std::optional<NeighbourList<D>> neighbours_;
   std::size_t evaluations_ = 0;

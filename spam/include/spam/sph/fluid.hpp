@@ -137,10 +137,17 @@ class Fluid final : public Term<D>, public Continuum<D> {
     });
     const RateOffsets at = rate_offsets(dydt, thermal_field(), continuity_field(), m_.solid ? std::optional(solid_.heat()) : std::nullopt);
     if (pressure_only()) {
+      signal_ = {0.0, -1};
       add_pressure_rates(w_, c, y, p_, at, dydt, scratch_);
       if (!m_.gravity.empty()) dydt.v().colwise() += g_;
       return;
     }
+    // The general loop is dear enough that its sound speeds, for the run's CFL check after every
+    // step (evaluated_signal_rate), cost little; the pressure-only loop leaves that check to the
+    // thermo rows.
+    if (!m_.artificial && !m_.density_diffusion)
+      parallel_for(n, [&](std::size_t i) { c2_[i] = m_.eos.sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
+    signal_ = fastest_signal(rho_, c2_, v);
     s_.resize(n);
     if (tensor_viscosity() || m_.solid)
       velocity_gradients(w_, images_, c, y, rho_, gradv_, scratch_);
@@ -302,19 +309,13 @@ class Fluid final : public Term<D>, public Continuum<D> {
 
   /// The fastest signal over the kernel range, max_i (c_i + |v_i|) / h: the CFL estimate.
   std::pair<double, long> signal_rate(const Context<D>& c, const State<D>& y) const override {
-    std::vector<double> rho;
+    std::vector<double> rho, c2(y.particles());
     densities(c, y, rho);
-    double best = 0.0;
-    long who = -1;
-    for (std::size_t i = 0; i < y.particles(); ++i) {
-      const double e = m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0;
-      double c2 = m_.eos.sound_speed2(rho[i], e);
-      if (m_.solid) c2 += 2.0 * (1.0 - 1.0 / D) * m_.solid->shear_modulus / rho[i];  // c_L^2 = (K + 2 (1 - 1/D) G) / rho
-      const double s = (std::sqrt(c2) + y.v().col(Eigen::Index(i)).norm()) / w_.range();
-      if (s > best) best = s, who = long(i);
-    }
-    return {best, who};
+    for (std::size_t i = 0; i < y.particles(); ++i) c2[i] = m_.eos.sound_speed2(rho[i], m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0);
+    return fastest_signal(rho, c2, y.v());
   }
+  /// The same at the last evaluation of the general loop (0 after the pressure-only loop).
+  std::pair<double, long> evaluated_signal_rate() const override { return signal_; }
 
   /// With walls at a temperature: wall_heat_<k>, the heat per unit time flowing into the fluid
   /// through wall k (from its image interactions). With exactly two such walls, parallel and
@@ -403,6 +404,19 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (m_.solid) s -= solid_.deviator(y, i) / (rho * rho);
     return s;
   }
+  // max_i (c_i + |v_i|) / h from the densities and squared sound speeds c2 of the equation of
+  // state, with a solid's c_L^2 = (K + 2 (1 - 1/D) G) / rho, and the particle where it is reached.
+  template <class V>
+  std::pair<double, long> fastest_signal(const std::vector<double>& rho, const std::vector<double>& c2, const V& v) const {
+    const auto at = [&](std::size_t i) {
+      const double c2L = m_.solid ? c2[i] + 2.0 * (1.0 - 1.0 / D) * m_.solid->shear_modulus / rho[i] : c2[i];
+      return (std::sqrt(c2L) + v.col(Eigen::Index(i)).norm()) / w_.range();
+    };
+    const double best = parallel_max(rho.size(), [&](std::size_t begin, std::size_t end) { return max_over(begin, end, at); });
+    for (std::size_t i = 0; i < rho.size(); ++i)
+      if (at(i) == best) return {best, long(i)};
+    return {best, -1};
+  }
   bool tensor_viscosity() const { return m_.viscosity && m_.viscosity_form == ViscosityForm::tensor; }
   // The stress over rho^2: the elastic part less the viscous stress of the tensor form.
   Tensor stress(const Tensor& elastic, double rho, const Tensor& G) const {
@@ -425,6 +439,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   std::size_t density_field_ = 0, energy_field_ = 0;
   // Scratch of the last evaluation.
   mutable std::vector<double> rho_, c2_, p_;
+  mutable std::pair<double, long> signal_{0.0, -1};  // the general loop's fastest signal
   mutable std::vector<char> tensile_;
   mutable std::vector<Tensor> s_, gradv_, R_;
   mutable ScatterScratch scratch_;
