@@ -29,9 +29,9 @@ Simulation<D> build(const std::string& text) {
   return app::build_simulation<D>(CaseDocument::parse(text, "test.toml").root());
 }
 
-// A 2D square lattice of n x n particles at spacing a (density 1/a^2), with `terms`, in a box
-// of side n a with the given periodicity (periodic on both axes by default).
-std::string square_case(int n, double a, const std::string& terms, const std::string& periodic = "[true, true]") {
+// A 2D square lattice of n x n particles of mass m at spacing a (density m/a^2), with `terms`, in
+// a box of side n a with the given periodicity (periodic on both axes by default).
+std::string square_case(int n, double a, const std::string& terms, const std::string& periodic = "[true, true]", double m = 1.0) {
   return fmt::format(R"(
 [case]
 name = "t"
@@ -41,6 +41,7 @@ lattice = "square"
 columns = {0}
 rows = {0}
 spacing = {1}
+mass = {5}
 [box]
 periodic = {4}
 lo = [0.0, 0.0]
@@ -54,7 +55,7 @@ name = "run"
 duration = 1.0
 thermo_interval = 1.0
 )",
-                     n, a, n * a, terms, periodic);
+                     n, a, n * a, terms, periodic, m);
 }
 
 // The spam term of a stiff Tait liquid at rho0 = 1 (Lucy, h = 3), followed by `more` of its keys.
@@ -73,26 +74,15 @@ void scramble(Simulation<D>& s, double dx, double dv, unsigned seed = 3) {
   for (double& e : s.state.extras()) e *= 1.0 + 0.3 * u(rng);
 }
 
-template <int D>
-State<D> rates(Simulation<D>& s) {
-  State<D> f(s.state.particles(), s.state.layout());
-  s.system.rates(0.0, s.state, f);
-  return f;
-}
-
-}  // namespace
-
-// Every part at once (ideal gas with the energy equation, viscosity in either form, conduction,
-// Monaghan's artificial viscosity, XSPH, gravity) on a scrambled configuration: sum m a = N m g, sum dx/dt =
-// sum v, and d/dt (K + sum m e - sum m g.x) = sum m v.a + sum m de/dt - sum m g.v = 0, each to
-// round-off relative to the sizes of the terms summed.
-BOOST_AUTO_TEST_CASE(conservation_to_round_off) {
-  for (const std::string form : {"tensor", "pair"}) {
-  BOOST_TEST_CONTEXT("viscosity form " << form) {
-  const std::string terms = fmt::format(R"([[terms]]
+// A spam term with every part at once: the ideal gas with the energy equation (started at e = 1),
+// viscosity in the given form, conduction, Monaghan's artificial viscosity, XSPH, gravity (0.1,
+// -0.2), Wendland's kernel h = 2, followed by `more` of its keys (a continuity density).
+std::string every_part(const std::string& form, const std::string& more = "") {
+  return fmt::format(R"([[terms]]
 type = "spam"
 kernel = "wendland_c2"
 h = 2.0
+{}
 [terms.eos]
 type = "ideal_gas"
 gamma = 2.0
@@ -113,7 +103,27 @@ acceleration = [0.1, -0.2]
 [[initial]]
 type = "field"
 name = "energy"
-value = 1.0)", form);
+value = 1.0)",
+                     more, form);
+}
+
+template <int D>
+State<D> rates(Simulation<D>& s) {
+  State<D> f(s.state.particles(), s.state.layout());
+  s.system.rates(0.0, s.state, f);
+  return f;
+}
+
+}  // namespace
+
+// Every part at once (ideal gas with the energy equation, viscosity in either form, conduction,
+// Monaghan's artificial viscosity, XSPH, gravity) on a scrambled configuration: sum m a = N m g, sum dx/dt =
+// sum v, and d/dt (K + sum m e - sum m g.x) = sum m v.a + sum m de/dt - sum m g.v = 0, each to
+// round-off relative to the sizes of the terms summed.
+BOOST_AUTO_TEST_CASE(conservation_to_round_off) {
+  for (const std::string form : {"tensor", "pair"}) {
+  BOOST_TEST_CONTEXT("viscosity form " << form) {
+  const std::string terms = every_part(form);
   Simulation<2> s = build<2>(square_case(12, 0.6, terms));
   scramble(s, 0.2, 0.5);
   const State<2> f = rates(s);
@@ -139,34 +149,14 @@ value = 1.0)", form);
 
 // The leapfrog with predicted variables (core/leapfrog.hpp) on a dissipative fluid with every
 // part that makes it velocity-dependent or gives it extra variables (the ideal gas's energy, the
-// continuity density, viscosity in the pair form, conduction, XSPH's dx/dt, gravity), scrambled: every step's update is linear
+// continuity density, viscosity in the pair form, conduction, artificial viscosity, XSPH's dx/dt,
+// gravity), scrambled: every step's update is linear
 // in the rates, so the momentum changes by N m g t to round-off (1e-12 of the momenta summed), and
 // the conserved energy K + sum m e - sum m g.x (the ideal gas) drifts by the integrator's error
 // alone, O(dt^2): halving dt from 0.004 to 0.002 must cut it 3.5-4.5 fold (second order; a
 // first-order slip in the predicted variables would give 2).
 BOOST_AUTO_TEST_CASE(the_leapfrog_keeps_momentum_and_converges_in_energy) {
-  const std::string terms = R"([[terms]]
-type = "spam"
-kernel = "wendland_c2"
-h = 2.0
-density = "continuity"
-[terms.eos]
-type = "ideal_gas"
-gamma = 2.0
-[terms.viscosity]
-shear = 0.3
-bulk = 0.1
-form = "pair"
-[terms.conduction]
-kappa = 0.7
-[terms.xsph]
-epsilon = 0.5
-[terms.gravity]
-acceleration = [0.1, -0.2]
-[[initial]]
-type = "field"
-name = "energy"
-value = 1.0)";
+  const std::string terms = every_part("pair", "density = \"continuity\"");
   const auto run = [&](double dt) {
     Simulation<2> s = build<2>(square_case(12, 0.6, terms));
     s.integrator = std::make_unique<Leapfrog<2>>();
@@ -200,36 +190,8 @@ value = 1.0)";
 // round-off.
 BOOST_AUTO_TEST_CASE(the_default_skin_is_in_the_scenes_units) {
   const auto scene = [](double a) {
-    return fmt::format(R"(
-[case]
-name = "t"
-dimension = 2
-[particles]
-lattice = "square"
-columns = 12
-rows = 12
-spacing = {0}
-mass = {1}
-[box]
-periodic = [true, true]
-lo = [0.0, 0.0]
-hi = [{2}, {2}]
-[[terms]]
-type = "spam"
-h = {3}
-[terms.eos]
-type = "tait"
-rho0 = 1.0
-c0 = 5.0
-[integrator]
-type = "rk4"
-dt = 0.05
-[[stages]]
-name = "run"
-duration = 1.0
-thermo_interval = 1.0
-)",
-                       a, a * a, 12 * a, 3 * a);
+    return square_case(12, a, fmt::format("[[terms]]\ntype = \"spam\"\nh = {}\n[terms.eos]\ntype = \"tait\"\nrho0 = 1.0\nc0 = 5.0\n", 3 * a),
+                       "[true, true]", a * a);
   };
   Simulation<2> small = build<2>(scene(0.01)), unit = build<2>(scene(1.0));
   BOOST_TEST(small.system.neighbours()->skin() == 0.003, boost::test_tools::tolerance(1e-12));

@@ -49,9 +49,9 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void density_avx2(const K& kernel, const Conte
 }
 }  // namespace detail
 
-/// Summation density at every particle into rho, with the mirror images `images`.
+/// Summation density at every particle into rho, with the images of the mirrors.
 template <int D, class K>
-void summation_density(const K& w, const std::vector<MirrorImage<D>>& images, const Context<D>& c, const State<D>& y, std::vector<double>& rho,
+void summation_density(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, const State<D>& y, std::vector<double>& rho,
                        ScatterScratch& scratch) {
   const auto mass = masses(c);
   rho.resize(y.particles());
@@ -66,7 +66,7 @@ void summation_density(const K& w, const std::vector<MirrorImage<D>>& images, co
         out[j] += mass(i) * wij;
       });
     }
-    for_images(w, images, c, y, begin, end, [&](std::size_t i, std::size_t j, const MirrorImage<D>&, const Vec<D>& r, double) { out[i] += mass(j) * w.value(r.norm()); });
+    for_images(w, mirrors, c, y, begin, end, [&](std::size_t i, std::size_t j, const auto&, const Vec<D>& r, double) { out[i] += mass(j) * w.value(r.norm()); });
   }, c.neighbours->row_starts(), 1);  // rows (and images) write to i and j > i
 }
 

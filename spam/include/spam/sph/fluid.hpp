@@ -66,12 +66,9 @@ template <int D, class K>
 class Fluid final : public Term<D>, public Continuum<D> {
  public:
   using Tensor = Eigen::Matrix<double, D, D>;
-  using Image = MirrorImage<D>;
 
   Fluid(K kernel, FluidModel model) : w_(kernel), m_(std::move(model)) {
-    std::vector<MirrorWall<D>> walls;
-    for (const Mirror& mirror : m_.mirrors) walls.emplace_back(mirror);
-    images_ = mirror_images(walls);
+    mirrors_ = make_mirrors<D>(m_.mirrors);
     for (std::size_t a = 0; a < m_.gravity.size(); ++a) g_[Eigen::Index(a)] = m_.gravity[a];
     if (m_.artificial_stress) w_spacing_ = w_.value(m_.artificial_stress->spacing);
     if (m_.viscosity && m_.viscosity_form == ViscosityForm::pair) pair_viscosity_.emplace(*m_.viscosity);
@@ -150,7 +147,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     signal_ = fastest_signal(rho_, c2_, v);
     s_.resize(n);
     if (tensor_viscosity() || m_.solid)
-      velocity_gradients(w_, images_, c, y, rho_, gradv_, scratch_);
+      velocity_gradients(w_, mirrors_, c, y, rho_, gradv_, scratch_);
     else
       gradv_.assign(n, Tensor::Zero());
     R_.resize(n);
@@ -225,9 +222,9 @@ class Fluid final : public Term<D>, public Continuum<D> {
       // the wall as the temperature does: a hydrostatic gradient, which the walls must hold
       // against gravity, is then the same at the wall as in the bulk. Other images under gravity
       // take the hydrostatic pressure of their depth beyond the wall (mirrors.hpp).
-      for_images(w_, images_, c, y, begin, end, [&](std::size_t i, std::size_t j, const Image& image, const Vec<D>& r, double f) {
+      for_images(w_, mirrors_, c, y, begin, end, [&](std::size_t i, std::size_t j, const auto& image, const Vec<D>& r, double f) {
         double p_o = p_[j], c2_o = c2_[j];
-        if (image.heated) {
+        if (image.heated()) {
           const double e_o = m_.eos.energy_at(std::max(0.0, image.temperature(T(j))));
           p_o = m_.eos.pressure(rho_[j], e_o) / (rho_[j] * rho_[j]);
           c2_o = m_.eos.sound_speed2(rho_[j], e_o);
@@ -258,7 +255,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   /// loop of add_pressure_rates (pressure.hpp), the general one's terms with the stress a scalar.
   bool pressure_only() const {
     return !m_.viscosity && !m_.conduction && !m_.artificial && !m_.artificial_stress && !m_.xsph && !m_.solid && !m_.density_diffusion &&
-           images_.empty();
+           mirrors_.empty();
   }
 
   /// The solid's radial return onto the yield surface, then its failure test, after each step
@@ -343,10 +340,10 @@ class Fluid final : public Term<D>, public Continuum<D> {
     const auto e = y.field(energy_field_);
     const double kappa = m_.conduction->kappa;
     // A corner image's heat is shared equally by its walls.
-    for_images(w_, images_, c, y, [&](std::size_t i, std::size_t j, const Image& image, const Vec<D>&, double f) {
+    for_images(w_, mirrors_, c, y, [&](std::size_t i, std::size_t j, const auto& image, const Vec<D>&, double f) {
       const double Ti = m_.eos.temperature(e[i]), To = image.temperature(m_.eos.temperature(e[j]));
       const double q = mass(i) * brookshaw_heat(kappa * mass(j), Ti, To, f, rho[i], rho[j]);
-      for (const std::size_t k : image.index) heat[k] += image.index.size() == 1 ? q : q / double(image.index.size());
+      for (const std::size_t k : image.indices()) heat[k] += image.count() == 1 ? q : q / double(image.count());
     });
     std::vector<std::pair<std::string, double>> out;
     for (std::size_t k = 0; k < m_.mirrors.size(); ++k)
@@ -378,7 +375,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
 
   /// Summation density (Eq. 30a) at every particle, self term and images included (density.hpp).
   void summation_density(const Context<D>& c, const State<D>& y, std::vector<double>& rho) const {
-    sph::summation_density(w_, images_, c, y, rho, scratch_);
+    sph::summation_density(w_, mirrors_, c, y, rho, scratch_);
   }
 
  private:
@@ -430,7 +427,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
 
   K w_;
   FluidModel m_;
-  std::vector<Image> images_;  // the mirrors' images, corners included
+  Mirrors<D> mirrors_;
   SolidFields<D> solid_;
   std::optional<PairViscosity<D>> pair_viscosity_;
   double c0_ = 0.0;  // a liquid's sound speed at its rest density (density diffusion)

@@ -19,8 +19,11 @@
 // 2 rho_j d_k (-g.n_k) summed over the walls k of the image, d_k = n_k.x_j - offset_k, so that the
 // wall holds a hydrostatic column; images at a wall temperature take the pressure of their
 // mirrored temperature instead (fluid.hpp).
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
+#include <span>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -30,6 +33,7 @@
 
 namespace spam::sph {
 
+/// One wall, and the image in it (the interface MirrorImage shares: the pair loops take either).
 template <int D>
 struct MirrorWall {
   using Tensor = Eigen::Matrix<double, D, D>;
@@ -37,10 +41,11 @@ struct MirrorWall {
   double offset = 0.0;            ///< the wall is n.x = offset, n normalised
   Tensor R = Tensor::Identity();  ///< the reflection I - 2 n n^T
   bool no_slip = true;
-  std::optional<double> temperature;
+  std::optional<double> wall_temperature;
+  std::size_t index = 0;          ///< its index among the model's mirrors
 
   MirrorWall() = default;
-  explicit MirrorWall(const Mirror& mirror) {
+  MirrorWall(const Mirror& mirror, std::size_t k) : index(k) {
     for (int a = 0; a < D; ++a) {
       n[a] = mirror.normal.at(std::size_t(a));
       u[a] = mirror.velocity.empty() ? 0.0 : mirror.velocity.at(std::size_t(a));
@@ -49,17 +54,25 @@ struct MirrorWall {
     n.normalize();
     R = Tensor::Identity() - 2.0 * n * n.transpose();
     no_slip = mirror.no_slip;
-    temperature = mirror.temperature;
+    wall_temperature = mirror.temperature;
   }
 
-  Vec<D> image_position(const Vec<D>& x) const { return x - 2.0 * (n.dot(x) - offset) * n; }
-  Vec<D> image_velocity(const Vec<D>& v) const {
+  bool heated() const { return bool(wall_temperature); }
+  std::size_t count() const { return 1; }
+  std::span<const std::size_t> indices() const { return std::span<const std::size_t>(&index, 1); }
+  /// Whether x is closer than h to the wall (else its image is at least h away).
+  bool near(const Vec<D>& x, double h) const { return n.dot(x) - offset < h; }
+  Vec<D> position(const Vec<D>& x) const { return x - 2.0 * (n.dot(x) - offset) * n; }
+  Vec<D> velocity(const Vec<D>& v) const {
     if (no_slip) return 2.0 * u - v;
     return v - 2.0 * (v - u).dot(n) * n;
   }
-  double image_temperature(double T) const { return temperature ? 2.0 * *temperature - T : T; }
+  double temperature(double T) const { return wall_temperature ? 2.0 * *wall_temperature - T : T; }
   /// The image's velocity gradient: v'(x') = 2u - v(R x') for no-slip, R v(R x') for free slip.
-  Tensor image_gradient(const Tensor& G) const { return no_slip ? Tensor(-R * G) : Tensor(R * G * R); }
+  Tensor gradient(const Tensor& G) const { return no_slip ? Tensor(-R * G) : Tensor(R * G * R); }
+  /// (p' - p_j) / rho_j under the field g: the hydrostatic head of the image's depth beyond the
+  /// wall, 2 d (-g.n), d = n.x - offset.
+  double head(const Vec<D>& x, const Vec<D>& g) const { return 2.0 * (n.dot(x) - offset) * -g.dot(n); }
 };
 
 /// One kind of image: the reflection in one wall, or in two or three walls at right angles to
@@ -67,87 +80,95 @@ struct MirrorWall {
 template <int D>
 struct MirrorImage {
   using Tensor = Eigen::Matrix<double, D, D>;
-  std::vector<MirrorWall<D>> walls;
-  std::vector<std::size_t> index;  ///< the walls' indices among the model's mirrors
-  Tensor R = Tensor::Identity();   ///< the product of the reflections
-  bool heated = false;             ///< some wall of it has a temperature
+  std::array<MirrorWall<D>, D> walls{};   ///< the first n_ are the image's
+  std::array<std::size_t, D> index{};     ///< their indices among the model's mirrors
+  Tensor R = Tensor::Identity();          ///< the product of the reflections
 
-  MirrorImage(std::vector<MirrorWall<D>> w, std::vector<std::size_t> k) : walls(std::move(w)), index(std::move(k)) {
-    R = walls.front().R;
-    for (std::size_t a = 1; a < walls.size(); ++a) R = walls[a].R * R;
-    for (const MirrorWall<D>& wall : walls) heated = heated || bool(wall.temperature);
+  /// The image in the walls `k` (two or three, at right angles) of `all`.
+  MirrorImage(const std::vector<MirrorWall<D>>& all, std::initializer_list<std::size_t> k) {
+    for (const std::size_t a : k) walls[n_] = all[a], index[n_++] = a;
+    R = walls[0].R;
+    for (std::size_t a = 1; a < n_; ++a) R = walls[a].R * R;
+    for (std::size_t a = 0; a < n_; ++a) heated_ = heated_ || walls[a].heated();
   }
-  /// Whether x is closer than h to every wall of the image (else its image is at least h away).
+  bool heated() const { return heated_; }  ///< some wall of it has a temperature
+  std::size_t count() const { return n_; }
+  std::span<const std::size_t> indices() const { return std::span<const std::size_t>(index).first(n_); }
   bool near(const Vec<D>& x, double h) const {
-    for (const MirrorWall<D>& wall : walls)
-      if (wall.n.dot(x) - wall.offset >= h) return false;
+    for (std::size_t a = 0; a < n_; ++a)
+      if (!walls[a].near(x, h)) return false;
     return true;
   }
-  Vec<D> position(const Vec<D>& x) const {
-    Vec<D> p = walls.front().image_position(x);
-    for (std::size_t a = 1; a < walls.size(); ++a) p = walls[a].image_position(p);
-    return p;
-  }
-  Vec<D> velocity(const Vec<D>& v) const {
-    Vec<D> u = walls.front().image_velocity(v);
-    for (std::size_t a = 1; a < walls.size(); ++a) u = walls[a].image_velocity(u);
-    return u;
-  }
-  double temperature(double T) const {
-    for (const MirrorWall<D>& wall : walls) T = wall.image_temperature(T);
-    return T;
-  }
-  Tensor gradient(const Tensor& G) const {
-    Tensor g = walls.front().image_gradient(G);
-    for (std::size_t a = 1; a < walls.size(); ++a) g = walls[a].image_gradient(g);
-    return g;
-  }
-  /// (p' - p_j) / rho_j under the field g: the hydrostatic head of the image's depth beyond the
-  /// walls, sum_k 2 d_k (-g.n_k).
+  Vec<D> position(const Vec<D>& x) const { return apply(x, [](const MirrorWall<D>& w, const Vec<D>& y) { return w.position(y); }); }
+  Vec<D> velocity(const Vec<D>& v) const { return apply(v, [](const MirrorWall<D>& w, const Vec<D>& y) { return w.velocity(y); }); }
+  double temperature(double T) const { return apply(T, [](const MirrorWall<D>& w, double y) { return w.temperature(y); }); }
+  Tensor gradient(const Tensor& G) const { return apply(G, [](const MirrorWall<D>& w, const Tensor& y) { return w.gradient(y); }); }
+  /// The heads of its walls summed: each reflection takes the image deeper by its own depth.
   double head(const Vec<D>& x, const Vec<D>& g) const {
     double s = 0.0;
-    for (const MirrorWall<D>& wall : walls) s += 2.0 * (wall.n.dot(x) - wall.offset) * -g.dot(wall.n);
+    for (std::size_t a = 0; a < n_; ++a) s += walls[a].head(x, g);
     return s;
   }
+
+ private:
+  // f of each wall in turn, applied to x.
+  template <class T, class F>
+  T apply(T x, F&& f) const {
+    for (std::size_t a = 0; a < n_; ++a) x = f(walls[a], x);
+    return x;
+  }
+  std::size_t n_ = 0;
+  bool heated_ = false;
 };
 
-/// The images of a set of walls: one per wall, in order, then one per set of two (and in 3D
-/// three) walls at right angles to each other.
+/// A model's mirrors: the walls, and the corner images where walls meet at right angles.
 template <int D>
-std::vector<MirrorImage<D>> mirror_images(const std::vector<MirrorWall<D>>& walls) {
-  std::vector<MirrorImage<D>> out;
-  for (std::size_t a = 0; a < walls.size(); ++a) out.emplace_back(std::vector<MirrorWall<D>>{walls[a]}, std::vector<std::size_t>{a});
+struct Mirrors {
+  std::vector<MirrorWall<D>> walls;
+  std::vector<MirrorImage<D>> corners;
+  bool empty() const { return walls.empty(); }
+};
+
+/// The walls of the case's mirrors, in order, and a corner image for every two (and in 3D three)
+/// of them at right angles to each other.
+template <int D>
+Mirrors<D> make_mirrors(const std::vector<Mirror>& mirrors) {
+  Mirrors<D> out;
+  for (std::size_t k = 0; k < mirrors.size(); ++k) out.walls.emplace_back(mirrors[k], k);
+  const std::vector<MirrorWall<D>>& walls = out.walls;
   const auto square = [&](std::size_t a, std::size_t b) { return std::abs(walls[a].n.dot(walls[b].n)) < 1e-12; };
   for (std::size_t a = 0; a < walls.size(); ++a)
     for (std::size_t b = a + 1; b < walls.size(); ++b) {
       if (!square(a, b)) continue;
-      out.emplace_back(std::vector<MirrorWall<D>>{walls[a], walls[b]}, std::vector<std::size_t>{a, b});
-      for (std::size_t c = b + 1; D == 3 && c < walls.size(); ++c)
-        if (square(a, c) && square(b, c))
-          out.emplace_back(std::vector<MirrorWall<D>>{walls[a], walls[b], walls[c]}, std::vector<std::size_t>{a, b, c});
+      if constexpr (D >= 2) out.corners.emplace_back(walls, std::initializer_list<std::size_t>{a, b});
+      if constexpr (D == 3)
+        for (std::size_t c = b + 1; c < walls.size(); ++c)
+          if (square(a, c) && square(b, c)) out.corners.emplace_back(walls, std::initializer_list<std::size_t>{a, b, c});
     }
   return out;
 }
 
 /// f(i, j, image, r = x_i - x_j', -(dw/dr)/r) for every image j' of a particle j (i itself
 /// included) closer than the kernel range h to i, for the particles i in [begin, end) and their
-/// listed neighbours j > i (the chunks of a partition of the particles visit every image once).
-/// An image is never nearer to i than j itself, so i's listed neighbours (both ways), and i, are
-/// the only candidates.
+/// listed neighbours j > i (the chunks of a partition of the particles visit every image once):
+/// image a MirrorWall (j's image in one wall), then a MirrorImage (a corner's), so f takes either
+/// (`const auto&`). An image is never nearer to i than j itself, so i's listed neighbours (both
+/// ways), and i, are the only candidates.
 template <int D, class K, class F>
-void for_images(const K& w, const std::vector<MirrorImage<D>>& images, const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end,
-                F&& f) {
-  if (images.empty()) return;
+void for_images(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, F&& f) {
+  if (mirrors.empty()) return;
   const auto x = y.x();
   const double h = w.range(), h2 = h * h;
+  const auto one = [&](std::size_t i, std::size_t j, const auto& image) {
+    const Vec<D> xj = x.col(Eigen::Index(j));
+    if (!image.near(xj, h)) return;
+    const Vec<D> r = c.box.minimum_image(Vec<D>(x.col(Eigen::Index(i)) - image.position(xj)));
+    const double r2 = r.squaredNorm();
+    if (r2 < h2) f(i, j, image, r, w.minus_derivative_over_r(std::sqrt(r2)));
+  };
   const auto visit = [&](std::size_t i, std::size_t j) {
-    for (const MirrorImage<D>& image : images) {
-      const Vec<D> xj = x.col(Eigen::Index(j));
-      if (!image.near(xj, h)) continue;
-      const Vec<D> r = c.box.minimum_image(Vec<D>(x.col(Eigen::Index(i)) - image.position(xj)));
-      const double r2 = r.squaredNorm();
-      if (r2 < h2) f(i, j, image, r, w.minus_derivative_over_r(std::sqrt(r2)));
-    }
+    for (const MirrorWall<D>& wall : mirrors.walls) one(i, j, wall);
+    for (const MirrorImage<D>& corner : mirrors.corners) one(i, j, corner);
   };
   for (std::size_t i = begin; i < end; ++i) {
     visit(i, i);
@@ -160,8 +181,8 @@ void for_images(const K& w, const std::vector<MirrorImage<D>>& images, const Con
 
 /// The same over every particle.
 template <int D, class K, class F>
-void for_images(const K& w, const std::vector<MirrorImage<D>>& images, const Context<D>& c, const State<D>& y, F&& f) {
-  for_images(w, images, c, y, 0, y.particles(), std::forward<F>(f));
+void for_images(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, const State<D>& y, F&& f) {
+  for_images(w, mirrors, c, y, 0, y.particles(), std::forward<F>(f));
 }
 
 }  // namespace spam::sph

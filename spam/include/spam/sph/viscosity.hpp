@@ -36,9 +36,9 @@
 
 namespace spam::sph {
 
-/// (grad v)_i at every particle into G (zeroed first), with the mirror images `images`.
+/// (grad v)_i at every particle into G (zeroed first), with the images of the mirrors.
 template <int D, class K>
-void velocity_gradients(const K& w, const std::vector<MirrorImage<D>>& images, const Context<D>& c, const State<D>& y, const std::vector<double>& rho,
+void velocity_gradients(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, const State<D>& y, const std::vector<double>& rho,
                         std::vector<Eigen::Matrix<double, D, D>>& G, ScatterScratch& scratch) {
   using Tensor = Eigen::Matrix<double, D, D>;
   static_assert(sizeof(Tensor) == D * D * sizeof(double), "tensors are scattered as plain arrays of doubles");
@@ -54,7 +54,7 @@ void velocity_gradients(const K& w, const std::vector<MirrorImage<D>>& images, c
       Gi(i) += mass(j) * g * dv.transpose();
       Gi(j) += mass(i) * g * dv.transpose();  // (v_i - v_j) grad_j w_ji
     });
-    for_images(w, images, c, y, begin, end, [&](std::size_t i, std::size_t j, const MirrorImage<D>& image, const Vec<D>& r, double f) {
+    for_images(w, mirrors, c, y, begin, end, [&](std::size_t i, std::size_t j, const auto& image, const Vec<D>& r, double f) {
       const Vec<D> g = -f * r;
       Gi(i) += mass(j) * g * (image.velocity(v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
     });
