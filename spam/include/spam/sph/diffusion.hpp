@@ -24,7 +24,7 @@
 
 namespace spam::sph {
 
-/// delta-SPH's coefficient and the liquid's reference density and sound speed.
+/// delta-SPH's coefficient, and whether it takes the hydrostatic correction.
 struct DensityDiffusion {
   double delta = 0.1;
   bool hydrostatic = true;  ///< Fourtakas et al.'s correction (with gravity)

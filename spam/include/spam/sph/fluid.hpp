@@ -3,12 +3,13 @@
 // list, templated on the kernel K so that the pair loops inline it. The term composes the
 // physical pieces, each in a file of its own: the model (model.hpp), mirror walls (mirrors.hpp),
 // the summation density (density.hpp), the pressure-only loop (pressure.hpp), viscosity
-// (viscosity.hpp), heat (heat.hpp), Monaghan's artificial terms (artificial.hpp) and the solid
-// (solid.hpp). Per particle i, with
+// (viscosity.hpp), heat (heat.hpp), Monaghan's artificial terms (artificial.hpp), density
+// diffusion (diffusion.hpp) and the solid (solid.hpp). Per particle i, with
 // grad_i w_ij the kernel gradient at x_i - x_j and v_ij = v_i - v_j:
 //
 //   density     rho_i = sum_j m w_ij, self term included (summation, Eq. 30a), or
-//               drho_i/dt = sum_j m v_ij . grad_i w_ij (continuity, Eq. 31b);
+//               drho_i/dt = sum_j m v_ij . grad_i w_ij (continuity, Eq. 31b), with delta-SPH's
+//               density diffusion if set (diffusion.hpp);
 //   gradients   (grad v)_i = sum_j m (v_j - v_i) grad_i w_ij / rho_i (only with the tensor form
 //               of viscosity, or a solid);
 //   stress      P_i = p(rho_i, e_i) I - eta (grad v + grad v^T - (2/D) div v I) - zeta div v I
