@@ -214,7 +214,8 @@ std::optional<Stop> courant_stop(Simulation<D>& sim, double dt, std::pair<double
   if (rate * dt <= sim.limits.max_courant) return std::nullopt;
   return Stop{fmt::format("time step too large for the sound speed (CFL): dt (c + |v|) / h = {:.4g} > limits.max_courant = {:.4g}",
                           rate * dt, sim.limits.max_courant),
-              sim.step, who < 0 ? std::int64_t(-1) : sim.system.particles().id[std::size_t(who)],
+              // (an index from the step's last evaluation, before a rezoning may have renumbered)
+              sim.step, who < 0 || std::size_t(who) >= sim.system.particles().size() ? std::int64_t(-1) : sim.system.particles().id[std::size_t(who)],
               fmt::format("use dt <= {:.4g}, or a longer kernel range h", sim.limits.max_courant / rate)};
 }
 template <int D>
