@@ -82,6 +82,7 @@ def main():
     p.add_argument("--drive", type=float, help="g (Poiseuille) or U (Couette)")
     p.add_argument("--spacing", type=float, default=1.0, help="the particle rows' spacing (default 1)")
     p.add_argument("-o", "--output", type=pathlib.Path, help="a PNG of the profiles")
+    p.add_argument("--max-rms", type=float, help="exit with status 1 if any frame's RMS error passes this (in units of u_max)")
     a = p.parse_args()
     known = case_parameters(a.run) or (None, None, None, None)
     flow, L, nu, drive = (x if x is not None else k for x, k in zip((a.flow, a.width, a.nu, a.drive), known))
@@ -98,13 +99,16 @@ def main():
     print(f"{flow}: L = {L}, nu = {nu}, steady maximum speed {scale}")
     print("time,rms_error,max_error,odd_even")
     curves = []
+    worst = 0.0
     for t, path in frames(a.run):
         points, v = read_frame(path, "velocity")
         y, u = row_profile(points, v[:, 0], a.spacing)
         ref = exact(y, t)
         d = u - ref
         odd_even = np.abs(d[1:-1] - 0.5 * (d[:-2] + d[2:])).max() if len(d) > 2 else 0.0
-        print(f"{t:g},{math.sqrt(np.mean(d * d)) / scale:.5f},{np.abs(d).max() / scale:.5f},{odd_even / scale:.5f}")
+        rms = math.sqrt(np.mean(d * d)) / scale
+        worst = max(worst, rms if t > 0 else 0.0)  # at t = 0 the truncated series, not the run, is off
+        print(f"{t:g},{rms:.5f},{np.abs(d).max() / scale:.5f},{odd_even / scale:.5f}")
         curves.append((t, y, u, ref))
     if a.output:
         import matplotlib
@@ -125,6 +129,8 @@ def main():
         fig.tight_layout()
         fig.savefig(a.output, dpi=120)
         print(f"wrote {a.output}")
+    if a.max_rms is not None and worst > a.max_rms:
+        sys.exit(f"channel_flow.py: the largest RMS error {worst:.5f} passes --max-rms {a.max_rms}")
 
 
 if __name__ == "__main__":

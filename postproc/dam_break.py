@@ -53,8 +53,9 @@ def main():
     p.add_argument("--width", type=float, help="a, the column's width (default: from the case)")
     p.add_argument("--gravity", type=float, help="g (default: from the case)")
     p.add_argument("-o", "--output", type=pathlib.Path, help="a PNG of Z(T)")
+    p.add_argument("--max-rms", type=float, help="exit with status 1 if a run's RMS error for T <= 3 passes this (a fraction)")
     a_ = p.parse_args()
-    curves = []
+    curves, failed = [], False
     for run in a_.runs:
         known = case_parameters(run) or (None, None)
         a = a_.width if a_.width is not None else known[0]
@@ -66,6 +67,7 @@ def main():
         rms = math.sqrt(np.mean(np.square(errors))) if errors else float("nan")
         print(f"{run}: a = {a:g}, g = {g:g}: RMS error of the front for T <= 3: {100 * rms:.2f}% ({len(errors)} points)")
         curves.append((run, a, T, Z))
+        failed = failed or (a_.max_rms is not None and not rms <= a_.max_rms)
     if a_.output:
         import matplotlib
 
@@ -85,6 +87,8 @@ def main():
         fig.tight_layout()
         fig.savefig(a_.output, dpi=120)
         print(f"wrote {a_.output}")
+    if failed:
+        sys.exit(f"dam_break.py: a run's RMS error passes --max-rms {a_.max_rms}")
 
 
 if __name__ == "__main__":

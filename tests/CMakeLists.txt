@@ -80,6 +80,29 @@ if(SYSTEM_PYTHON)
            COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/work_precision.py --quick --check
                    --spam-run $<TARGET_FILE:spam-run> --out ${CMAKE_CURRENT_BINARY_DIR}/wp)
   set_tests_properties(postproc_work_precision PROPERTIES TIMEOUT 120)
+  # The benchmark scripts on short runs: Couette at L / dp = 20 with the leapfrog (measured 0.2%
+  # RMS at worst; 0.5% allowed, as in test_channel_flow) and the dam break at a = 12 dp (6.1%;
+  # 10% allowed, as in test_dam_break), each a PNG.
+  set(bench_dir ${CMAKE_CURRENT_BINARY_DIR}/benchmark-scripts)
+  add_test(NAME postproc_couette_run
+           COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/couette -q --force -o ${bench_dir}/couette --set particles.rows=20
+                   --set box.hi=[8.0,20.0] --set terms.0.mirrors.1.offset=-20.0 --set integrator.type=leapfrog
+                   --set stages.0.duration=100 --set stages.0.frame_interval=5)
+  add_test(NAME postproc_channel_flow
+           COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/channel_flow.py ${bench_dir}/couette --width 20
+                   --max-rms 0.005 -o ${bench_dir}/couette.png)
+  add_test(NAME postproc_dam_break_run
+           COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/dam-break -q --force -o ${bench_dir}/dam-break --set particles.columns=12
+                   --set particles.rows=24 --set box.hi=[72.0,36.0] --set terms.0.mirrors.2.offset=-72.0 --set operations.2.position=72.0
+                   --set terms.0.gravity.acceleration=[0.0,-0.08333333333333333] --set initial.0.value=1.0022222222222222
+                   --set initial.0.gradient=[0.0,-9.259259259259259e-05] --set stages.0.duration=40 --set stages.0.frame_interval=40)
+  add_test(NAME postproc_dam_break
+           COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/dam_break.py ${bench_dir}/dam-break --width 12 --gravity 0.08333333333333333
+                   --max-rms 0.10 -o ${bench_dir}/dam-break.png)
+  set_tests_properties(postproc_couette_run PROPERTIES FIXTURES_SETUP couette_run)
+  set_tests_properties(postproc_channel_flow PROPERTIES FIXTURES_REQUIRED couette_run)
+  set_tests_properties(postproc_dam_break_run PROPERTIES FIXTURES_SETUP dam_break_run)
+  set_tests_properties(postproc_dam_break PROPERTIES FIXTURES_REQUIRED dam_break_run)
 endif()
 
 # SIGINT / SIGTERM stop a run cleanly with complete outputs.
