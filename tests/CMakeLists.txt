@@ -80,13 +80,13 @@ if(SYSTEM_PYTHON)
            COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/work_precision.py --quick --check
                    --spam-run $<TARGET_FILE:spam-run> --out ${CMAKE_CURRENT_BINARY_DIR}/wp)
   set_tests_properties(postproc_work_precision PROPERTIES TIMEOUT 120)
-  # The benchmark scripts on short runs: Couette at L / dp = 20 with the leapfrog (measured 0.2%
+  # The benchmark scripts on short runs: Couette at L / dp = 20 (measured 0.2%
   # RMS at worst; 0.5% allowed, as in test_channel_flow) and the dam break at a = 12 dp (6.1%;
   # 10% allowed, as in test_dam_break), each a PNG.
   set(bench_dir ${CMAKE_CURRENT_BINARY_DIR}/benchmark-scripts)
   add_test(NAME postproc_couette_run
            COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/couette -q --force -o ${bench_dir}/couette --set particles.rows=20
-                   --set box.hi=[8.0,20.0] --set terms.0.mirrors.1.offset=-20.0 --set integrator.type=leapfrog
+                   --set box.hi=[8.0,20.0] --set terms.0.mirrors.1.offset=-20.0
                    --set stages.0.duration=100 --set stages.0.frame_interval=5)
   add_test(NAME postproc_channel_flow
            COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/channel_flow.py ${bench_dir}/couette --width 20

@@ -103,10 +103,11 @@ BOOST_AUTO_TEST_CASE(poiseuille_start_up_follows_the_series) {
   BOOST_TEST(tensor.odd_even > 0.02);
 }
 
-// The leapfrog (one evaluation a step) in place of RK4 (four) at the same dt: its O(dt^2) error
-// is far below the spatial one (measured 0.65% of u_max as with RK4), so the same 1% bound.
-BOOST_AUTO_TEST_CASE(poiseuille_with_the_leapfrog) {
-  BOOST_TEST(start_up("poiseuille", 20, {"integrator.type=leapfrog"}).rms < 0.01);
+// The cases step with the leapfrog (one evaluation a step); RK4 (four) at the same dt gives the
+// same error, the time error of either being far below the spatial one (measured 0.65% of u_max
+// with both), so the same 1% bound.
+BOOST_AUTO_TEST_CASE(poiseuille_with_rk4) {
+  BOOST_TEST(start_up("poiseuille", 20, {"integrator.type=rk4"}).rms < 0.01);
 }
 
 // The benchmark size, L / dp = 40: within 0.5% of u_max at every sampled time (the target
