@@ -15,7 +15,8 @@
 // alone the profile with dp = c^2 drho = rho g.dx, the hydrostatic one. (Fourtakas et al. take
 // rho0 ((1 + rho0 g z_ij / B)^(1/gamma) - 1) for Tait's liquid, which is that difference at the
 // free surface; at depth it is too large by the liquid's compression, (rho / rho0)^(gamma - 1):
-// a 1% compressed Tait liquid (gamma = 7) then settles with a pressure gradient 3% too steep.)
+// for a 1% compressed Tait liquid (gamma = 7) its fixed point is a pressure gradient 3% too
+// steep, derived here, not measured apart from the settling's other errors.)
 // Without the correction the diffusion would flatten the hydrostatic density profile. The volume
 // sum sum_i V_i rho_i is kept: the pair's two shares cancel in it.
 #include <cmath>
