@@ -325,7 +325,11 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); bad >= 0) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
       }
-      if (auto s = detail::courant_stop(sim, stage.dt, sim.system.evaluated_signal_rate())) return stop(std::move(*s), &good);
+      if (const auto [rate, who] = sim.system.evaluated_signal_rate(); rate * stage.dt > sim.limits.max_courant) {
+        // The evaluation's rate decides; the particle, where it did not say, from the state now.
+        const long where = who >= 0 ? who : sim.system.signal_rate(sim.time, sim.state).second;
+        return stop(*detail::courant_stop(sim, stage.dt, {rate, where}), &good);
+      }
       if (const auto v = sim.system.violation(sim.time, sim.state)) {
         return stop({v->second, sim.step, id(long(v->first)), "the particle went through the wall: reduce the time step or stiffen the wall"}, &good);
       }

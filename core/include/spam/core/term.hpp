@@ -81,8 +81,8 @@ class Term {
   /// the run refuses a time step with rate dt above limits.max_courant (the CFL condition).
   virtual std::pair<double, long> signal_rate(const Context<D>&, const State<D>&) const { return {0.0, -1}; }
   /// The same at the term's last rate evaluation, where the evaluation found it at no cost of
-  /// note (0: not known): the run checks it after every step, so that a run stops at the first
-  /// step past the CFL condition, not at the next thermo row.
+  /// note (0: not known; the particle -1 where not known): the run checks it after every step, so
+  /// that a run stops at the first step past the CFL condition, not at the next thermo row.
   virtual std::pair<double, long> evaluated_signal_rate() const { return {0.0, -1}; }
   /// Per-particle quantities that are not state variables but worth writing with every frame
   /// (a summation density, a pressure): name and one value per particle.

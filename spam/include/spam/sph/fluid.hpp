@@ -145,7 +145,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     // thermo rows.
     if (!m_.artificial && !m_.density_diffusion)
       parallel_for(n, [&](std::size_t i) { c2_[i] = m_.eos.sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
-    signal_ = fastest_signal(rho_, c2_, v);
+    signal_ = fastest_signal(rho_, c2_, v, false);
     s_.resize(n);
     if (tensor_viscosity() || m_.solid)
       velocity_gradients(w_, mirrors_, c, y, rho_, gradv_, scratch_);
@@ -310,9 +310,10 @@ class Fluid final : public Term<D>, public Continuum<D> {
     std::vector<double> rho, c2(y.particles());
     densities(c, y, rho);
     for (std::size_t i = 0; i < y.particles(); ++i) c2[i] = m_.eos.sound_speed2(rho[i], m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0);
-    return fastest_signal(rho, c2, y.v());
+    return fastest_signal(rho, c2, y.v(), true);
   }
-  /// The same at the last evaluation of the general loop (0 after the pressure-only loop).
+  /// The same at the last evaluation of the general loop (0 after the pressure-only loop), without
+  /// the particle (-1): the run asks signal_rate for it when it stops.
   std::pair<double, long> evaluated_signal_rate() const override { return signal_; }
 
   /// With walls at a temperature: wall_heat_<k>, the heat per unit time flowing into the fluid
@@ -403,14 +404,16 @@ class Fluid final : public Term<D>, public Continuum<D> {
     return s;
   }
   // max_i (c_i + |v_i|) / h from the densities and squared sound speeds c2 of the equation of
-  // state, with a solid's c_L^2 = (K + 2 (1 - 1/D) G) / rho, and the particle where it is reached.
+  // state, with a solid's c_L^2 = (K + 2 (1 - 1/D) G) / rho, and where `locate` asks, the particle
+  // where it is reached (a serial pass, which the evaluations spare themselves).
   template <class V>
-  std::pair<double, long> fastest_signal(const std::vector<double>& rho, const std::vector<double>& c2, const V& v) const {
+  std::pair<double, long> fastest_signal(const std::vector<double>& rho, const std::vector<double>& c2, const V& v, bool locate) const {
     const auto at = [&](std::size_t i) {
       const double c2L = m_.solid ? c2[i] + 2.0 * (1.0 - 1.0 / D) * m_.solid->shear_modulus / rho[i] : c2[i];
       return (std::sqrt(c2L) + v.col(Eigen::Index(i)).norm()) / w_.range();
     };
     const double best = parallel_max(rho.size(), [&](std::size_t begin, std::size_t end) { return max_over(begin, end, at); });
+    if (!locate) return {best, -1};
     for (std::size_t i = 0; i < rho.size(); ++i)
       if (at(i) == best) return {best, long(i)};
     return {best, -1};
