@@ -20,9 +20,9 @@
 #include "spam/boundaries/register.hpp"
 #include "spam/core/chaos.hpp"
 #include "spam/core/integrators.hpp"
-#include "spam/core/lattices.hpp"
 #include "spam/md/register.hpp"
 #include "spam/sph/register.hpp"
+#include "particle_sets.hpp"
 
 namespace spam::app {
 
@@ -37,79 +37,6 @@ std::uint64_t whole_steps(const ConfigTable& t, std::string_view key, double dur
     t.fail(key, fmt::format("expected a whole number (>= 1) of time steps dt = {}, got {} / {} = {:.6g}", dt, duration, dt, steps));
   }
   return std::uint64_t(rounded);
-}
-
-// Refuses a particle count whose state, integrator copies and neighbour list would not fit in
-// this machine's memory (about 512 + 256 D bytes per particle, a generous estimate).
-void check_memory(const ConfigTable& p, double particles, int dimension) {
-  const double need = particles * (512.0 + 256.0 * dimension);
-  const double have = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGESIZE));
-  if (have > 0 && need > have) {
-    throw ConfigError(fmt::format("{}: {} particles need about {:.3g} GiB, more than the {:.3g} GiB of this machine",
-                                  p.where_table(), particles, need / 1073741824.0, have / 1073741824.0));
-  }
-}
-
-template <int D>
-Arrangement<D> read_particles(const ConfigTable& p, double& mass) {
-  const std::string lattice = p.choice("lattice", {"chain", "chains", "single", "triangular", "square", "fcc"});
-  mass = p.number_or("mass", 1.0, Range::positive());
-  const auto needs = [&](int d) {
-    if (D != d) p.fail("lattice", fmt::format("lattice \"{}\" is {}-dimensional, but case.dimension = {}", lattice, d, D));
-  };
-  Arrangement<D> a;
-  if (lattice == "single") {
-    a = single<D>(Eigen::Map<const Vec<D>>(p.numbers("position", D).data()));
-  } else if (lattice == "chain" || lattice == "chains") {
-    needs(1);
-    if constexpr (D == 1) {
-      const double spacing = p.number_or("spacing", 1.0, Range::positive());
-      if (lattice == "chain") {
-        const auto n = std::size_t(p.integer("count", Range::between(2, 1e12)));
-        check_memory(p, double(n), D);
-        a = chain(n, spacing);
-      } else {
-        std::vector<std::size_t> counts;
-        for (const double c : p.numbers("counts", Range::between(2, 1e8))) {
-          if (c != std::floor(c)) p.fail("counts", "expected whole numbers of particles");
-          counts.push_back(std::size_t(c));
-        }
-        if (counts.size() > 255) p.fail("counts", "expected at most 255 chains");
-        check_memory(p, std::accumulate(counts.begin(), counts.end(), 0.0), D);
-        a = chains(counts, spacing, p.number("gap", Range::positive()));
-      }
-    }
-  } else if (lattice == "fcc") {
-    needs(3);
-    if constexpr (D == 3) {
-      std::array<std::size_t, 3> n{};
-      const std::vector<double> cells = p.numbers("cells", 3, Range::between(1, 1e4));
-      for (std::size_t k = 0; k < 3; ++k) {
-        if (cells[k] != std::floor(cells[k])) p.fail("cells", "expected whole numbers of cells");
-        n[k] = std::size_t(cells[k]);
-      }
-      check_memory(p, 4.0 * double(n[0]) * double(n[1]) * double(n[2]), D);
-      if (p.has("spacing") == p.has("density")) p.fail("spacing", "expected either spacing (the cubic cell's side) or density (particles per unit volume)");
-      const double side = p.has("spacing") ? p.number("spacing", Range::positive()) : std::cbrt(4.0 / p.number("density", Range::positive()));
-      a = fcc(n[0], n[1], n[2], side);
-    }
-  } else {
-    needs(2);
-    if constexpr (D == 2) {
-      const auto nx = std::size_t(p.integer("columns", Range::between(1, 1e5)));
-      const auto ny = std::size_t(p.integer("rows", Range::between(1, 1e5)));
-      check_memory(p, double(nx) * double(ny), D);
-      const double spacing = p.number_or("spacing", 1.0, Range::positive());
-      if (lattice == "triangular") {
-        a = triangular(nx, ny, spacing, p.number_or("bottom", 0.5));
-      } else {
-        const Vec<2> origin = p.has("origin") ? Vec<2>(Eigen::Map<const Vec<2>>(p.numbers("origin", 2).data())) : Vec<2>::Zero();
-        a = square(nx, ny, spacing, origin);
-      }
-    }
-  }
-  p.finish();
-  return a;
 }
 
 template <int D>
@@ -190,7 +117,7 @@ void apply_initial(const ConfigTable& t, const Scene<D>& scene, State<D>& y) {
       const double kt = kt0 + (kt1 - kt0) * double(particles.id[i]) / last;
       for (int a = 0; a < D; ++a) {
         // Drawn for every particle: the same stream whatever the groups.
-        const double v = std::sqrt(kt / scene.mass) * (uniform ? flat(rng) : gauss(rng));
+        const double v = std::sqrt(kt / scene.mass_of(i)) * (uniform ? flat(rng) : gauss(rng));
         if (g(particles.group[i])) y.v()(a, Eigen::Index(i)) = v;
       }
     }
@@ -209,7 +136,7 @@ void apply_initial(const ConfigTable& t, const Scene<D>& scene, State<D>& y) {
     }
     if (exact && !members.empty()) {
       double sum = 0.0;
-      for (const Eigen::Index i : members) sum += scene.mass * y.v().col(i).squaredNorm();
+      for (const Eigen::Index i : members) sum += scene.mass_of(std::size_t(i)) * y.v().col(i).squaredNorm();
       const double scale = sum > 0.0 ? std::sqrt(D * double(members.size()) * kt0 / sum) : 0.0;
       for (const Eigen::Index i : members) y.v().col(i) *= scale;
     }
@@ -262,7 +189,7 @@ template <int D>
 Simulation<D> build_simulation(const ConfigTable& root) {
   read_case_info(root);
   double mass = 1.0;
-  Arrangement<D> arrangement = read_particles<D>(root.table("particles"), mass);
+  Arrangement<D> arrangement = read_particles<D>(root, mass);
   Box<D> box = arrangement.box;
   read_box<D>(root.optional_table("box"), box);
 
@@ -289,9 +216,14 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   sph::register_terms<D>(terms);
   std::vector<ConfigTable> term_tables;
   if (root.has("terms")) term_tables = root.tables("terms");
+  const bool unequal = !scene.particles.mass.empty();  // the sets' masses differ
   for (const ConfigTable& t : term_tables) {
     std::vector<std::string> stages = read_stage_list(t, stage_names);
-    sim.system.add(terms.make(t, scene), std::move(stages));
+    auto term = terms.make(t, scene);
+    if (unequal && !term->traits().unequal_masses)
+      t.fail("type", fmt::format("the {} term assumes one particle mass, but the particle sets' masses differ; give every set the same mass",
+                                 term->name()));
+    sim.system.add(std::move(term), std::move(stages));
   }
   if (const auto* nl = sim.system.neighbours()) {
     try {
@@ -321,6 +253,7 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   }
   sim.state = State<D>(arrangement.particles.size(), layout);
   sim.state.x() = arrangement.x;
+  if (arrangement.v.cols() > 0) sim.state.v() = arrangement.v;
   sim.system.bind(sim.state);
   // The fields the initial conditions set, which the terms' prepare() then leaves alone. A
   // continuity density given so must be given for every particle (it has no other start) and
@@ -407,13 +340,16 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     sim.fields = out;
   }
 
-  // Rezoning makes the masses unequal: what assumes one mass cannot follow it.
-  if (std::any_of(sim.operations.begin(), sim.operations.end(), [](const auto& o) { return o.op->name() == "rezone"; })) {
-    if (sim.fields) root.table("fields").fail("cells", "grid fields assume equal masses, and a rezone operation splits and merges particles");
+  // Rezoning makes the masses unequal, as do particle sets of different masses: what assumes
+  // one mass cannot follow it.
+  const bool rezoned = std::any_of(sim.operations.begin(), sim.operations.end(), [](const auto& o) { return o.op->name() == "rezone"; });
+  if (rezoned || unequal) {
+    const std::string why = rezoned ? "a rezone operation splits and merges particles" : "the particle sets' masses differ";
+    if (sim.fields) root.table("fields").fail("cells", "grid fields assume equal masses, and " + why);
     for (std::size_t k = 0; k < sim.diagnostics.size(); ++k) {
       const std::string_view n = sim.diagnostics[k]->name();
       if (n == "chain_profile" || n == "expansion_entropy" || n == "lyapunov")
-        root.tables("diagnostics")[k].fail("type", fmt::format("{} assumes equal masses, and a rezone operation splits and merges particles", n));
+        root.tables("diagnostics")[k].fail("type", fmt::format("{} assumes equal masses, and {}", n, why));
     }
   }
 

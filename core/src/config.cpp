@@ -210,6 +210,29 @@ std::vector<double> ConfigTable::read_numbers(std::string_view key, std::size_t 
   return out;
 }
 
+std::vector<std::vector<double>> ConfigTable::number_rows(std::string_view key, std::size_t width, std::size_t min_rows, Range r) const {
+  const std::string range = r.describe();
+  const std::string expected =
+      fmt::format("an array of at least {} arrays of {} numbers{}{}", min_rows, width, range.empty() ? "" : " ", range);
+  const toml::node& n = require(key, expected);
+  const auto* a = n.as_array();
+  if (!a || a->size() < min_rows) fail(key, fmt::format("expected {}, got {}", expected, a ? fmt::format("{} elements", a->size()) : type_name(n)));
+  std::vector<std::vector<double>> out;
+  for (std::size_t k = 0; k < a->size(); ++k) {
+    const auto* row = (*a)[k].as_array();
+    if (!row || row->size() != width)
+      fail(key, fmt::format("expected {}, got element {} that is {}", expected, k, row ? fmt::format("{} numbers", row->size()) : type_name((*a)[k])));
+    std::vector<double>& v = out.emplace_back();
+    for (const auto& e : *row) {
+      const auto x = e.value<double>();
+      if (!x || !(e.is_integer() || e.is_floating_point()) || !std::isfinite(*x) || !r.contains(*x))
+        fail(key, fmt::format("expected {}, got {} in element {}", expected, show(e), k));
+      v.push_back(*x);
+    }
+  }
+  return out;
+}
+
 std::vector<bool> ConfigTable::booleans(std::string_view key, std::size_t size) const {
   const std::string expected = fmt::format("an array of {} booleans", size);
   const toml::node& n = require(key, expected);
@@ -262,6 +285,12 @@ std::vector<ConfigTable> ConfigTable::tables(std::string_view key, std::size_t m
     out.emplace_back(*t, fmt::format("{}[{}]", key_path(key), k), file_);
   }
   return out;
+}
+
+std::vector<ConfigTable> ConfigTable::table_or_tables(std::string_view key) const {
+  const toml::node& n = require(key, fmt::format("a table ([{0}]) or an array of tables ([[{0}]])", key_path(key)));
+  if (n.is_table()) return {table(key)};
+  return tables(key);
 }
 
 void ConfigTable::finish() const {

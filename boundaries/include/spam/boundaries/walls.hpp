@@ -24,7 +24,7 @@ class WallPotential final : public Term<D> {
   WallPotential(int axis, double position, Side side, double stiffness, double max_depth = 1.0)
       : axis_(axis), position_(position), side_(side), k_(stiffness), max_depth_(max_depth) {}
   std::string_view name() const override { return "wall"; }
-  TermTraits traits() const override { return {.conservative = true}; }
+  TermTraits traits() const override { return {.conservative = true, .unequal_masses = true}; }
 
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
     const auto x = y.x();
@@ -32,7 +32,7 @@ class WallPotential final : public Term<D> {
     const double sign = side_ == Side::lower ? 1.0 : -1.0;
     for (Eigen::Index i = 0; i < x.cols(); ++i) {
       const double d = depth(x(axis_, i), position_, side_);
-      if (d > 0.0) a(axis_, i) += sign * 4.0 * k_ * d * d * d / c.mass;
+      if (d > 0.0) a(axis_, i) += sign * 4.0 * k_ * d * d * d / c.mass_of(std::size_t(i));
     }
   }
   double potential_energy(const Context<D>&, const State<D>& y) const override {
@@ -103,7 +103,7 @@ class Driven final : public Term<D> {
  public:
   Driven(Vec<D> velocity, GroupSelector groups) : u_(velocity), groups_(std::move(groups)) {}
   std::string_view name() const override { return "driven"; }
-  TermTraits traits() const override { return {.constraint = true}; }
+  TermTraits traits() const override { return {.constraint = true, .unequal_masses = true}; }
   void add_rates(const Context<D>& c, const State<D>&, State<D>& dydt) const override {
     auto dx = dydt.x();
     auto dv = dydt.v();

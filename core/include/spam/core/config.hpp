@@ -65,11 +65,15 @@ class ConfigTable {
   std::vector<bool> booleans(std::string_view key, std::size_t size) const;
   /// A string or an array of strings.
   std::vector<std::string> strings(std::string_view key) const;
+  /// An array of at least `min_rows` arrays of `width` numbers each (a polygon's vertices).
+  std::vector<std::vector<double>> number_rows(std::string_view key, std::size_t width, std::size_t min_rows, Range r = {}) const;
 
   ConfigTable table(std::string_view key) const;
   std::optional<ConfigTable> optional_table(std::string_view key) const;
   /// An array of tables ([[key]]); `min_count` elements at least.
   std::vector<ConfigTable> tables(std::string_view key, std::size_t min_count = 1) const;
+  /// One table ([key]) or an array of tables ([[key]]): a list of one or more either way.
+  std::vector<ConfigTable> table_or_tables(std::string_view key) const;
 
   /// Throws for any key of this table that was never read (with a "did you mean" hint).
   void finish() const;

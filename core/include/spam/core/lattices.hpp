@@ -14,6 +14,7 @@ namespace spam {
 template <int D>
 struct Arrangement {
   Columns<D> x;
+  Columns<D> v;  ///< initial velocities; empty: at rest
   Particles particles;
   Box<D> box;                                     ///< the natural cell (open on every axis)
   std::vector<std::array<std::size_t, 2>> bonds;  ///< bonded pairs (particle indices), if any

@@ -193,7 +193,7 @@ long first_non_finite(const State<D>& y) {
   return std::all_of(y.extras().begin(), y.extras().end(), [](double v) { return std::isfinite(v); }) ? -1 : 0;
 }
 
-// Largest angular frequency omega_max = sqrt(2 max_i grad_i^2 Phi / m): for pair forces the
+// Largest angular frequency omega_max = sqrt(2 max_i grad_i^2 Phi / m_i): for pair forces the
 // Hessian's off-diagonal blocks of a row sum to at most its diagonal (Gershgorin), so this bounds
 // the highest normal-mode frequency (exact for the harmonic chain, omega_max = 2).
 template <int D>
@@ -202,8 +202,11 @@ std::pair<double, long> fastest_mode(Simulation<D>& sim) {
   std::vector<double> lap;
   sim.system.configurational(sim.time, sim.state, f, lap);
   if (lap.empty()) return {0.0, -1};
-  const auto it = std::max_element(lap.begin(), lap.end());
-  return {std::sqrt(std::max(0.0, 2.0 * *it / sim.system.mass())), long(it - lap.begin())};
+  double worst = 0.0;  // max_i lap_i / m_i
+  long at = -1;
+  for (std::size_t i = 0; i < lap.size(); ++i)
+    if (const double w = lap[i] / sim.system.mass(i); w > worst || at < 0) worst = w, at = long(i);
+  return {std::sqrt(std::max(0.0, 2.0 * worst)), at};
 }
 
 // The CFL check: a stop if dt times the fastest signal rate of the continuum terms is above

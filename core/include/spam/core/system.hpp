@@ -112,7 +112,8 @@ class System {
       e.term->add_rates(c, y, dydt);
       e.term->add_laplacian(c, y, laplacian);
     }
-    forces = mass_ * dydt.v();
+    forces = dydt.v();
+    for (std::size_t i = 0; i < y.particles(); ++i) forces.col(Eigen::Index(i)) *= mass(i);
   }
 
   double potential_energy(double t, const State<D>& y) { return sum_over_terms(t, y, &Term<D>::potential_energy); }

@@ -27,6 +27,8 @@ struct Context {
   /// this y; set only for terms whose traits say needs_forces (configurational thermostats).
   const Columns<D>* forces = nullptr;
   const std::vector<double>* laplacian = nullptr;
+  /// Particle i's mass: `mass`, or its own where the masses differ (Particles::mass).
+  double mass_of(std::size_t i) const { return particles.mass.empty() ? mass : particles.mass[i]; }
 };
 
 /// Properties the integrators need to know about a term.
@@ -38,7 +40,7 @@ struct TermTraits {
   bool needs_forces = false;        ///< reads Context::forces and Context::laplacian
   bool reservoir = false;           ///< stores energy in its own variables (reservoir_energy)
   bool projects = false;            ///< changes its variables after each step (after_step)
-  bool unequal_masses = false;      ///< reads each particle's mass (Particles::mass): may be rezoned
+  bool unequal_masses = false;      ///< reads each particle's mass (Particles::mass): unequal masses and rezoning allowed
 };
 
 template <int D>

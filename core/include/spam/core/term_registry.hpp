@@ -1,6 +1,7 @@
 #pragma once
 // The registries that turn case-file tables into model pieces.
 #include <memory>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -20,7 +21,12 @@ struct Scene {
   const Box<D>& box;
   const Columns<D>& sites;
   const std::vector<std::array<std::size_t, 2>>& bonds;
-  double mass;
+  double mass;  ///< the first particle set's mass
+  /// Particle i's mass: `mass`, or its own where the sets' masses differ (Particles::mass).
+  double mass_of(std::size_t i) const { return particles.mass.empty() ? mass : particles.mass[i]; }
+  double total_mass() const {
+    return particles.mass.empty() ? mass * double(particles.size()) : std::accumulate(particles.mass.begin(), particles.mass.end(), 0.0);
+  }
 };
 
 template <int D>

@@ -1,6 +1,6 @@
 #pragma once
 // A uniform gravitational field (Eq. 24b's -g; Sec. X's Phi_grav = sum m g y):
-//   dv/dt += g (a D-vector, e.g. (0, -0.5)),  Phi = -m g . x.
+//   dv/dt += g (a D-vector, e.g. (0, -0.5)),  Phi = -sum_i m_i g . x_i.
 #include "spam/core/term.hpp"
 
 namespace spam::md {
@@ -10,9 +10,14 @@ class Gravity final : public Term<D> {
  public:
   explicit Gravity(Vec<D> g) : g_(g) {}
   std::string_view name() const override { return "gravity"; }
-  TermTraits traits() const override { return {.conservative = true}; }
+  TermTraits traits() const override { return {.conservative = true, .unequal_masses = true}; }
   void add_rates(const Context<D>&, const State<D>& y, State<D>& dydt) const override { dydt.v().colwise() += g_; (void)y; }
-  double potential_energy(const Context<D>& c, const State<D>& y) const override { return -c.mass * (g_.transpose() * y.x()).sum(); }
+  double potential_energy(const Context<D>& c, const State<D>& y) const override {
+    if (c.particles.mass.empty()) return -c.mass * (g_.transpose() * y.x()).sum();
+    double u = 0.0;
+    for (Eigen::Index i = 0; i < y.x().cols(); ++i) u -= c.particles.mass[std::size_t(i)] * g_.dot(y.x().col(i));
+    return u;
+  }
 
  private:
   Vec<D> g_;

@@ -133,7 +133,7 @@ void read_gravity(const ConfigTable& t, const Scene<D>& scene, FluidModel& m) {
     double volume = layer->height;
     for (int d = 0; d < D; ++d)
       if (d != layer->axis) volume *= scene.box.length()[d];
-    const double rho = double(scene.particles.size()) * scene.mass / volume;
+    const double rho = scene.total_mass() / volume;
     const double magnitude = R / rayleigh_per_gravity(m, *layer, rho);
     const Mirror& hot = m.mirrors[layer->hot_wall];
     m.gravity.assign(std::size_t(D), 0.0);
@@ -184,7 +184,8 @@ void register_terms(TermRegistry<D>& r) {
 template <int D>
 void register_operations(OperationRegistry<D>& r, const System<D>& system) {
   // Rezoning (Sec. XI): split particles near a centre, merge split ones far from it.
-  r.add("rezone", [&system](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<StepOperation<D>> {
+  r.add("rezone", [&system](const ConfigTable& t, const Scene<D>& scene) -> std::unique_ptr<StepOperation<D>> {
+    if (!scene.particles.mass.empty()) t.fail("type", "rezoning starts from particles of one mass, but the particle sets' masses differ");
     const Continuum<D>* continuum = nullptr;
     for (const Term<D>* term : system.terms()) {
       if (const auto* c = dynamic_cast<const Continuum<D>*>(term); c && !continuum) continuum = c;
