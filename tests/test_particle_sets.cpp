@@ -1,0 +1,345 @@
+// Scenes from several particle sets and filled regions (app/src/particle_sets.hpp,
+// spam/core/regions.hpp): counts and positions against exact lattice arithmetic, areas and
+// volumes against the shapes' formulas within the lattice's boundary error, masses from
+// densities, and every refusal (overlaps, empty fills, crossing polygons, terms that assume one
+// mass) naming the file and line.
+#define BOOST_TEST_MODULE particle_sets
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <set>
+
+#include "spam/app/case_loader.hpp"
+#include "spam/core/regions.hpp"
+
+using namespace spam;
+
+namespace {
+
+template <int D>
+Simulation<D> build(const std::string& body) {
+  const std::string text = "[case]\nname = \"sets\"\ndimension = " + std::to_string(D) + "\n" + body +
+                           "\n[integrator]\ntype = \"rk4\"\ndt = 0.01\n[[stages]]\nname = \"run\"\nduration = 0.01\nthermo_interval = 0.01\n";
+  return app::build_simulation<D>(CaseDocument::parse(text, "sets.toml").root());
+}
+
+template <int D>
+std::string error_of(const std::string& body) {
+  try {
+    build<D>(body);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// The smallest distance between two particles, brute force.
+template <int D>
+double closest(const Columns<D>& x) {
+  double best = HUGE_VAL;
+  for (Eigen::Index i = 0; i < x.cols(); ++i)
+    for (Eigen::Index j = i + 1; j < x.cols(); ++j) best = std::min(best, (x.col(i) - x.col(j)).norm());
+  return best;
+}
+
+}  // namespace
+
+// A box [lo, hi] filled at spacing a holds (hi - lo) / a sites an axis, the first at lo + a/2:
+// exactly the square lattice of today's [particles] table, in the same order.
+BOOST_AUTO_TEST_CASE(box_fill_is_the_square_lattice) {
+  const auto sim = build<2>(R"(
+[[particles]]
+group = "fluid"
+spacing = 0.1
+density = 1000.0
+region = { type = "box", lo = [0.0, 0.0], hi = [1.0, 2.0] }
+)");
+  const auto& x = sim.state.x();
+  BOOST_REQUIRE_EQUAL(x.cols(), 200);
+  BOOST_TEST(x(0, 0) == 0.05, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(x(1, 0) == 0.05, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(x(0, 199) == 0.95, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(x(1, 199) == 1.95, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(x(0, 1) > x(0, 0));  // rows: x fastest
+  // One set, one mass: density times the site's area, 1000 * 0.01.
+  BOOST_TEST(sim.system.mass() == 10.0, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(sim.system.particles().mass.empty());
+  BOOST_TEST(sim.system.particles().group_names == std::vector<std::string>{"fluid"});
+  BOOST_TEST(sim.system.box().lo == Vec<2>(0.0, 0.0));
+  BOOST_TEST(sim.system.box().hi == Vec<2>(1.0, 2.0));
+}
+
+// Triangular and fcc fills: every nearest neighbour at the lattice's spacing, and the counts of
+// whole cells (a box of 6 x 4 triangular cells of a by sqrt(3) a holds two sites a cell; an fcc
+// box of 3^3 cubic cells four a cell).
+BOOST_AUTO_TEST_CASE(triangular_and_fcc_fills) {
+  const double a = 0.5;
+  const auto tri = build<2>(fmt::format(R"(
+[[particles]]
+group = "bulk"
+lattice = "triangular"
+spacing = {}
+region = {{ type = "box", lo = [0.0, 0.0], hi = [{}, {}] }}
+)",
+                                        a, 6 * a, 4 * std::sqrt(3.0) * a));
+  BOOST_TEST(tri.state.particles() == 48u);
+  BOOST_TEST(closest<2>(tri.state.x()) == a, boost::test_tools::tolerance(1e-12));
+  const auto f = build<3>(R"(
+[[particles]]
+group = "bulk"
+lattice = "fcc"
+spacing = 1.5
+mass = 2.0
+region = { type = "box", lo = [0.0, 0.0, 0.0], hi = [4.5, 4.5, 4.5] }
+)");
+  BOOST_TEST(f.state.particles() == 108u);
+  BOOST_TEST(closest<3>(f.state.x()) == 1.5 / std::sqrt(2.0), boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(f.system.mass() == 2.0);
+}
+
+// Curved shapes: the number of sites N a^D inside approximates the area or volume, within the
+// cells the boundary crosses. A curve of length P meets at most 4 (P / a + 1) cells of side a
+// (each cell it enters costs a length a or a corner); a surface of area S at most about
+// 2 D S / a^2 + a constant: bounds of N - V / a^D, not fitted to the output.
+BOOST_AUTO_TEST_CASE(curved_regions_hold_their_area_and_volume) {
+  const double a = 0.05, R = 1.0;
+  const auto disc = build<2>(R"(
+[[particles]]
+group = "disc"
+spacing = 0.05
+region = { type = "disc", centre = [0.0, 0.0], radius = 1.0 }
+)");
+  const double n_disc = double(disc.state.particles()), area = std::numbers::pi * R * R / (a * a);
+  BOOST_TEST_MESSAGE("disc: " << n_disc << " sites against pi R^2 / a^2 = " << area);
+  BOOST_TEST(std::abs(n_disc - area) <= 4.0 * (2.0 * std::numbers::pi * R / a + 1.0));
+  for (Eigen::Index i = 0; i < disc.state.x().cols(); ++i) BOOST_TEST(disc.state.x().col(i).norm() <= R);
+
+  const auto cyl = build<3>(R"(
+[[particles]]
+group = "rod"
+spacing = 0.1
+region = { type = "cylinder", start = [0.0, 0.0, 0.0], end = [0.0, 0.0, 2.0], radius = 0.5 }
+)");
+  const double b = 0.1, r = 0.5, h = 2.0;
+  const double n_cyl = double(cyl.state.particles()), volume = std::numbers::pi * r * r * h / (b * b * b);
+  const double surface = (2.0 * std::numbers::pi * r * h + 2.0 * std::numbers::pi * r * r) / (b * b);
+  BOOST_TEST_MESSAGE("cylinder: " << n_cyl << " sites against pi r^2 h / a^3 = " << volume);
+  BOOST_TEST(std::abs(n_cyl - volume) <= 2.0 * 3.0 * surface + 8.0);
+  // A tilted cylinder: the same sites as the axis-aligned one within the same boundary bound.
+  const auto tilted = build<3>(R"(
+[[particles]]
+group = "rod"
+spacing = 0.1
+region = { type = "cylinder", start = [0.0, 0.0, 0.0], end = [1.2, 1.6, 0.0], radius = 0.5 }
+)");
+  BOOST_TEST(std::abs(double(tilted.state.particles()) - volume) <= 2.0 * 3.0 * surface + 8.0);
+}
+
+// A tank minus its fluid, and the fluid: together exactly the full box's sites, disjoint, at
+// two masses. Union and intersection count by inclusion-exclusion on one lattice.
+BOOST_AUTO_TEST_CASE(difference_union_and_two_masses) {
+  const auto sim = build<2>(R"(
+[[particles]]
+group = "wall"
+spacing = 1.0
+density = 1.0
+region = { type = "difference", regions = [
+  { type = "box", lo = [-3.0, -3.0], hi = [23.0, 15.0] },
+  { type = "box", lo = [0.0, 0.0], hi = [20.0, 15.0] } ] }
+
+[[particles]]
+group = "fluid"
+spacing = 1.0
+density = 2.0
+velocity = [0.5, 0.0]
+region = { type = "box", lo = [0.0, 0.0], hi = [8.0, 10.0] }
+
+[[terms]]
+type = "fixed"
+groups = "wall"
+)");
+  const auto& p = sim.system.particles();
+  std::size_t wall = 0, fluid = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) (p.group[i] == p.group_index("wall") ? wall : fluid)++;
+  BOOST_TEST(wall == std::size_t(26 * 18 - 20 * 15));  // the box less the tank's inside
+  BOOST_TEST(fluid == 80u);
+  BOOST_REQUIRE_EQUAL(p.mass.size(), p.size());
+  double total = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    BOOST_TEST(p.mass[i] == (p.group[i] == p.group_index("wall") ? 1.0 : 2.0));
+    BOOST_TEST(sim.state.v()(0, Eigen::Index(i)) == (p.group[i] == p.group_index("wall") ? 0.0 : 0.5));
+    total += p.mass[i];
+  }
+  BOOST_TEST(total == double(wall) + 160.0);
+  BOOST_TEST(closest<2>(sim.state.x()) == 1.0, boost::test_tools::tolerance(1e-12));
+
+  const auto both = [](const std::string& type) {
+    return build<2>(fmt::format(R"(
+[[particles]]
+group = "g"
+spacing = 1.0
+region = {{ type = "{}", regions = [ {{ type = "box", lo = [0.0, 0.0], hi = [10.0, 10.0] }},
+                                    {{ type = "box", lo = [5.0, 5.0], hi = [15.0, 15.0] }} ] }}
+)",
+                                type))
+        .state.particles();
+  };
+  BOOST_TEST(both("union") == 175u);  // 100 + 100 - 25
+  BOOST_TEST(both("intersection") == 25u);
+}
+
+// A polygon: an L of three unit-aligned squares holds exactly their sites; a bow tie (crossing
+// edges) is refused, naming the edges.
+BOOST_AUTO_TEST_CASE(polygons) {
+  const auto l = build<2>(R"(
+[[particles]]
+group = "l"
+spacing = 0.5
+region = { type = "polygon", vertices = [[0, 0], [4, 0], [4, 2], [2, 2], [2, 4], [0, 4]] }
+)");
+  BOOST_TEST(l.state.particles() == std::size_t(3 * 4 * 4 * 1));  // three 2x2 squares, 16 sites each
+  const std::string bowtie = error_of<2>(R"(
+[[particles]]
+group = "l"
+spacing = 0.5
+region = { type = "polygon", vertices = [[0, 0], [4, 4], [4, 0], [0, 4]] }
+)");
+  BOOST_TEST_MESSAGE(bowtie);
+  BOOST_TEST(contains(bowtie, "sets.toml:"));
+  BOOST_TEST(contains(bowtie, "particles[0].region.vertices"));
+  BOOST_TEST(contains(bowtie, "expected a simple polygon"));
+}
+
+// Several of today's lattices side by side: ids numbered on, bonds offset, groups merged by
+// name, masses per set.
+BOOST_AUTO_TEST_CASE(lattice_sets_join) {
+  const auto sim = build<2>(R"(
+[[particles]]
+lattice = "square"
+columns = 3
+rows = 2
+group = "left"
+
+[[particles]]
+lattice = "square"
+columns = 2
+rows = 2
+origin = [5.0, 0.0]
+group = "left"
+)");
+  const auto& p = sim.system.particles();
+  BOOST_TEST(p.size() == 10u);
+  BOOST_TEST(p.group_names == std::vector<std::string>{"left"});
+  for (std::size_t i = 0; i < p.size(); ++i) BOOST_TEST(p.id[i] == std::int64_t(i));
+  BOOST_TEST(sim.system.box().hi[0] == 7.0);
+  BOOST_TEST(sim.state.x()(0, 6) == 5.5);
+}
+
+BOOST_AUTO_TEST_CASE(refusals_name_file_line_and_key) {
+  // Overlapping sets: the later one is blamed, with the earlier one's place.
+  const std::string overlap = error_of<2>(R"(
+[[particles]]
+group = "a"
+spacing = 1.0
+region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0] }
+
+[[particles]]
+group = "b"
+spacing = 1.0
+region = { type = "box", lo = [2.0, 2.0], hi = [6.0, 6.0] }
+)");
+  BOOST_TEST_MESSAGE(overlap);
+  BOOST_TEST(contains(overlap, "sets.toml:10: particles[1]"));
+  BOOST_TEST(contains(overlap, "overlaps the set at sets.toml:5: particles[0]"));
+  // Touching boxes do not overlap: their sites are a whole spacing apart across the face.
+  BOOST_TEST(error_of<2>(R"(
+[[particles]]
+group = "a"
+spacing = 1.0
+region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0] }
+[[particles]]
+group = "b"
+spacing = 0.5
+region = { type = "box", lo = [4.0, 0.0], hi = [6.0, 4.0] }
+)") == "");
+  const std::string empty = error_of<2>(R"(
+[[particles]]
+group = "a"
+spacing = 1.0
+region = { type = "disc", centre = [0.5, 0.5], radius = 0.1 }
+)");
+  BOOST_TEST(contains(empty, "particles[0].region: no site of the cubic lattice at spacing 1 lies inside the region"));
+  BOOST_TEST(contains(error_of<3>(R"(
+[[particles]]
+group = "a"
+spacing = 1.0
+region = { type = "disc", centre = [0.5, 0.5, 0.0], radius = 3 }
+)"),
+                      "a disc is 2-dimensional, but case.dimension = 3"));
+  BOOST_TEST(contains(error_of<2>(R"(
+[[particles]]
+group = "a"
+spacing = 1.0
+mass = 1.0
+density = 2.0
+region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0] }
+)"),
+                      "expected either mass (per particle) or density"));
+  BOOST_TEST(contains(error_of<2>(R"(
+[[particles]]
+group = "a"
+spacing = 1.0
+region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0], radius = 2 }
+)"),
+                      "particles[0].region.radius: unknown key"));
+  // Unequal masses: a term that assumes one mass (the MD pair force) is refused by name.
+  const std::string pair = error_of<2>(R"(
+[[particles]]
+group = "a"
+spacing = 1.0
+region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0] }
+[[particles]]
+group = "b"
+spacing = 1.0
+mass = 3.0
+region = { type = "box", lo = [5.0, 0.0], hi = [9.0, 4.0] }
+[[terms]]
+type = "pair"
+potential = "lucy"
+h = 3.0
+)");
+  BOOST_TEST_MESSAGE(pair);
+  BOOST_TEST(contains(pair, "assumes one particle mass, but the particle sets' masses differ"));
+  // A lattice with groups of its own cannot be renamed.
+  BOOST_TEST(contains(error_of<1>(R"(
+[particles]
+lattice = "chain"
+count = 5
+group = "x"
+)"),
+                      "a group key renames only a lattice of one group"));
+}
+
+// The region shapes on their own: surface points inside, outside points out, bounds that hold
+// the shape.
+BOOST_AUTO_TEST_CASE(region_geometry) {
+  const BallRegion<3> ball(Vec<3>(1, 2, 3), 2.0);
+  BOOST_TEST(ball.contains(Vec<3>(3, 2, 3)));
+  BOOST_TEST(!ball.contains(Vec<3>(3.001, 2, 3)));
+  const CylinderRegion cyl(Vec<3>(0, 0, 0), Vec<3>(0, 0, 2), 1.0);
+  BOOST_TEST(cyl.contains(Vec<3>(1, 0, 2)));
+  BOOST_TEST(!cyl.contains(Vec<3>(0, 0, 2.001)));
+  BOOST_TEST(!cyl.contains(Vec<3>(0.8, 0.8, 1)));
+  const auto b = CylinderRegion(Vec<3>(0, 0, 0), Vec<3>(3, 4, 0), 1.0).bounds();
+  // The end discs reach r sqrt(1 - n_k^2) along each axis: 0.8, 0.6 and 1 for n = (0.6, 0.8, 0).
+  BOOST_TEST((b.lo - Vec<3>(-0.8, -0.6, -1.0)).norm() < 1e-12);
+  BOOST_TEST((b.hi - Vec<3>(3.8, 4.6, 1.0)).norm() < 1e-12);
+  const PolygonRegion square({Vec<2>(0, 0), Vec<2>(1, 0), Vec<2>(1, 1), Vec<2>(0, 1)});
+  BOOST_TEST(square.contains(Vec<2>(1, 0.5)));  // on an edge
+  BOOST_TEST(square.contains(Vec<2>(0.5, 0.5)));
+  BOOST_TEST(!square.contains(Vec<2>(1.5, 0.5)));
+  BOOST_TEST(square.crossing().first == -1);
+}
