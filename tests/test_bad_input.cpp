@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <algorithm>
 
+#include <fmt/format.h>
+
 #include "spam/app/case_loader.hpp"
 #include "spam/app/run_case.hpp"
 #include "support.hpp"
@@ -20,7 +22,11 @@ BOOST_AUTO_TEST_CASE(every_bad_case_is_refused_with_file_line_key_and_expectatio
   for (const auto& e : fs::directory_iterator(corpus))
     if (e.path().extension() == ".toml") files.push_back(e.path());
   std::sort(files.begin(), files.end());
-  BOOST_TEST(files.size() >= 40u);
+  // The exact set: files numbered 01, 02, ... without a gap or a repeat, so that a file lost or
+  // renamed away from the corpus fails here rather than passing unseen.
+  BOOST_TEST(files.size() == 68u);
+  for (std::size_t k = 0; k < files.size(); ++k)
+    BOOST_TEST(files[k].filename().string().substr(0, 3) == fmt::format("{:02}-", k + 1), files[k].filename());
   for (const fs::path& f : files) {
     const std::string text = test::read_file(f);
     BOOST_REQUIRE_MESSAGE(text.rfind("# expect: ", 0) == 0, f << " lacks its # expect: line");
