@@ -24,6 +24,17 @@ struct ArtificialViscosity {
   double alpha = 1.0, beta = 2.0, epsilon = 0.01;
 };
 
+/// Price's artificial conductivity (D. J. Price, J. Comput. Phys. 227, 10040 (2008), Eq. 28 with
+/// the signal speed of Eq. 30): the internal energy diffuses between a pair at the rate
+///   de_i/dt = sum_j m_j alpha_u v_u (e_i - e_j) / rho_ij  e_ij . grad_i w_ij,
+///   v_u = sqrt(|P_i - P_j| / rho_ij),
+/// so that a contact discontinuity, where the pressure is continuous but e and rho jump, carries
+/// no pressure blip; v_u vanishes where the pressure is uniform, so the term leaves a contact at
+/// rest alone once smoothed, and nothing else in pressure equilibrium.
+struct ArtificialConductivity {
+  double alpha = 1.0;
+};
+
 /// Monaghan's artificial stress against the tensile instability (Monaghan, J. Comput. Phys. 159,
 /// 290 (2000), the isotropic form for a fluid): where particle i is in tension (p_i < 0) it
 /// carries R_i = -epsilon p_i / rho_i^2 (0 in compression), and a pair adds

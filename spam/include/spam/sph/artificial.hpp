@@ -1,7 +1,8 @@
 #pragma once
-// Monaghan's artificial terms as a pair sees them (the laws and their parameters are in
-// materials/transport.hpp): the artificial viscosity Pi_ij of an approaching pair, and the
-// artificial stress R_i that tension switches on against the tensile instability.
+// The artificial terms as a pair sees them (the laws and their parameters are in
+// materials/transport.hpp): Monaghan's artificial viscosity Pi_ij of an approaching pair, Price's
+// artificial conductivity, and Monaghan's artificial stress R_i that tension switches on against
+// the tensile instability.
 #include <cmath>
 #include <optional>
 
@@ -23,6 +24,15 @@ double monaghan_viscosity(const materials::ArtificialViscosity& av, double c2i, 
   const double mu = h * vr / (r.squaredNorm() + av.epsilon * h * h);
   const double cij = 0.5 * (std::sqrt(c2i) + std::sqrt(c2j)), rhoij = 0.5 * (rhoi + rhoj);
   return (-av.alpha * cij * mu + av.beta * mu * mu) / rhoij;
+}
+
+/// Price's artificial conductivity for a pair: the heat per unit mass of the partner that i gets,
+/// alpha v_u (e_i - e_o) / rho_io e_io . grad_i w with v_u = sqrt(|P_i - P_o| / rho_io), rho_io
+/// the pair's mean density; e_io . grad_i w = -f |r| for grad_i w = -f r (f >= 0).
+inline double artificial_conduction(const materials::ArtificialConductivity& ac, double ei, double eo, double pi, double po, double rhoi,
+                                    double rhoo, double r, double f) {
+  const double rho = 0.5 * (rhoi + rhoo);
+  return -ac.alpha * std::sqrt(std::abs(pi - po) / rho) * (ei - eo) / rho * f * r;
 }
 
 /// Monaghan's artificial stress R from the elastic stress over rho^2, s = (p I - S) / rho^2

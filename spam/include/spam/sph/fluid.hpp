@@ -173,7 +173,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     };
     const double kappa = m_.conduction ? m_.conduction->kappa : 0.0;
     const auto interact = [&](std::size_t i, const Tensor& s_o, double T_o, const Vec<D>& v_o, double rho_o, double c2_o,
-                              const Tensor& R_o, bool tensile_o, const Vec<D>& r, double f) {
+                              const Tensor& R_o, bool tensile_o, double e_o, double p_o, const Vec<D>& r, double f) {
       const Vec<D> g = -f * r;  // grad_i w(x_i - x_o)
       const Vec<D> vio = v.col(Eigen::Index(i)) - v_o;
       Tensor A = s_[i] + s_o;
@@ -187,7 +187,9 @@ class Fluid final : public Term<D>, public Continuum<D> {
         if (m_.solid) remedy = 0.5 * vio.dot(X * g);
       }
       const Vec<D> Ag = A * g;
-      const double heat = kappa > 0.0 ? brookshaw_heat(kappa, T(i), T_o, f, rho_[i], rho_o) : 0.0;
+      double heat = kappa > 0.0 ? brookshaw_heat(kappa, T(i), T_o, f, rho_[i], rho_o) : 0.0;
+      if (m_.artificial_conductivity)
+        heat += artificial_conduction(*m_.artificial_conductivity, e[i], e_o, p_[i] * rho_[i] * rho_[i], p_o * rho_o * rho_o, rho_[i], rho_o, r.norm(), f);
       Effect out{-Ag, Vec<D>::Zero(), 0.5 * vio.dot(Ag), heat, vio.dot(g), remedy};
       if (pair_viscosity_) {
         const Vec<D> a = pair_viscosity_->acceleration(r, vio, f, rho_[i], rho_o);
@@ -214,7 +216,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
         if (m_.xsph) dx.col(Eigen::Index(i)) += (sign * mp) * x.drift;
       };
       for_kernel_pairs(w_, c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
-        const Effect x = interact(i, s_[j], kappa > 0.0 ? T(j) : 0.0, v.col(Eigen::Index(j)), rho_[j], c2_[j], R_[j], tensile_[j], r, f);
+        const Effect x = interact(i, s_[j], kappa > 0.0 ? T(j) : 0.0, v.col(Eigen::Index(j)), rho_[j], c2_[j], R_[j], tensile_[j],
+                                  e.empty() ? 0.0 : e[j], p_[j], r, f);
         apply(i, x, 1.0, mass(j), rho_[j]);
         apply(j, x, -1.0, mass(i), rho_[i]);
       });
@@ -224,9 +227,9 @@ class Fluid final : public Term<D>, public Continuum<D> {
       // against gravity, is then the same at the wall as in the bulk. Other images under gravity
       // take the hydrostatic pressure of their depth beyond the wall (mirrors.hpp).
       for_images(w_, mirrors_, c, y, begin, end, [&](std::size_t i, std::size_t j, const auto& image, const Vec<D>& r, double f) {
-        double p_o = p_[j], c2_o = c2_[j];
+        double p_o = p_[j], c2_o = c2_[j], e_o = e.empty() ? 0.0 : e[j];
         if (image.heated()) {
-          const double e_o = m_.eos.energy_at(std::max(0.0, image.temperature(T(j))));
+          e_o = m_.eos.energy_at(std::max(0.0, image.temperature(T(j))));
           p_o = m_.eos.pressure(rho_[j], e_o) / (rho_[j] * rho_[j]);
           c2_o = m_.eos.sound_speed2(rho_[j], e_o);
         } else if (!m_.gravity.empty()) {
@@ -237,7 +240,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         const Tensor s_o = stress(elastic_o, rho_[j], image.gradient(gradv_[j]));
         const double T_o = kappa > 0.0 ? image.temperature(T(j)) : 0.0;
         const Tensor R_o = artificial_tension<D>(m_.artificial_stress, bool(m_.solid), elastic_o);
-        Effect x = interact(i, s_o, T_o, image.velocity(v.col(Eigen::Index(j))), rho_[j], c2_o, R_o, !R_o.isZero(0.0), r, f);
+        Effect x = interact(i, s_o, T_o, image.velocity(v.col(Eigen::Index(j))), rho_[j], c2_o, R_o, !R_o.isZero(0.0), e_o, p_o, r, f);
         if (m_.density_diffusion && m_.density_diffusion->hydrostatic && !m_.gravity.empty()) {
           // The image's density is that of its depth (as its pressure), so that its diffusion
           // with i is that of j's hydrostatic column continued through the wall.
@@ -255,8 +258,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
   /// conduction, artificial viscosity or stress, XSPH or solid. add_rates then takes the pair
   /// loop of add_pressure_rates (pressure.hpp), the general one's terms with the stress a scalar.
   bool pressure_only() const {
-    return !m_.viscosity && !m_.conduction && !m_.artificial && !m_.artificial_stress && !m_.xsph && !m_.solid && !m_.density_diffusion &&
-           mirrors_.empty();
+    return !m_.viscosity && !m_.conduction && !m_.artificial && !m_.artificial_conductivity && !m_.artificial_stress && !m_.xsph &&
+           !m_.solid && !m_.density_diffusion && mirrors_.empty();
   }
 
   /// The solid's radial return onto the yield surface, then its failure test, after each step

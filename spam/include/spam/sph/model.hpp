@@ -57,6 +57,7 @@ struct FluidModel {
   ViscosityForm viscosity_form = ViscosityForm::tensor;
   std::optional<materials::Conduction> conduction;
   std::optional<materials::ArtificialViscosity> artificial;
+  std::optional<materials::ArtificialConductivity> artificial_conductivity;  ///< ideal gas only
   std::optional<DensityDiffusion> density_diffusion;  ///< delta-SPH, for a continuity density
   std::optional<materials::ArtificialStress> artificial_stress;
   std::optional<Xsph> xsph;

@@ -56,6 +56,11 @@ inline FluidModel fluid_model(const ConfigTable& t) {
                                                   a->number_or("epsilon", 0.01, Range::positive())};
     a->finish();
   }
+  if (const auto a = t.optional_table("artificial_conductivity")) {
+    m.artificial_conductivity = materials::ArtificialConductivity{a->number_or("alpha", 1.0, Range::non_negative())};
+    a->finish();
+    if (!m.eos.thermal()) t.fail("artificial_conductivity", "artificial conductivity needs the energy equation (eos.type = \"ideal_gas\")");
+  }
   if (const auto d = t.optional_table("density_diffusion")) {
     m.density_diffusion = DensityDiffusion{d->number_or("delta", 0.1, Range::positive()), d->boolean_or("hydrostatic", true)};
     d->finish();
