@@ -8,7 +8,14 @@
 
 #include <cmath>
 #include <numbers>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <set>
+
+#include <unistd.h>
+
+#include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
 #include "spam/core/regions.hpp"
@@ -342,4 +349,118 @@ BOOST_AUTO_TEST_CASE(region_geometry) {
   BOOST_TEST(square.contains(Vec<2>(0.5, 0.5)));
   BOOST_TEST(!square.contains(Vec<2>(1.5, 0.5)));
   BOOST_TEST(square.crossing().first == -1);
+}
+
+namespace {
+
+// Writes an OFF file of the given vertices and triangles (or polygons) to a scratch directory.
+std::string write_off(const std::string& name, const std::vector<Vec<3>>& v, const std::vector<std::vector<int>>& faces) {
+  const auto path = std::filesystem::temp_directory_path() / fmt::format("spam-sets-{}-{}.off", name, ::getpid());
+  std::ofstream out(path);
+  out << "OFF\n" << v.size() << " " << faces.size() << " 0\n";
+  for (const Vec<3>& p : v) out << fmt::format("{:.17g} {:.17g} {:.17g}\n", p[0], p[1], p[2]);
+  for (const auto& f : faces) {
+    out << f.size();
+    for (const int k : f) out << " " << k;
+    out << "\n";
+  }
+  return path.string();
+}
+
+const std::vector<Vec<3>> kCube = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+// The cube's six faces as quads, outward.
+const std::vector<std::vector<int>> kCubeQuads = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {2, 3, 7, 6}, {1, 2, 6, 5}, {0, 4, 7, 3}};
+
+std::string mesh_case(const std::string& file, const std::string& extra = "") {
+  return fmt::format(R"(
+[[particles]]
+group = "solid"
+spacing = 0.1
+region = {{ type = "mesh", file = "{}"{} }}
+)",
+                     file, extra);
+}
+
+// An icosphere of radius r: the octahedron's faces split `levels` times, projected onto the
+// sphere.
+std::pair<std::vector<Vec<3>>, std::vector<std::vector<int>>> icosphere(double r, int levels) {
+  std::vector<Vec<3>> v = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  std::vector<std::vector<int>> f = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<int, int>, int> mid;
+    const auto middle = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      if (const auto it = mid.find(key); it != mid.end()) return it->second;
+      v.push_back((v[std::size_t(a)] + v[std::size_t(b)]).normalized());
+      return mid[key] = int(v.size()) - 1;
+    };
+    std::vector<std::vector<int>> next;
+    for (const auto& t : f) {
+      const int ab = middle(t[0], t[1]), bc = middle(t[1], t[2]), ca = middle(t[2], t[0]);
+      next.insert(next.end(), {{t[0], ab, ca}, {ab, t[1], bc}, {ca, bc, t[2]}, {ab, bc, ca}});
+    }
+    f = std::move(next);
+  }
+  for (Vec<3>& p : v) p *= r;
+  return {v, f};
+}
+
+}  // namespace
+
+// A closed mesh bounds a region: the unit cube (quads, cut into triangles) holds exactly the
+// cubic lattice's 10^3 sites at spacing 0.1; scaled by 2 and shifted, 20^3 in the moved box.
+// An icosphere holds the sites of the exact ball but for those between its facets and the
+// sphere: at most the sites within the chord's sagitta r (1 - cos(theta)) of the surface, a
+// shell of volume 4 pi r^2 s.
+BOOST_AUTO_TEST_CASE(closed_meshes_bound_regions) {
+  const std::string cube = write_off("cube", kCube, kCubeQuads);
+  const auto sim = build<3>(mesh_case(cube));
+  BOOST_TEST(sim.state.particles() == 1000u);
+  const auto moved = build<3>(mesh_case(cube, ", scale = 2.0, offset = [5.0, 0.0, 0.0]"));
+  BOOST_TEST(moved.state.particles() == 8000u);
+  BOOST_TEST(moved.system.box().lo == Vec<3>(5.0, 0.0, 0.0));
+  BOOST_TEST(moved.system.box().hi == Vec<3>(7.0, 2.0, 2.0));
+
+  const double r = 1.0;
+  const auto [v, f] = icosphere(r, 4);  // 2048 faces
+  const std::string sphere = write_off("sphere", v, f);
+  const auto mesh = build<3>(mesh_case(sphere));
+  const auto ball = build<3>(R"(
+[[particles]]
+group = "solid"
+spacing = 0.1
+region = { type = "sphere", centre = [0.0, 0.0, 0.0], radius = 1.0 }
+)");
+  // The longest edge of the level-4 icosphere subtends less than pi/2 / 16 (the octahedron's
+  // edge angle halved four times, the projection shortening it): sagitta r (1 - cos(angle / 2)).
+  const double angle = std::numbers::pi / 2.0 / 16.0, sagitta = r * (1.0 - std::cos(angle / 2.0));
+  const double shell = 4.0 * std::numbers::pi * r * r * sagitta / 1e-3;  // sites in the shell
+  const double nm = double(mesh.state.particles()), nb = double(ball.state.particles());
+  BOOST_TEST_MESSAGE("icosphere: " << nm << " sites, exact ball " << nb << ", shell " << shell);
+  BOOST_TEST(nm <= nb);
+  BOOST_TEST(nb - nm <= shell + 4.0 * std::numbers::pi * r * r / 1e-2);  // plus a layer of sites where the shell cuts it
+  for (Eigen::Index i = 0; i < mesh.state.x().cols(); ++i) BOOST_TEST(mesh.state.x().col(i).norm() <= r);
+}
+
+BOOST_AUTO_TEST_CASE(meshes_that_bound_nothing_are_refused) {
+  // An open box: the top face missing.
+  std::vector<std::vector<int>> open(kCubeQuads.begin(), kCubeQuads.end());
+  open.erase(open.begin() + 1);
+  const std::string e_open = error_of<3>(mesh_case(write_off("open", kCube, open)));
+  BOOST_TEST_MESSAGE(e_open);
+  BOOST_TEST(contains(e_open, "particles[0].region.file"));
+  BOOST_TEST(contains(e_open, "the mesh is not closed"));
+  // Two cubes through each other in one file.
+  std::vector<Vec<3>> two = kCube;
+  for (const Vec<3>& p : kCube) two.push_back(p + Vec<3>(0.5, 0.5, 0.5));
+  std::vector<std::vector<int>> faces = kCubeQuads;
+  for (auto q : kCubeQuads) {
+    for (int& k : q) k += 8;
+    faces.push_back(q);
+  }
+  const std::string e_cross = error_of<3>(mesh_case(write_off("crossing", two, faces)));
+  BOOST_TEST_MESSAGE(e_cross);
+  BOOST_TEST(contains(e_cross, "the mesh intersects itself"));
+  BOOST_TEST(contains(error_of<3>(mesh_case("no-such-mesh.stl")), "no-such-mesh.stl: no such file"));
+  BOOST_TEST(contains(error_of<2>(mesh_case("x.stl")), "a mesh is 3-dimensional, but case.dimension = 2"));
 }

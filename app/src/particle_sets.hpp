@@ -5,6 +5,7 @@
 // Each set has its own group, mass (or mass density), spacing and initial velocity; the sets
 // are joined in order, their particles numbered on, and refused where they overlap.
 #include <cmath>
+#include <filesystem>
 #include <numeric>
 #include <string>
 #include <unordered_map>
@@ -17,6 +18,7 @@
 #include "spam/core/config.hpp"
 #include "spam/core/lattices.hpp"
 #include "spam/core/regions.hpp"
+#include "mesh_region.hpp"
 
 namespace spam::app {
 
@@ -96,11 +98,12 @@ Arrangement<D> read_lattice(const ConfigTable& p, const std::string& lattice) {
 
 // A region table: type = "box" (lo, hi), "sphere" (centre, radius; any dimension), "disc" (the
 // same, 2D), "cylinder" (3D: start, end, radius), "polygon" (2D: vertices, in order), or
-// "union", "intersection", "difference" of the `regions` listed (the difference: the first less
-// all the others).
+// "mesh" (3D: a closed triangle mesh in `file`, STL, OBJ, OFF or PLY, found relative to the case
+// file; its vertices times `scale` (1) plus `offset` (0)), or "union", "intersection",
+// "difference" of the `regions` listed (the difference: the first less all the others).
 template <int D>
 RegionPtr<D> read_region(const ConfigTable& t) {
-  const std::string type = t.choice("type", {"box", "sphere", "disc", "cylinder", "polygon", "union", "intersection", "difference"});
+  const std::string type = t.choice("type", {"box", "sphere", "disc", "cylinder", "polygon", "mesh", "union", "intersection", "difference"});
   const auto vec = [&](std::string_view key) { return Vec<D>(Eigen::Map<const Vec<D>>(t.numbers(key, D).data())); };
   const auto needs = [&](int d) {
     if (D != d) t.fail("type", fmt::format("a {} is {}-dimensional, but case.dimension = {}", type, d, D));
@@ -130,6 +133,19 @@ RegionPtr<D> read_region(const ConfigTable& t) {
       if (const auto [i, j] = polygon->crossing(); i >= 0)
         t.fail("vertices", fmt::format("expected a simple polygon, but its edges from vertex {} and from vertex {} meet (counting from 0)", i, j));
       r = std::move(polygon);
+    }
+  } else if (type == "mesh") {
+    needs(3);
+    if constexpr (D == 3) {
+      const std::filesystem::path name = t.string("file");
+      const std::filesystem::path path = name.is_absolute() ? name : std::filesystem::path(t.file()).parent_path() / name;
+      const double scale = t.number_or("scale", 1.0, Range::positive());
+      const Vec<3> offset = t.has("offset") ? vec("offset") : Vec<3>::Zero();
+      try {
+        r = mesh_region(path.string(), scale, offset);
+      } catch (const std::runtime_error& e) {
+        t.fail("file", e.what());
+      }
     }
   } else {
     std::vector<RegionPtr<D>> parts;

@@ -47,6 +47,8 @@ class ConfigTable {
   ConfigTable(const toml::table& table, std::string path, std::string file);
 
   const std::string& path() const { return path_; }
+  /// The case file's name as given (the place files it names are found relative to).
+  const std::string& file() const { return file_; }
   bool has(std::string_view key) const;
 
   double number(std::string_view key, Range r = {}) const;
