@@ -1,7 +1,7 @@
 # app: spam-run (command line, case loading, output writers). The library part is shared with the
 # tests, which build and run cases in process.
 add_library(spam_app src/case_loader.cpp src/build_simulation_1d.cpp src/build_simulation_2d.cpp src/build_simulation_3d.cpp
-                     src/run_case.cpp src/output.cpp src/mesh_region.cpp)
+                     src/run_case.cpp src/output.cpp src/mesh_region.cpp src/particle_files.cpp)
 target_include_directories(spam_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spam_app PUBLIC spam_core spam_md spam_boundaries spam_sph spam_materials
                                PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML CGAL::CGAL spam_warnings)

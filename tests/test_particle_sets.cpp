@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
+#include "spam/app/run_case.hpp"
 #include "spam/core/regions.hpp"
 
 using namespace spam;
@@ -463,4 +464,145 @@ BOOST_AUTO_TEST_CASE(meshes_that_bound_nothing_are_refused) {
   BOOST_TEST(contains(e_cross, "the mesh intersects itself"));
   BOOST_TEST(contains(error_of<3>(mesh_case("no-such-mesh.stl")), "no-such-mesh.stl: no such file"));
   BOOST_TEST(contains(error_of<2>(mesh_case("x.stl")), "a mesh is 3-dimensional, but case.dimension = 2"));
+}
+
+namespace {
+
+std::string scratch_file(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / fmt::format("spam-sets-{}-{}", ::getpid(), name);
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+// An ideal gas that carries the energy equation, for files that set it.
+const std::string kGas = R"(
+[[terms]]
+type = "spam"
+h = 3.0
+[terms.eos]
+type = "ideal_gas"
+)";
+
+}  // namespace
+
+// CSV: the header names the columns, rows in order; positions, velocities, masses, groups (names
+// or numbers) and a state variable (the gas's energy) land where they belong.
+BOOST_AUTO_TEST_CASE(particles_from_csv) {
+  const std::string csv = scratch_file("gas.csv", "# a comment\nx, y, vx, vy, mass, group, energy\n"
+                                                   "0.5, 0.5, 1.0, 0.0, 2.0, hot, 3.0\n"
+                                                   "1.5, 0.5, 0.0, -1.0, 2.0, hot, 3.5\n"
+                                                   "2.5, 0.5, 0.0, 0.0, 1.0, 7, 1.0\n");
+  const auto sim = build<2>(fmt::format("[[particles]]\nfile = \"{}\"\n", csv) + kGas);
+  const auto& p = sim.system.particles();
+  BOOST_REQUIRE_EQUAL(p.size(), 3u);
+  BOOST_TEST(p.group_names == (std::vector<std::string>{"hot", "group7"}));
+  BOOST_TEST(p.mass == (std::vector<double>{2.0, 2.0, 1.0}));
+  BOOST_TEST(sim.state.x()(0, 1) == 1.5);
+  BOOST_TEST(sim.state.v()(1, 1) == -1.0);
+  const auto e = sim.state.field(sim.state.field_index("energy"));
+  BOOST_TEST(std::vector<double>(e.begin(), e.end()) == (std::vector<double>{3.0, 3.5, 1.0}));
+  BOOST_TEST(sim.system.box().lo == Vec<2>(0.5, 0.5));
+
+  const std::string short_row = error_of<2>(fmt::format("[[particles]]\nfile = \"{}\"\n",
+                                                        scratch_file("short.csv", "x,y\n0,0\n1\n")));
+  BOOST_TEST(contains(short_row, "short.csv:3: expected 2 values (the header's columns), got 1"));
+  BOOST_TEST(contains(error_of<2>(fmt::format("[[particles]]\nfile = \"{}\"\n", scratch_file("word.csv", "x,y\n0,zero\n"))),
+                      "word.csv:2: column y: expected a number, got \"zero\""));
+  const std::string unknown = error_of<2>(fmt::format("[[particles]]\nfile = \"{}\"\n", scratch_file("temp.csv", "x,y,temperature\n0,0,1\n")) + kGas);
+  BOOST_TEST_MESSAGE(unknown);
+  BOOST_TEST(contains(unknown, "particles[0].file: column \"temperature\" names no per-particle variable of this case's terms (they carry energy)"));
+  BOOST_TEST(contains(error_of<1>(fmt::format("[[particles]]\nfile = \"{}\"\n", scratch_file("flat.csv", "x,y\n0,1\n"))),
+                      "particle 0 has y = 1, but case.dimension = 1"));
+  BOOST_TEST(contains(error_of<2>("[[particles]]\nfile = \"no-such.csv\"\n"), "no-such.csv: no such file"));
+}
+
+// A LAMMPS data file (read_data's format): atoms in id order whatever the file's order, types as
+// groups, masses by type, velocities by id, the box.
+BOOST_AUTO_TEST_CASE(particles_from_a_lammps_data_file) {
+  const std::string data = scratch_file("melt.data", R"(LAMMPS data file written by hand
+
+3 atoms
+2 atom types
+
+0.0 4.0 xlo xhi
+0.0 5.0 ylo yhi
+-0.5 0.5 zlo zhi
+
+Masses
+
+1 1.0
+2 3.0
+
+Pair Coeffs # lj/cut
+
+1 1.0 1.0
+2 1.0 1.0
+
+Atoms # atomic
+
+3 2 3.0 1.0 0.0
+1 1 1.0 1.0 0.0 0 0 0
+2 1 2.0 1.0 0.0
+
+Velocities
+
+2 0.0 0.5 0.0
+1 0.1 0.0 0.0
+3 0.0 0.0 0.0
+)");
+  const auto sim = build<2>(fmt::format("[[particles]]\nfile = \"{}\"\n", data));
+  const auto& p = sim.system.particles();
+  BOOST_REQUIRE_EQUAL(p.size(), 3u);
+  BOOST_TEST(sim.state.x()(0, 0) == 1.0);
+  BOOST_TEST(sim.state.x()(0, 2) == 3.0);
+  BOOST_TEST(sim.state.v()(0, 0) == 0.1);
+  BOOST_TEST(sim.state.v()(1, 1) == 0.5);
+  BOOST_TEST(p.group_names == (std::vector<std::string>{"type1", "type2"}));
+  BOOST_TEST(p.mass == (std::vector<double>{1.0, 1.0, 3.0}));
+  BOOST_TEST(sim.system.box().lo == Vec<2>(0.0, 0.0));
+  BOOST_TEST(sim.system.box().hi == Vec<2>(4.0, 5.0));
+  const std::string bonds = error_of<2>(fmt::format("[[particles]]\nfile = \"{}\"\n", scratch_file("bonded.data", "title\n\n1 atoms\n1 atom types\n\n"
+                                                                                                                  "Atoms\n\n1 1 0 0 0\n\nBonds\n\n1 1 1 1\n")));
+  BOOST_TEST(contains(bonds, "bonded.data:10: section \"Bonds\""));
+}
+
+// A run goes on from another run's last frame (a .pvd names it): the state read back is the
+// state written, bit for bit (the frames hold binary doubles), with the groups by name.
+BOOST_AUTO_TEST_CASE(a_run_continues_from_another_runs_last_frame) {
+  const auto dir = std::filesystem::temp_directory_path() / fmt::format("spam-sets-frames-{}", ::getpid());
+  std::filesystem::remove_all(dir);
+  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/sod-shock-tube/case.toml",
+                                  {"stages.0.duration=0.01", "stages.0.frame_interval=0.01"});
+  app::RunOptions o;
+  o.out = dir;
+  o.quiet = true;
+  BOOST_REQUIRE(app::run_case(doc, o) == "completed");
+  Simulation<1> first = app::build_simulation<1>(doc.root());
+  Observer<1> quiet;
+  BOOST_REQUIRE(run(first, quiet).exit == "completed");
+  const auto next = build<1>(fmt::format(R"(
+[[particles]]
+file = "{}"
+[[terms]]
+type = "spam"
+kernel = "cubic_spline"
+h = 0.01
+[terms.eos]
+type = "ideal_gas"
+gamma = 1.4
+)",
+                                         (dir / "particles.pvd").string()));
+  const auto& p = next.system.particles();
+  BOOST_REQUIRE_EQUAL(p.size(), first.state.particles());
+  BOOST_TEST(p.group_names == first.system.particles().group_names);
+  const auto e0 = first.state.field(first.state.field_index("energy"));
+  const auto e1 = next.state.field(next.state.field_index("energy"));
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {  // first's particle i has id first.id[i]; next's particle k has id k
+    const auto k = std::size_t(first.system.particles().id[i]);
+    same += next.state.x()(0, Eigen::Index(k)) == first.state.x()(0, Eigen::Index(i)) &&
+            next.state.v()(0, Eigen::Index(k)) == first.state.v()(0, Eigen::Index(i)) && e1[k] == e0[i] &&
+            p.mass[k] == first.system.mass(i) && p.group_names[p.group[k]] == first.system.particles().group_names[first.system.particles().group[i]];
+  }
+  BOOST_TEST(same == p.size());
 }

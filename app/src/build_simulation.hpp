@@ -189,7 +189,8 @@ template <int D>
 Simulation<D> build_simulation(const ConfigTable& root) {
   read_case_info(root);
   double mass = 1.0;
-  Arrangement<D> arrangement = read_particles<D>(root, mass);
+  std::vector<FileField> file_fields;
+  Arrangement<D> arrangement = read_particles<D>(root, mass, file_fields);
   Box<D> box = arrangement.box;
   read_box<D>(root.optional_table("box"), box);
 
@@ -262,27 +263,49 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   const auto& fields = layout.fields;
   const bool density_field = std::find(fields.begin(), fields.end(), "density") != fields.end();
   if (density_field) std::ranges::fill(sim.state.field(sim.state.field_index("density")), std::numeric_limits<double>::quiet_NaN());
+  // The last to give the continuity density (a particle file's set, or an [[initial]] field),
+  // and its key, for messages.
+  std::optional<std::pair<ConfigTable, std::string>> density_given;
+  const auto no_start_density = [&](const ConfigTable& t, std::string_view key, std::string_view by) {
+    for (const ConfigTable& term : term_tables)
+      if (term.has("start_density"))
+        t.fail(key, fmt::format("the start density is given twice: by {} and by the spam term's start_density; keep one", by));
+  };
+  // Particle files' variables first, so that [[initial]] conditions can change them.
+  for (const FileField& f : file_fields) {
+    if (std::find(fields.begin(), fields.end(), f.name) == fields.end()) {
+      if (f.strict)
+        f.table.fail("file", fmt::format("column \"{}\" names no per-particle variable of this case's terms (they carry {}); the columns spam reads "
+                                        "besides are x, y, z, vx, vy, vz, mass, group and id",
+                                        f.name, fields.empty() ? std::string("none") : fmt::format("{}", fmt::join(fields, ", "))));
+      continue;
+    }
+    std::ranges::copy(f.values, sim.state.field(sim.state.field_index(f.name)).begin() + long(f.begin));
+    if (std::find(given.begin(), given.end(), f.name) == given.end()) given.push_back(f.name);
+    if (f.name == "density") {
+      no_start_density(f.table, "file", "this set's file");
+      density_given = {f.table, "file"};
+    }
+  }
   std::vector<ConfigTable> initial_tables;
   if (root.has("initial")) initial_tables = root.tables("initial");
-  const ConfigTable* density_initial = nullptr;  // the last [[initial]] on the density
   for (const ConfigTable& t : initial_tables) {
     apply_initial<D>(t, scene, sim.state);
     if (t.string("type") != "field" || !density_field || t.string("name") != "density") continue;
-    density_initial = &t;
-    for (const ConfigTable& term : term_tables)
-      if (term.has("start_density"))
-        t.fail("name", "the start density is given twice: by this [[initial]] field and by the spam term's start_density; keep one");
+    no_start_density(t, "name", "this [[initial]] field");
+    density_given = {t, "name"};
   }
-  if (density_initial) {
-    given.push_back("density");
+  if (density_given) {
+    if (std::find(given.begin(), given.end(), "density") == given.end()) given.push_back("density");
+    const auto& [where, key] = *density_given;
     const auto rho = sim.state.field(sim.state.field_index("density"));
     const auto missed = std::count_if(rho.begin(), rho.end(), [](double r) { return std::isnan(r); });
     if (missed > 0)
-      density_initial->fail("name", fmt::format("{} of {} particles were given no initial density: an [[initial]] field on the continuity density "
-                                                "must cover every particle",
-                                                missed, rho.size()));
+      where.fail(key, fmt::format("{} of {} particles were given no initial density: a continuity density given by a file or an [[initial]] field "
+                                  "must cover every particle",
+                                  missed, rho.size()));
     if (std::any_of(rho.begin(), rho.end(), [](double r) { return !(r > 0.0); }))
-      density_initial->fail("value", "expected an initial density above zero at every particle");
+      where.fail(key == "name" ? "value" : key, "expected an initial density above zero at every particle");
   }
   for (const Term<D>* t : sim.system.terms()) t->initialise(sim.system.particles(), sim.state);
   sim.system.prepare(sim.state, given);

@@ -19,6 +19,7 @@
 #include <vtkFieldData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
+#include <vtkStringArray.h>
 #include <vtkTypeInt64Array.h>
 #include <vtkXMLPolyDataReader.h>
 #include <vtkXMLImageDataWriter.h>
@@ -121,6 +122,12 @@ void write_vtp(const fs::path& path, const Frame& f) {
   poly->GetPointData()->AddArray(id);
   poly->GetPointData()->AddArray(group);
   add_arrays(poly->GetPointData(), f.arrays, n);
+  if (!f.group_names.empty()) {  // so that a frame read back as particles keeps its groups
+    vtkNew<vtkStringArray> names;
+    names->SetName("group_names");
+    for (const std::string& g : f.group_names) names->InsertNextValue(g);
+    poly->GetFieldData()->AddArray(names);
+  }
   add_time(poly, f.time);
   write_xml<vtkXMLPolyDataWriter>(path, poly);
 }
@@ -154,6 +161,8 @@ Frame read_vtp(const fs::path& path) {
     }
   }
   if (vtkDataArray* t = poly->GetFieldData()->GetArray("TimeValue")) f.time = t->GetTuple1(0);
+  if (auto* g = vtkStringArray::SafeDownCast(poly->GetFieldData()->GetAbstractArray("group_names")))
+    for (vtkIdType k = 0; k < g->GetNumberOfValues(); ++k) f.group_names.push_back(g->GetValue(k));
   return f;
 }
 

@@ -19,6 +19,7 @@
 #include "spam/core/lattices.hpp"
 #include "spam/core/regions.hpp"
 #include "mesh_region.hpp"
+#include "particle_files.hpp"
 
 namespace spam::app {
 
@@ -192,11 +193,95 @@ Arrangement<D> fill(const ConfigTable& p, double& mass) {
   return out;
 }
 
+// A file's path as the case names it: relative to the case file's directory.
+std::filesystem::path case_relative(const ConfigTable& t, std::string_view key) {
+  const std::filesystem::path name = t.string(key);
+  return name.is_absolute() ? name : std::filesystem::path(t.file()).parent_path() / name;
+}
+
+// Per-particle values a particle file gave for one set, by name, to be set on the state once its
+// variables are known (build_simulation): a field no term carries is an error where the file
+// meant it (`strict`), else ignored.
+struct FileField {
+  std::string name;
+  std::size_t begin;  // the set's first particle
+  std::vector<double> values;
+  ConfigTable table;  // the set's, for messages
+  bool strict;
+};
+
+// A set read from a file (particle_files.hpp): `file` (relative to the case file), `format`
+// ("csv", "vtp", "pvd", "lammps"; by default from the name), `group` (every particle in it; else
+// the file's groups, or "file"), `mass` (unless the file gives masses; default 1), `spacing`
+// (optional: the particles' spacing, for the overlap check and the natural box's margin). The
+// natural box is the file's (LAMMPS) or the particles' extent plus half a spacing.
+template <int D>
+Arrangement<D> from_file(const ConfigTable& p, std::vector<double>& masses, std::vector<FileField>& fields, std::size_t begin) {
+  const std::filesystem::path path = case_relative(p, "file");
+  const std::string format = p.has("format") ? p.choice("format", {"csv", "vtp", "pvd", "lammps"}) : format_of(path);
+  if (format.empty()) p.fail("file", fmt::format("{}: cannot tell the format from the name: give format = \"csv\", \"vtp\", \"pvd\" or \"lammps\"", path.string()));
+  ParticleFile f;
+  try {
+    f = read_particle_file(path, format);
+  } catch (const std::runtime_error& e) {
+    p.fail("file", e.what());
+  }
+  const std::size_t n = f.x.size();
+  check_memory(p, double(n), D);
+  if (!f.mass.empty() && p.has("mass")) p.fail("mass", fmt::format("{} gives every particle its mass; drop the set's mass", path.string()));
+  const double m = p.number_or("mass", 1.0, Range::positive());
+  Arrangement<D> a;
+  a.x.resize(D, Eigen::Index(n));
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      if (k < D) a.x(k, Eigen::Index(i)) = f.x[i][std::size_t(k)];
+      else if (f.x[i][std::size_t(k)] != 0.0)
+        p.fail("file", fmt::format("{}: particle {} has {} = {}, but case.dimension = {}", path.string(), i, "xyz"[k], f.x[i][std::size_t(k)], D));
+    }
+    masses.push_back(f.mass.empty() ? m : f.mass[i]);
+    if (!(masses.back() > 0.0 && std::isfinite(masses.back())))
+      p.fail("file", fmt::format("{}: particle {} has mass {}; expected a mass > 0", path.string(), i, masses.back()));
+  }
+  if (!f.v.empty()) {
+    a.v.resize(D, Eigen::Index(n));
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k) a.v(k, Eigen::Index(i)) = f.v[i][std::size_t(k)];
+  }
+  a.particles.id.resize(n);
+  std::iota(a.particles.id.begin(), a.particles.id.end(), std::int64_t(0));
+  if (p.has("group") || f.group.empty()) {
+    a.particles.group_names = {p.string_or("group", "file")};
+    a.particles.group.assign(n, 0);
+  } else {
+    for (const std::string& g : f.group) {
+      auto it = std::find(a.particles.group_names.begin(), a.particles.group_names.end(), g);
+      if (it == a.particles.group_names.end()) {
+        if (a.particles.group_names.size() == 255) p.fail("file", fmt::format("{}: more than 255 groups", path.string()));
+        a.particles.group_names.push_back(g);
+        it = a.particles.group_names.end() - 1;
+      }
+      a.particles.group.push_back(std::uint8_t(it - a.particles.group_names.begin()));
+    }
+  }
+  for (auto& [name, values] : f.fields) fields.push_back({name, begin, std::move(values), p, f.strict});
+  const double margin = 0.5 * p.number_or("spacing", 0.0, Range::non_negative());
+  if (f.box) {
+    for (int k = 0; k < D; ++k) a.box.lo[k] = (*f.box)[std::size_t(k)][0], a.box.hi[k] = (*f.box)[std::size_t(k)][1];
+  } else {
+    a.box.lo = a.x.rowwise().minCoeff().array() - margin;
+    a.box.hi = a.x.rowwise().maxCoeff().array() + margin;
+    for (int k = 0; k < D; ++k)
+      if (!(a.box.hi[k] > a.box.lo[k])) a.box.hi[k] = a.box.lo[k] + std::max(1.0, std::abs(a.box.lo[k])) * 1e-9;
+  }
+  a.box.periodic.fill(false);
+  return a;
+}
+
 // The shortest distance between particles of different sets below which they overlap: half the
 // finer set's spacing (sites of one lattice are a whole spacing apart).
 struct SetInfo {
   std::size_t begin, end;  // particle range
-  double spacing;          // nearest-neighbour spacing (0: no lattice spacing, a single particle)
+  double spacing;          // nearest-neighbour spacing (0: not known, a single particle or a file)
   const ConfigTable* table;
 };
 
@@ -237,6 +322,7 @@ void check_overlaps(const Columns<D>& x, const std::vector<SetInfo>& sets) {
         const std::size_t si = set_of[std::size_t(i)], sj = set_of[j];
         if (sj <= si) continue;  // each pair of sets once, the later set blamed
         const double d = 0.5 * std::min(sets[si].spacing > 0.0 ? sets[si].spacing : HUGE_VAL, sets[sj].spacing > 0.0 ? sets[sj].spacing : HUGE_VAL);
+        if (d == HUGE_VAL) continue;  // neither spacing known
         const double r = (x.col(i) - x.col(Eigen::Index(j))).norm();
         if (r < d)
           throw ConfigError(fmt::format("{}: this set overlaps the set at {}: particles {} apart (closer than half the finer spacing, {}), "
@@ -255,23 +341,28 @@ double lattice_spacing(const ConfigTable& p, const std::string& lattice) {
   return p.number_or("spacing", 1.0);
 }
 
-// All particle sets of the case, joined: positions, velocities (each set's `velocity`, a
-// D-vector, zero by default), groups (by name, in order of first use), bonds, and the natural
-// box holding every set's. `mass` is the first set's; where the sets'
-// masses differ, every particle carries its own (Particles::mass).
+// All particle sets of the case, joined: positions, velocities (a file's, or each set's
+// `velocity`, a D-vector, zero by default), groups (by name, in order of first use), bonds, and
+// the natural box holding every set's. `mass` is the first particle's; where the masses differ,
+// every particle carries its own (Particles::mass). `fields` receives what files gave of the
+// state's other variables.
 template <int D>
-Arrangement<D> read_particles(const ConfigTable& root, double& mass) {
+Arrangement<D> read_particles(const ConfigTable& root, double& mass, std::vector<FileField>& fields) {
   const std::vector<ConfigTable> tables = root.table_or_tables("particles");
   Arrangement<D> all;
   std::vector<SetInfo> sets;
-  std::vector<double> masses;  // one a set
+  std::vector<double> masses;  // one a particle
   all.box.periodic.fill(false);
   Bounds<D> bounds;
   for (const ConfigTable& p : tables) {
     double m = 1.0;
     Arrangement<D> a;
     double spacing = 0.0;
-    if (p.has("region")) {
+    const std::size_t begin = all.particles.size();
+    if (p.has("file")) {
+      a = from_file<D>(p, masses, fields, begin);
+      spacing = p.number_or("spacing", 0.0);
+    } else if (p.has("region")) {
       a = fill<D>(p, m);
       spacing = p.number("spacing");
     } else {
@@ -286,11 +377,12 @@ Arrangement<D> read_particles(const ConfigTable& root, double& mass) {
         a.particles.group_names = {p.string("group")};
       }
     }
+    if (p.has("velocity") && a.v.cols() > 0) p.fail("velocity", "the file gives the velocities; drop the set's velocity");
     const Vec<D> velocity = p.has("velocity") ? Vec<D>(Eigen::Map<const Vec<D>>(p.numbers("velocity", D).data())) : Vec<D>::Zero();
     p.finish();
-    const std::size_t begin = all.particles.size(), n = a.particles.size();
+    const std::size_t n = a.particles.size();
     sets.push_back({begin, begin + n, spacing, &p});
-    masses.push_back(m);
+    masses.resize(begin + n, m);  // a file's set has given its own
     // Groups by name: a name two sets share is one group.
     std::vector<std::uint8_t> index;
     for (const std::string& g : a.particles.group_names) {
@@ -304,7 +396,8 @@ Arrangement<D> read_particles(const ConfigTable& root, double& mass) {
     all.x.conservativeResize(D, Eigen::Index(begin + n));
     all.x.rightCols(Eigen::Index(n)) = a.x;
     all.v.conservativeResize(D, Eigen::Index(begin + n));
-    all.v.rightCols(Eigen::Index(n)).colwise() = velocity;
+    if (a.v.cols() > 0) all.v.rightCols(Eigen::Index(n)) = a.v;
+    else all.v.rightCols(Eigen::Index(n)).colwise() = velocity;
     for (std::size_t i = 0; i < n; ++i) {
       all.particles.id.push_back(std::int64_t(begin + i));
       all.particles.group.push_back(index[a.particles.group[i]]);
@@ -315,11 +408,9 @@ Arrangement<D> read_particles(const ConfigTable& root, double& mass) {
   check_overlaps<D>(all.x, sets);
   all.box.lo = bounds.lo;
   all.box.hi = bounds.hi;
+  if (masses.empty()) tables[0].fail("file", "no particles");
   mass = masses[0];
-  if (std::any_of(masses.begin(), masses.end(), [&](double m) { return m != mass; })) {
-    all.particles.mass.resize(all.particles.size());
-    for (std::size_t k = 0; k < sets.size(); ++k) std::fill(all.particles.mass.begin() + long(sets[k].begin), all.particles.mass.begin() + long(sets[k].end), masses[k]);
-  }
+  if (std::any_of(masses.begin(), masses.end(), [&](double m) { return m != mass; })) all.particles.mass = std::move(masses);
   return all;
 }
 

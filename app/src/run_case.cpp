@@ -46,6 +46,7 @@ Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double tim
   if (!s.particles().mass.empty()) f.arrays.push_back({"mass", 1, s.particles().mass});  // rezoned
   f.id = s.particles().id;
   f.group.assign(s.particles().group.begin(), s.particles().group.end());
+  f.group_names = s.particles().group_names;
   return f;
 }
 

@@ -32,6 +32,7 @@ struct Frame {
   std::vector<double> points;  ///< 3 per particle
   std::vector<std::int64_t> id;
   std::vector<std::int32_t> group;
+  std::vector<std::string> group_names;  ///< by group index (field data "group_names")
   std::vector<PointArray> arrays;
 };
 
