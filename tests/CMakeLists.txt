@@ -157,3 +157,8 @@ endif()
 get_property(all_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${all_tests} PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
 set_tests_properties(test_threads PROPERTIES PROCESSORS 2)
+
+# Every test's OpenMP threads sleep while they wait, as spam-run's do (app/src/main.cpp): the
+# suite runs two tests at once on two cores, where spinning threads would stall each other.
+get_property(spam_all_tests DIRECTORY PROPERTY TESTS)
+set_property(TEST ${spam_all_tests} APPEND PROPERTY ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
