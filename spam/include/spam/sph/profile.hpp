@@ -92,16 +92,18 @@ class Observables final : public Diagnostic<D> {
 template <int D>
 class AxisProfile final : public Diagnostic<D> {
  public:
+  /// The particles of `groups` only (default every one).
   AxisProfile(std::string quantity, int axis, double origin, double width, std::size_t bins, double start, std::uint64_t every,
-              std::string file)
+              std::string file, GroupSelector groups = {})
       : quantity_(std::move(quantity)), axis_(axis), origin_(origin), width_(width), start_(start), every_(every),
-        file_(std::move(file)), sum_(bins, 0.0), count_(bins, 0.0) {}
+        file_(std::move(file)), groups_(std::move(groups)), sum_(bins, 0.0), count_(bins, 0.0) {}
   std::string_view name() const override { return "profile"; }
 
   void after_step(System<D>& s, const State<D>& y, double t, double) override {
     if (t < start_ || ++step_ % every_ != 0) return;
     const std::vector<double> q = particle_values(s, y, t, quantity_);
     for (std::size_t i = 0; i < y.particles(); ++i) {
+      if (!groups_(s.particles().group[i])) continue;
       const double b = std::floor((y.x()(axis_, Eigen::Index(i)) - origin_) / width_);
       if (b < 0.0 || b >= double(sum_.size())) continue;
       sum_[std::size_t(b)] += q[i];
@@ -132,6 +134,7 @@ class AxisProfile final : public Diagnostic<D> {
   double origin_, width_, start_;
   std::uint64_t every_, step_ = 0;
   std::string file_;
+  GroupSelector groups_;
   std::vector<double> sum_, count_;
 };
 

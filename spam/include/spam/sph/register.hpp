@@ -239,7 +239,7 @@ void register_diagnostics(DiagnosticRegistry<D>& r, System<D>& system, const Sta
     return std::make_unique<Tension<D>>();
   });
   // A time-averaged profile of a per-particle quantity along an axis, to OUT/<file>.
-  r.add("profile", [&system, &y](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+  r.add("profile", [&system, &y](const ConfigTable& t, const Scene<D>& scene) -> std::unique_ptr<Diagnostic<D>> {
     const std::string quantity = t.string_or("quantity", "density");
     const auto& fields = y.layout().fields;
     bool known = std::find(fields.begin(), fields.end(), quantity) != fields.end();
@@ -252,7 +252,8 @@ void register_diagnostics(DiagnosticRegistry<D>& r, System<D>& system, const Sta
     const double bins = std::ceil((hi - lo) / width);
     if (bins > 1e6) t.fail("bin_width", "expected at most a million bins");
     return std::make_unique<AxisProfile<D>>(quantity, axis, lo, width, std::size_t(bins), t.number_or("start", 0.0, Range::non_negative()),
-                                            std::uint64_t(t.integer_or("every", 10, Range::at_least(1))), t.string_or("file", "profile.csv"));
+                                            std::uint64_t(t.integer_or("every", 10, Range::at_least(1))), t.string_or("file", "profile.csv"),
+                                            t.has("groups") ? select_groups(t, scene) : GroupSelector{});
   });
 }
 
