@@ -323,6 +323,7 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   if (root.has("diagnostics")) {
     DiagnosticRegistry<D> diagnostics;
     md::register_diagnostics<D>(diagnostics, sim.system);
+    boundaries::register_diagnostics<D>(diagnostics);
     sph::register_diagnostics<D>(diagnostics, sim.system, sim.state);
     // The Poincare section zeta = 0 of a thermostat variable (first particle's x and v).
     diagnostics.add("poincare", [&](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {

@@ -4,6 +4,8 @@
 
 #include "spam/boundaries/ball.hpp"
 #include "spam/boundaries/fixed.hpp"
+#include "spam/boundaries/load.hpp"
+#include "spam/boundaries/moving.hpp"
 #include "spam/boundaries/walls.hpp"
 #include "spam/core/term_registry.hpp"
 
@@ -39,6 +41,21 @@ void register_terms(TermRegistry<D>& r) {
     const double k = t.number_or("stiffness", 50.0, Range::positive());
     return std::make_unique<WallPotential<D>>(p.axis, p.position, p.side, k, t.number_or("max_depth", 1.0, Range::positive()));
   });
+  // A group moved rigidly by a law: `motion` "oscillation" (amplitude, a D-vector; period;
+  // phase, 0) or "rotation" (centre; omega, a number in 2D, a 3-vector in 3D).
+  r.add("moving", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Term<D>> {
+    const GroupSelector g = select_groups(t, s);
+    if (t.choice("motion", {"oscillation", "rotation"}) == "oscillation") {
+      typename Moving<D>::Oscillation o{Eigen::Map<const Vec<D>>(t.numbers("amplitude", D).data()), t.number("period", Range::positive()),
+                                        t.number_or("phase", 0.0)};
+      return std::make_unique<Moving<D>>(o, g);
+    }
+    if (D == 1) t.fail("motion", "a rotation needs two or three dimensions");
+    typename Moving<D>::Rotation r{Eigen::Map<const Vec<D>>(t.numbers("centre", D).data()), Eigen::Vector3d::Zero()};
+    if (D == 2) r.omega.z() = t.number("omega");
+    else r.omega = Eigen::Map<const Eigen::Vector3d>(t.numbers("omega", 3).data());
+    return std::make_unique<Moving<D>>(r, g);
+  });
   // A rigid ball (the projectile of Fig. 14) with a repulsive short-ranged potential.
   r.add("ball", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Term<D>> {
     BallSpec b;
@@ -50,6 +67,26 @@ void register_terms(TermRegistry<D>& r) {
     b.position = t.numbers("position", D);
     b.velocity = t.numbers("velocity", D);
     return std::make_unique<Ball<D>>(std::move(b));
+  });
+}
+
+template <int D>
+void register_diagnostics(DiagnosticRegistry<D>& r) {
+  // The force and torque on a group from the rest of the model (load.hpp): `groups`, `name`
+  // (the columns' prefix, the first group's name by default), `centre` (the torque's; the
+  // group's centroid at the start by default).
+  r.add("load", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Diagnostic<D>> {
+    const GroupSelector g = select_groups(t, s);
+    Vec<D> centre = Vec<D>::Zero();
+    if (t.has("centre")) {
+      centre = Eigen::Map<const Vec<D>>(t.numbers("centre", D).data());
+    } else {
+      double n = 0.0;
+      for (std::size_t i = 0; i < s.particles.size(); ++i)
+        if (g(s.particles.group[i])) centre += s.sites.col(Eigen::Index(i)), n += 1.0;
+      centre /= n;
+    }
+    return std::make_unique<Load<D>>(t.string_or("name", t.strings("groups").front()), g, centre);
   });
 }
 

@@ -75,7 +75,18 @@ class System {
   /// rates() but for dx/dt, which is left as it was: for an integrator that uses only dv/dt (and
   /// so admits no term that changes dx/dt), the pass that copies v is saved. With `cleared`, the
   /// caller has set the rest of dydt to 0 itself (in a pass over it that it made anyway).
-  void accelerations(double t, const State<D>& y, State<D>& dydt, bool cleared = false) {
+  void accelerations(double t, const State<D>& y, State<D>& dydt, bool cleared = false) { evaluate(t, y, dydt, cleared, true); }
+
+  /// The accelerations of every active term but the constraints (fixed, driven and moving
+  /// particles), into a cleared dydt: the forces the rest of the model puts on particles whose
+  /// motion the constraints prescribe (their loads).
+  void unconstrained_accelerations(double t, const State<D>& y, State<D>& dydt) {
+    parallel_for(dydt.data().size(), [&](std::size_t k) { dydt.data()[k] = 0.0; });
+    evaluate(t, y, dydt, true, false);
+  }
+
+ private:
+  void evaluate(double t, const State<D>& y, State<D>& dydt, bool cleared, bool constraints) {
     refresh_neighbours(y);
     if (!cleared) {
       const std::span<double> after_dx = dydt.data().subspan(std::size_t(D) * y.particles());
@@ -96,11 +107,12 @@ class System {
       c.laplacian = &laplacian_;
     }
     for (; e != terms_.end(); ++e) {
-      if (e->active) e->term->add_rates(c, y, dydt);
+      if (e->active && (constraints || phase(*e->term) < 2)) e->term->add_rates(c, y, dydt);
     }
     ++evaluations_;
   }
 
+ public:
   /// The conservative forces F = -grad Phi and Laplacians grad_i^2 Phi at y (Eq. 5's ingredients).
   void configurational(double t, const State<D>& y, Columns<D>& forces, std::vector<double>& laplacian) {
     refresh_neighbours(y);

@@ -89,6 +89,9 @@ class Term {
   /// Per-particle quantities that are not state variables but worth writing with every frame
   /// (a summation density, a pressure): name and one value per particle.
   virtual std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(const Context<D>&, const State<D>&) const { return {}; }
+  /// The uniform acceleration the term gives every particle (a gravitational field), which a
+  /// body's load (the `load` diagnostic) leaves out; zero for other terms.
+  virtual Vec<D> field_acceleration() const { return Vec<D>::Zero(); }
   /// Named scalars the term can report at a thermo row (a wall's heat flow), for diagnostics.
   virtual std::vector<std::pair<std::string, double>> observables(const Context<D>&, const State<D>&) const { return {}; }
   /// Particles were reordered: new index k is old perm[k]. Update any stored particle indices.

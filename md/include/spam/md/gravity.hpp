@@ -12,6 +12,7 @@ class Gravity final : public Term<D> {
   std::string_view name() const override { return "gravity"; }
   TermTraits traits() const override { return {.conservative = true, .unequal_masses = true}; }
   void add_rates(const Context<D>&, const State<D>& y, State<D>& dydt) const override { dydt.v().colwise() += g_; (void)y; }
+  Vec<D> field_acceleration() const override { return g_; }
   double potential_energy(const Context<D>& c, const State<D>& y) const override {
     if (c.particles.mass.empty()) return -c.mass * (g_.transpose() * y.x()).sum();
     double u = 0.0;

@@ -77,6 +77,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   }
 
   std::string_view name() const override { return "spam"; }
+  Vec<D> field_acceleration() const override { return g_; }
   double cutoff() const override { return w_.range(); }
 
   TermTraits traits() const override {
