@@ -55,6 +55,10 @@ check_scene phi4-gear KILL "$source/cases/phi4-heat-flow" --set particles.count=
   --set checkpoint.interval_steps=40000
 # Poincare section and Lyapunov exponent (a companion trajectory with its own integrator).
 check_scene nose-hoover INT "$source/cases/nose-hoover-oscillator" --set integrator.type=gear --set stages.0.duration=8000
+# A case with no [checkpoint] table: the wall-clock interval (here 30 ms) writes the checkpoint
+# that a SIGKILL then leaves to --restart.
+check_scene column-wall-clock KILL "$source/cases/column-md" --set particles.columns=30 --set particles.rows=30 \
+  --set 'box.hi=[30.0,120.0]' --set stages.0.duration=60 --set stages.1.duration=20 --checkpoint-minutes 0.0005
 # Velocity Verlet (accelerations kept between steps).
 check_scene chain-verlet INT "$source/cases/harmonic-chain" --set integrator.type=verlet --set stages.0.duration=32000 \
   --set stages.0.frame_interval=3200

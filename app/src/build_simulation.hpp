@@ -348,7 +348,8 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   }
 
   if (const auto c = root.optional_table("checkpoint")) {
-    sim.checkpoint_every = std::uint64_t(c->integer("interval_steps", Range::at_least(1)));
+    if (c->has("interval_steps")) sim.checkpoint_every = std::uint64_t(c->integer("interval_steps", Range::at_least(1)));
+    sim.checkpoint_seconds = 60.0 * c->number_or("wall_minutes", sim.checkpoint_seconds / 60.0, Range::non_negative());
     c->finish();
   }
 

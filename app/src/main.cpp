@@ -54,6 +54,10 @@ int main(int argc, char** argv) {
   cli.add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")->check(CLI::PositiveNumber);
   cli.add_flag("--check", check, "validate the case and exit");
   cli.add_flag("-q,--quiet", quiet, "no progress line and no summary");
+  double checkpoint_minutes = -1.0;
+  cli.add_option("--checkpoint-minutes", checkpoint_minutes,
+                 "wall-clock minutes between checkpoints (default: the case's [checkpoint] wall_minutes, else 15; 0: none)")
+      ->check(CLI::NonNegativeNumber);
   bool force = false;
   cli.add_flag("--force", force, "write into an output directory spam-run did not make, or that holds another case's output");
   try {
@@ -76,6 +80,7 @@ int main(int argc, char** argv) {
   options.progress = !quiet && ::isatty(STDERR_FILENO);
   options.quiet = quiet;
   options.force = force;
+  if (checkpoint_minutes >= 0.0) options.checkpoint_minutes = checkpoint_minutes;
   options.interrupt = &interrupt_requested;
   try {
     if (!restart.empty()) return finish(spam::app::restart_case(restart, options));

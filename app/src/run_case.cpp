@@ -306,6 +306,7 @@ void write_table(const fs::path& file, const Table& t) {
 template <int D>
 std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const RunOptions& o, ArchiveReader* checkpoint = nullptr) {
   Simulation<D> sim = build_simulation<D>(doc.root());
+  if (o.checkpoint_minutes) sim.checkpoint_seconds = 60.0 * *o.checkpoint_minutes;
   std::optional<ResumePoint> resume;
   std::optional<OutputState> output;
   if (checkpoint) {
@@ -415,8 +416,8 @@ std::string restart_case(const fs::path& out, const RunOptions& options) {
   const fs::path file = out / kCheckpointFile;
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) {
-    throw CheckpointError(fmt::format("{}: no checkpoint to restart from (a run writes one on SIGINT or SIGTERM, at the end, and every "
-                                      "[checkpoint] interval_steps)", file.string()));
+    throw CheckpointError(fmt::format("{}: no checkpoint to restart from (a run writes one on SIGINT or SIGTERM, at the end, every "
+                                      "[checkpoint] interval_steps and every 15 minutes of wall time unless told otherwise)", file.string()));
   }
   const std::string bytes = read_text(file);
   ArchiveReader r(unframe_checkpoint(bytes, file.string()), file.string());

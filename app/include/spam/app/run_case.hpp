@@ -2,6 +2,7 @@
 // Runs a loaded case and writes its outputs: the body of spam-run, callable from tests.
 #include <csignal>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -14,6 +15,8 @@ struct RunOptions {
   bool progress = false;       ///< print a progress line (on a terminal)
   bool quiet = false;          ///< no summary on stdout
   bool force = false;          ///< write into a directory spam-run did not make, or another case's
+  /// Wall-clock minutes between checkpoints, over the case's [checkpoint] wall_minutes (0: none).
+  std::optional<double> checkpoint_minutes;
   /// Set (by a signal handler) to stop the run cleanly after the current step.
   const volatile std::sig_atomic_t* interrupt = nullptr;
 };

@@ -51,10 +51,10 @@ void register_terms(TermRegistry<D>& r) {
       return std::make_unique<Moving<D>>(o, g);
     }
     if (D == 1) t.fail("motion", "a rotation needs two or three dimensions");
-    typename Moving<D>::Rotation r{Eigen::Map<const Vec<D>>(t.numbers("centre", D).data()), Eigen::Vector3d::Zero()};
-    if (D == 2) r.omega.z() = t.number("omega");
-    else r.omega = Eigen::Map<const Eigen::Vector3d>(t.numbers("omega", 3).data());
-    return std::make_unique<Moving<D>>(r, g);
+    typename Moving<D>::Rotation turn{Eigen::Map<const Vec<D>>(t.numbers("centre", D).data()), Eigen::Vector3d::Zero()};
+    if (D == 2) turn.omega.z() = t.number("omega");
+    else turn.omega = Eigen::Map<const Eigen::Vector3d>(t.numbers("omega", 3).data());
+    return std::make_unique<Moving<D>>(turn, g);
   });
   // A rigid ball (the projectile of Fig. 14) with a repulsive short-ranged potential.
   r.add("ball", [](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Term<D>> {

@@ -130,6 +130,9 @@ struct Simulation {
   std::optional<FieldOutput> fields;
   Limits limits;
   std::uint64_t checkpoint_every = 0;  ///< steps between checkpoints (over the whole run); 0: none
+  /// Wall-clock seconds between checkpoints, beside the step interval (15 minutes unless the case
+  /// or --checkpoint-minutes says otherwise); 0: none. A run killed outright loses at most this.
+  double checkpoint_seconds = 900.0;
   double time = 0.0;
   std::uint64_t step = 0;
 
@@ -244,7 +247,7 @@ template <int D>
 RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<ResumePoint>& resume = std::nullopt) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
-  auto last_progress = t0;
+  auto last_progress = t0, last_checkpoint = t0;
   const std::uint64_t total = std::max<std::uint64_t>(sim.total_steps(), 1);
   RunResult result;
   const auto seconds = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
@@ -359,7 +362,11 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
                      "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete, and spam-run --restart OUT goes on"},
                     framed ? nullptr : &sim.state);
       }
-      if (sim.checkpoint_every && sim.step % sim.checkpoint_every == 0) output([&] { observer.checkpoint(sim, at); });
+      if ((sim.checkpoint_every && sim.step % sim.checkpoint_every == 0) ||
+          (sim.checkpoint_seconds > 0.0 && std::chrono::duration<double>(clock::now() - last_checkpoint).count() >= sim.checkpoint_seconds)) {
+        output([&] { observer.checkpoint(sim, at); });
+        last_checkpoint = clock::now();
+      }
       if (const auto now = clock::now(); now - last_progress > std::chrono::milliseconds(500)) {
         last_progress = now;
         observer.progress(double(sim.step) / double(total), double(sim.step) / seconds());
