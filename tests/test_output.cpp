@@ -102,3 +102,32 @@ BOOST_AUTO_TEST_CASE(run_outputs_are_complete_and_match_the_state) {
 BOOST_AUTO_TEST_CASE(json_strings_are_escaped) {
   BOOST_TEST(app::json_escape("a\"b\\c\nd") == "\"a\\\"b\\\\c\\nd\"");
 }
+
+// A second run into a run's directory (the same case, or another with --force) first removes the
+// earlier run's frames: a shorter run leaves none of the longer one's later frames, and the .pvd
+// lists exactly the frames the directory holds.
+BOOST_AUTO_TEST_CASE(a_shorter_run_leaves_no_stale_frames) {
+  const fs::path out = test::fresh_dir("spam-test-stale");
+  const auto file = app::case_file(std::string(SPAM_SOURCE_DIR) + "/cases/harmonic-chain");
+  app::RunOptions o;
+  o.out = out;
+  o.quiet = true;
+  BOOST_REQUIRE(app::run_case(app::load_case(file, {"integrator.dt=0.04"}), o) == "completed");
+  BOOST_REQUIRE(fs::exists(out / "frames/particles_000008.vtp"));
+  BOOST_REQUIRE(app::run_case(app::load_case(file, {"integrator.dt=0.04", "stages.0.duration=25.6"}), o) == "completed");
+  const std::string pvd = test::read_file(out / "particles.pvd");
+  std::size_t frames = 0;
+  for (const auto& e : fs::directory_iterator(out / "frames")) {
+    ++frames;
+    BOOST_TEST(pvd.find("frames/" + e.path().filename().string()) != std::string::npos, e.path());
+  }
+  BOOST_TEST(frames == 3u);  // t = 0, 12.8, 25.6
+  // A directory spam-run did not make keeps what it held, even with --force.
+  const fs::path foreign = test::fresh_dir("spam-test-foreign");
+  fs::create_directories(foreign / "frames");
+  std::ofstream(foreign / "frames/notes.txt") << "mine";
+  o.out = foreign;
+  o.force = true;
+  BOOST_REQUIRE(app::run_case(app::load_case(file, {"integrator.dt=0.04", "stages.0.duration=25.6"}), o) == "completed");
+  BOOST_TEST(fs::exists(foreign / "frames/notes.txt"));
+}

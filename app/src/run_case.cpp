@@ -399,6 +399,13 @@ void claim_output(const fs::path& out, const std::string& case_name, bool force)
                                     out.string(), owner, case_name));
     }
   }
+  // An earlier run's outputs go first, so that a shorter run leaves none of its frames behind
+  // (the .pvd and the directory then agree): only in a directory spam-run made, and only what it
+  // writes there.
+  if (fs::exists(marker, ec)) {
+    fs::remove_all(out / "frames", ec);
+    for (const char* f : {"particles.pvd", "fields.pvd", kCheckpointFile, "thermo.csv", "run.json"}) fs::remove(out / f, ec);
+  }
   fs::create_directories(out);
   write_atomically(marker, case_name);
 }

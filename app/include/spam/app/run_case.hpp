@@ -22,8 +22,9 @@ struct RunOptions {
 };
 
 /// Makes `out` this case's output directory. Refuses (ConfigError) a non-empty directory that
-/// spam-run did not make, or that holds another case's output, unless `force`. Marks the
-/// directory with OUT/.spam-run holding the case name.
+/// spam-run did not make, or that holds another case's output, unless `force`. In a directory
+/// spam-run made, removes the earlier run's frames, collections, checkpoint, thermo.csv and
+/// run.json. Marks the directory with OUT/.spam-run holding the case name.
 void claim_output(const std::filesystem::path& out, const std::string& case_name, bool force);
 
 /// Builds and runs the case; returns the exit reason ("completed" or why it stopped).
