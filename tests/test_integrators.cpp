@@ -186,11 +186,28 @@ BOOST_AUTO_TEST_CASE(rk4_is_not_time_reversible) {
   BOOST_TEST(std::abs(y.x()(0, 0) - 0.3) > 1e-8);
 }
 
-// Verlet refuses velocity-dependent models; Gear refuses models whose dx/dt is not v.
+// Verlet refuses velocity-dependent models; Gear refuses models whose dx/dt is not v, naming
+// the term, and takes those whose dx/dt is v.
 BOOST_AUTO_TEST_CASE(integrators_refuse_models_they_cannot_integrate) {
   System<1> s = oscillator_system(true);  // carries the extra variable z
   VelocityVerlet<1> vv;
   BOOST_CHECK_THROW(vv.check(s), std::invalid_argument);
   Gear5<1> g;
   BOOST_CHECK_NO_THROW(g.check(s));
+  // A drift dx/dt += u (as XSPH or a prescribed motion adds).
+  struct Drift final : Term<1> {
+    std::string_view name() const override { return "drift"; }
+    TermTraits traits() const override { return {.changes_dxdt = true}; }
+    void add_rates(const Context<1>&, const State<1>&, State<1>& dydt) const override { dydt.x().array() += 0.5; }
+  };
+  s.add(std::make_unique<Drift>());
+  try {
+    g.check(s);
+    BOOST_FAIL("gear took a model whose dx/dt is not v");
+  } catch (const std::invalid_argument& e) {
+    BOOST_TEST(std::string(e.what()).find("term drift changes dx/dt") != std::string::npos, e.what());
+  }
+  BOOST_CHECK_THROW(vv.check(s), std::invalid_argument);
+  Leapfrog<1> lf;
+  BOOST_CHECK_NO_THROW(lf.check(s));  // the leapfrog carries dx/dt - v itself
 }

@@ -211,10 +211,6 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(pair_forces_are_minus_the_energy_gradient, T, Dims
 // force (LJ's is 0.04 even at the cutoff).
 template <int D, class P>
 void check_vector_path(const P& potential, double spacing, std::size_t side) {
-  if (!simd::avx2_supported()) {
-    BOOST_TEST_MESSAGE("no AVX2 on this processor: only the plain path runs");
-    return;
-  }
   Box<D> box;
   box.lo = Vec<D>::Constant(-0.5 * spacing);
   box.hi = box.lo + Vec<D>::Constant(double(side) * spacing);
@@ -236,7 +232,11 @@ void check_vector_path(const P& potential, double spacing, std::size_t side) {
   BOOST_TEST(worst < 1e-12 * scale);
 }
 
-BOOST_AUTO_TEST_CASE(vector_and_plain_force_loops_agree) {
+// Without AVX2 the vector path cannot run: the case reports itself skipped (a precondition).
+BOOST_AUTO_TEST_CASE(vector_and_plain_force_loops_agree,
+                     *boost::unit_test::precondition([](boost::unit_test::test_unit_id) {
+                       return boost::test_tools::assertion_result(simd::avx2_supported());
+                     })) {
   check_vector_path<3>(LennardJones(1.0, 1.0, 2.5), 1.1, 8);
   check_vector_path<2>(HooverPolynomial{}, 1.0, 12);
   check_vector_path<2>(CorePotential{1.0, 0.6}, 0.45, 14);

@@ -75,6 +75,23 @@ double finite_difference_nusselt() {
 
 }  // namespace
 
+// Eq. 36 sets the gravity from the Rayleigh number, R = g alpha dT H^3 / (nu D_T): for the ideal
+// gas alpha = 1 / T_mean (T_mean = 1 between the walls at 1.5 and 0.5), nu = eta / rho and
+// D_T = kappa (gamma - 1) / rho at the mean density rho = 1 (800 particles in 40 x 20), so that
+// small.toml's R = 10^4 with eta = kappa = 0.2, gamma = 2, H = 20 gives g = 0.05, to round-off,
+// pointing from the hot floor to the cold lid. The finite-difference reference above takes
+// g = 0.05 from this.
+BOOST_AUTO_TEST_CASE(the_rayleigh_number_sets_the_gravity_of_eq_36) {
+  const Simulation<2> s = app::build_simulation<2>(app::load_case(std::string(SPAM_SOURCE_DIR) + "/cases/rayleigh-benard/small.toml", {}).root());
+  Vec<2> g = Vec<2>::Zero();
+  for (const Term<2>* t : s.system.terms()) g += t->field_acceleration();
+  const double R = 1e4, nu = 0.2 / 1.0, DT = 0.2 * (2.0 - 1.0) / 1.0, alpha = 1.0 / 1.0, dT = 1.0, H = 20.0;
+  const double expected = R * nu * DT / (alpha * dT * H * H * H);
+  BOOST_TEST(expected == 0.05, boost::test_tools::tolerance(1e-15));
+  BOOST_TEST(g[0] == 0.0);
+  BOOST_TEST(g[1] == -expected, boost::test_tools::tolerance(1e-14));
+}
+
 BOOST_AUTO_TEST_CASE(rolls_carry_the_heat_above_the_critical_rayleigh_number, *boost::unit_test::label("long")) {
   const Outcome convecting = run_layer("small.toml");
   // R = 1000 with g kept (so that the initial state, of uniform density, is still hydrostatic):
