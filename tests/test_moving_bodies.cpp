@@ -23,41 +23,50 @@ Simulation<D> build(const std::string& body) {
   return app::build_simulation<D>(CaseDocument::parse(text, "moving.toml").root());
 }
 
-const std::string kBlock = R"(
+// A 4 x 2 block moved by `law` (the moving term's keys) with `integrator` for `duration`; its
+// start positions by id in x0.
+Simulation<2> run_block(const std::string& law, const std::string& integrator, double duration, Columns<2>& x0) {
+  Simulation<2> sim = build<2>(fmt::format(R"(
 [[particles]]
 group = "body"
 spacing = 1.0
-region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 2.0] }
-)";
+region = {{ type = "box", lo = [0.0, 0.0], hi = [4.0, 2.0] }}
+[[terms]]
+type = "moving"
+groups = "body"
+{}
+[integrator]
+type = "{}"
+dt = 0.1
+[[stages]]
+name = "run"
+duration = {}
+thermo_interval = {}
+)",
+                                           law, integrator, duration, duration));
+  x0 = sim.state.x();
+  Observer<2> quiet;
+  BOOST_REQUIRE(run(sim, quiet).exit == "completed");
+  return sim;
+}
+
+// The index now of the particle with id i.
+Eigen::Index now(const Simulation<2>& sim, Eigen::Index i) {
+  const auto& id = sim.system.particles().id;
+  return Eigen::Index(std::find(id.begin(), id.end(), i) - id.begin());
+}
 
 }  // namespace
 
 // An oscillation moves every particle by A (sin(w t + phi) - sin phi): to the integrator's
 // order, RK4 at w dt = 0.06 (error about (w dt)^4 / 120 of A a step, 1e-8 after a period).
 BOOST_AUTO_TEST_CASE(an_oscillating_body_follows_its_law) {
-  Simulation<2> sim = build<2>(kBlock + R"(
-[[terms]]
-type = "moving"
-groups = "body"
-motion = "oscillation"
-amplitude = [0.5, 0.25]
-period = 10.0
-phase = 0.3
-[integrator]
-type = "rk4"
-dt = 0.1
-[[stages]]
-name = "run"
-duration = 7.3
-thermo_interval = 7.3
-)");
-  const Columns<2> x0 = sim.state.x();
-  Observer<2> quiet;
-  BOOST_REQUIRE(run(sim, quiet).exit == "completed");
+  Columns<2> x0;
+  const Simulation<2> sim = run_block("motion = \"oscillation\"\namplitude = [0.5, 0.25]\nperiod = 10.0\nphase = 0.3", "rk4", 7.3, x0);
   const double w = 2.0 * std::numbers::pi / 10.0, s = std::sin(w * 7.3 + 0.3) - std::sin(0.3);
   const Vec<2> expected = Vec<2>(0.5, 0.25) * s;
   for (Eigen::Index i = 0; i < x0.cols(); ++i) {
-    const Eigen::Index k = Eigen::Index(std::find(sim.system.particles().id.begin(), sim.system.particles().id.end(), i) - sim.system.particles().id.begin());
+    const Eigen::Index k = now(sim, i);
     BOOST_TEST((sim.state.x().col(k) - x0.col(i) - expected).norm() < 1e-7);
     BOOST_TEST((sim.state.v().col(k) - Vec<2>(0.5, 0.25) * (w * std::cos(w * 7.3 + 0.3))).norm() < 1e-7);
   }
@@ -67,29 +76,12 @@ thermo_interval = 7.3
 // The leapfrog (second order) at omega dt = 0.01 over a quarter turn: radius and angle within
 // (omega dt)^2 of exact (measured 1e-6 relative).
 BOOST_AUTO_TEST_CASE(a_rotating_body_turns_rigidly) {
-  Simulation<2> sim = build<2>(kBlock + R"(
-[[terms]]
-type = "moving"
-groups = "body"
-motion = "rotation"
-centre = [1.0, 3.0]
-omega = 0.1
-[integrator]
-type = "leapfrog"
-dt = 0.1
-[[stages]]
-name = "run"
-duration = 15.7
-thermo_interval = 15.7
-)");
-  const Columns<2> x0 = sim.state.x();
-  Observer<2> quiet;
-  BOOST_REQUIRE(run(sim, quiet).exit == "completed");
+  Columns<2> x0;
+  const Simulation<2> sim = run_block("motion = \"rotation\"\ncentre = [1.0, 3.0]\nomega = 0.1", "leapfrog", 15.7, x0);
   const double turn = 0.1 * 15.7;
   const Vec<2> c(1.0, 3.0);
   for (Eigen::Index i = 0; i < x0.cols(); ++i) {
-    const Eigen::Index k = Eigen::Index(std::find(sim.system.particles().id.begin(), sim.system.particles().id.end(), i) - sim.system.particles().id.begin());
-    const Vec<2> r0 = x0.col(i) - c, r = sim.state.x().col(k) - c;
+    const Vec<2> r0 = x0.col(i) - c, r = sim.state.x().col(now(sim, i)) - c;
     const Vec<2> exact(std::cos(turn) * r0.x() - std::sin(turn) * r0.y(), std::sin(turn) * r0.x() + std::cos(turn) * r0.y());
     BOOST_TEST((r - exact).norm() < 1e-4 * r0.norm());
   }

@@ -53,6 +53,12 @@ double closest(const Columns<D>& x) {
   return best;
 }
 
+// Set "a", a 4 x 4 box at spacing 1, then set "b" with the given keys (spacing 1).
+std::string beside_a(const std::string& b) {
+  return "\n[[particles]]\ngroup = \"a\"\nspacing = 1.0\nregion = { type = \"box\", lo = [0.0, 0.0], hi = [4.0, 4.0] }\n"
+         "[[particles]]\ngroup = \"b\"\n" + b + "\n";
+}
+
 }  // namespace
 
 // A box [lo, hi] filled at spacing a holds (hi - lo) / a sites an axis, the first at lo + a/2:
@@ -248,31 +254,12 @@ group = "left"
 
 BOOST_AUTO_TEST_CASE(refusals_name_file_line_and_key) {
   // Overlapping sets: the later one is blamed, with the earlier one's place.
-  const std::string overlap = error_of<2>(R"(
-[[particles]]
-group = "a"
-spacing = 1.0
-region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0] }
-
-[[particles]]
-group = "b"
-spacing = 1.0
-region = { type = "box", lo = [2.0, 2.0], hi = [6.0, 6.0] }
-)");
+  const std::string overlap = error_of<2>(beside_a("spacing = 1.0\nregion = { type = \"box\", lo = [2.0, 2.0], hi = [6.0, 6.0] }"));
   BOOST_TEST_MESSAGE(overlap);
-  BOOST_TEST(contains(overlap, "sets.toml:10: particles[1]"));
+  BOOST_TEST(contains(overlap, "sets.toml:9: particles[1]"));
   BOOST_TEST(contains(overlap, "overlaps the set at sets.toml:5: particles[0]"));
   // Touching boxes do not overlap: their sites are a whole spacing apart across the face.
-  BOOST_TEST(error_of<2>(R"(
-[[particles]]
-group = "a"
-spacing = 1.0
-region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0] }
-[[particles]]
-group = "b"
-spacing = 0.5
-region = { type = "box", lo = [4.0, 0.0], hi = [6.0, 4.0] }
-)") == "");
+  BOOST_TEST(error_of<2>(beside_a("spacing = 0.5\nregion = { type = \"box\", lo = [4.0, 0.0], hi = [6.0, 4.0] }")) == "");
   const std::string empty = error_of<2>(R"(
 [[particles]]
 group = "a"
@@ -304,16 +291,7 @@ region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0], radius = 2 }
 )"),
                       "particles[0].region.radius: unknown key"));
   // Unequal masses: a term that assumes one mass (the MD pair force) is refused by name.
-  const std::string pair = error_of<2>(R"(
-[[particles]]
-group = "a"
-spacing = 1.0
-region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 4.0] }
-[[particles]]
-group = "b"
-spacing = 1.0
-mass = 3.0
-region = { type = "box", lo = [5.0, 0.0], hi = [9.0, 4.0] }
+  const std::string pair = error_of<2>(beside_a("spacing = 1.0\nmass = 3.0\nregion = { type = \"box\", lo = [5.0, 0.0], hi = [9.0, 4.0] }") + R"(
 [[terms]]
 type = "pair"
 potential = "lucy"
