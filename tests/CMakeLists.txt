@@ -111,6 +111,10 @@ if(SYSTEM_PYTHON)
   set_tests_properties(postproc_channel_flow PROPERTIES FIXTURES_REQUIRED couette_run)
   set_tests_properties(postproc_dam_break_run PROPERTIES FIXTURES_SETUP dam_break_run)
   set_tests_properties(postproc_dam_break PROPERTIES FIXTURES_REQUIRED dam_break_run)
+else()
+  # Shown as not run (disabled) rather than left out: the set-up script installs python3.
+  add_test(NAME postproc_scripts COMMAND ${CMAKE_COMMAND} -E echo "no /usr/bin/python3: the postproc tests cannot run")
+  set_tests_properties(postproc_scripts PROPERTIES DISABLED TRUE)
 endif()
 
 # SIGINT / SIGTERM stop a run cleanly with complete outputs.
@@ -150,17 +154,17 @@ if(PVPYTHON AND XVFB_RUN)
            COMMAND ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/postproc/render_collapse.py ${render_dir}/md
                    ${render_dir}/spam -o ${render_dir}/png --md-release 20 --spam-release 10 --times 0 0.15)
   set_tests_properties(render_collapse PROPERTIES FIXTURES_REQUIRED render_runs)
+else()
+  # Shown as not run (disabled) rather than left out: scripts/install-paraview.sh provides them.
+  add_test(NAME render_collapse COMMAND ${CMAKE_COMMAND} -E echo "no pvpython or xvfb-run: the ParaView render cannot run")
+  set_tests_properties(render_collapse PROPERTIES DISABLED TRUE)
 endif()
 
 # Every test runs on one OpenMP thread: CTest runs as many tests at once as there are cores, and
 # two-thread tests side by side oversubscribe them (OpenMP's waiting threads spin: a test then
 # took two to three times as long). test_threads sets its own thread counts, up to 3, and is
 # given two of CTest's slots.
+# Their waiting threads sleep, as spam-run's do (app/src/main.cpp).
 get_property(all_tests DIRECTORY PROPERTY TESTS)
-set_tests_properties(${all_tests} PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+set_tests_properties(${all_tests} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=PASSIVE")
 set_tests_properties(test_threads PROPERTIES PROCESSORS 2)
-
-# Every test's OpenMP threads sleep while they wait, as spam-run's do (app/src/main.cpp): the
-# suite runs two tests at once on two cores, where spinning threads would stall each other.
-get_property(spam_all_tests DIRECTORY PROPERTY TESTS)
-set_property(TEST ${spam_all_tests} APPEND PROPERTY ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
