@@ -1,9 +1,10 @@
 #pragma once
-// The particles of a case: one [particles] table or several [[particles]] sets, each either one
-// of the paper's lattices (chain, chains, single, triangular, square, fcc: counts of particles,
-// rows or cells) or a region filled with a lattice at a spacing (see spam/core/regions.hpp).
-// Each set has its own group, mass (or mass density), spacing and initial velocity; the sets
-// are joined in order, their particles numbered on, and refused where they overlap.
+// The particles of a case: one [particles] table or several [[particles]] sets, each one of
+// the paper's lattices (chain, chains, single, triangular, square, fcc: counts of particles,
+// rows or cells), a region filled with a lattice at a spacing (spam/core/regions.hpp, meshes
+// in mesh_region.hpp), or particles read from a file (particle_files.hpp). Each set has its own
+// group, mass (or mass density), spacing and initial velocity; the sets are joined in order,
+// their particles numbered on, and refused where they overlap.
 #include <cmath>
 #include <filesystem>
 #include <numeric>
