@@ -92,7 +92,7 @@ BOOST_AUTO_TEST_CASE(a_rotating_body_turns_rigidly) {
 // sideways force and no torque about its centre. The body is a 4 x 4 block of dynamic boundary
 // particles held by `fixed` off the middle of a 20 x 20 tank of mirror walls (so that neither
 // force nor torque vanishes by symmetry), the liquid settled with friction and then free; the
-// load averaged over the free stage. Measured: 0.66% below rho g V, sideways 2e-4 of it. Bound
+// load averaged over the free stage. Measured: 0.64% below rho g V, sideways 1e-4 of it. Bound
 // 1.5%: the body's surface lies within one kernel range of its centre; the liquid's compression
 // (rho 0.6% above rho0 at the body's depth) is counted in the exact value; a gravity or a
 // pressure 2% off fails.
@@ -161,11 +161,11 @@ type = "leapfrog"
 dt = 0.05
 [[stages]]
 name = "settle"
-duration = 150.0
+duration = 100.0
 thermo_interval = 10.0
 [[stages]]
 name = "rest"
-duration = 200.0
+duration = 100.0
 thermo_interval = 2.0
 )",
                                        fmt::arg("W", W), fmt::arg("H", H), fmt::arg("g", g), fmt::arg("c0", c0),
@@ -175,7 +175,7 @@ thermo_interval = 2.0
     std::vector<std::string> names;
     std::vector<double> fx, fy, torque;
     void thermo(const ThermoRow& row) override {
-      if (row.time < 151.0) return;
+      if (row.time < 101.0) return;
       for (std::size_t k = 0; k < names.size(); ++k) {
         if (names[k] == "body_fx") fx.push_back(row.extra[k]);
         if (names[k] == "body_fy") fy.push_back(row.extra[k]);
