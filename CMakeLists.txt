@@ -57,6 +57,10 @@ if(SPAM_FUZZ)
   add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)
   target_link_libraries(fuzz_checkpoint PRIVATE spam_app)
   target_link_options(fuzz_checkpoint PRIVATE -fsanitize=fuzzer)
+  # The particle-file readers alone, with what they link (VTK, fmt), not the whole loader.
+  add_executable(fuzz_particle_files tests/fuzz/fuzz_particle_files.cpp app/src/particle_files.cpp)
+  target_link_libraries(fuzz_particle_files PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML fmt::fmt)
+  target_link_options(fuzz_particle_files PRIVATE -fsanitize=fuzzer)
 endif()
 
 # Google Benchmark micro-benchmarks (benchmarks/README.md), when the library is there (not

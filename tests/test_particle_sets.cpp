@@ -584,3 +584,17 @@ gamma = 1.4
   }
   BOOST_TEST(same == p.size());
 }
+
+// Inputs that once crashed a reader (tests/fuzz/regressions/particle-files, found by
+// tests/fuzz/fuzz_particle_files.cpp): each is now refused, the message naming the file.
+BOOST_AUTO_TEST_CASE(fuzz_regressions_are_refused) {
+  const auto dir = std::filesystem::path(SPAM_SOURCE_DIR) / "tests/fuzz/regressions/particle-files";
+  std::size_t seen = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    ++seen;
+    const std::string message = error_of<3>(fmt::format("[[particles]]\nfile = \"{}\"\n", e.path().string()));
+    BOOST_TEST_MESSAGE(message);
+    BOOST_TEST(contains(message, e.path().filename().string()), e.path());
+  }
+  BOOST_TEST(seen >= 1u);
+}

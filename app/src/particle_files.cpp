@@ -44,6 +44,13 @@ std::optional<double> number(std::string_view s) {
   return x;
 }
 
+// A whole number from 0 to `most`, or nullopt.
+std::optional<std::size_t> whole(std::string_view s, double most) {
+  const auto x = number(s);
+  if (!x || *x < 0.0 || *x > most || *x != std::floor(*x)) return std::nullopt;
+  return std::size_t(*x);
+}
+
 std::vector<std::string_view> split(std::string_view line, char sep) {
   std::vector<std::string_view> out;
   std::size_t at = 0;
@@ -238,9 +245,13 @@ ParticleFile read_lammps(const fs::path& path) {
     const auto w = words(strip(lines[k]));
     if (w.empty()) continue;
     if (w.size() == 2 && w[1] == "atoms") {
-      atoms = std::size_t(number(w[0]).value_or(-1));
+      const auto n = whole(w[0], 1e10);
+      if (!n) throw fail(k, "expected a whole number of atoms, at most 1e10");
+      atoms = *n;
     } else if (w.size() == 3 && w[1] == "atom" && w[2] == "types") {
-      types = std::size_t(number(w[0]).value_or(-1));
+      const auto n = whole(w[0], 1e6);
+      if (!n) throw fail(k, "expected a whole number of atom types, at most 1e6");
+      types = *n;
     } else if (w.size() == 4 && (w[2] == "xlo" || w[2] == "ylo" || w[2] == "zlo")) {
       const auto lo = number(w[0]), hi = number(w[1]);
       if (!lo || !hi || !(*hi > *lo)) throw fail(k, fmt::format("expected two numbers lo < hi before {} {}", w[2], w[3]));
@@ -253,7 +264,8 @@ ParticleFile read_lammps(const fs::path& path) {
       break;  // the first section
     }
   }
-  if (atoms == 0 || atoms > std::size_t(1e10)) throw std::runtime_error(fmt::format("{}: the header gives no count of atoms (\"N atoms\")", path.string()));
+  if (atoms == 0) throw std::runtime_error(fmt::format("{}: the header gives no count of atoms (\"N atoms\")", path.string()));
+  if (types == 0) throw std::runtime_error(fmt::format("{}: the header gives no count of atom types (\"N atom types\")", path.string()));
   ParticleFile f;
   f.box = box;
   std::vector<double> type_mass(types + 1, std::nan(""));
@@ -282,10 +294,10 @@ ParticleFile read_lammps(const fs::path& path) {
     if (header == "Masses") {
       for (const std::size_t r : rows) {
         const auto w = words(strip(lines[r]));
-        const auto t = w.size() >= 2 ? number(w[0]) : std::nullopt;
+        const auto t = w.size() >= 2 ? whole(w[0], double(types)) : std::nullopt;
         const auto m = w.size() >= 2 ? number(w[1]) : std::nullopt;
-        if (!t || !m || *t < 1 || std::size_t(*t) > types || !(*m > 0.0)) throw fail(r, fmt::format("expected a type (1 to {}) and a mass > 0", types));
-        type_mass[std::size_t(*t)] = *m;
+        if (!t || *t < 1 || !m || !(*m > 0.0)) throw fail(r, fmt::format("expected a type (1 to {}) and a mass > 0", types));
+        type_mass[*t] = *m;
       }
     } else if (header == "Atoms") {
       const std::string style = comment.empty() ? "atomic" : comment;
@@ -299,15 +311,17 @@ ParticleFile read_lammps(const fs::path& path) {
         const auto w = words(strip(lines[r]));
         if (w.size() < c_x + 3) throw fail(r, fmt::format("expected at least {} values for atom style {}, got {}", c_x + 3, style, w.size()));
         std::array<double, 3> x{};
-        const auto id = number(w[0]), t = number(w[c_type]);
+        const auto id = whole(w[0], 9e15);
+        const auto t = whole(w[c_type], double(types));
         for (std::size_t a = 0; a < 3; ++a) {
           const auto v = number(w[c_x + a]);
           if (!v) throw fail(r, fmt::format("expected a number for {}, got \"{}\"", "xyz"[a], w[c_x + a]));
           x[a] = *v;
         }
-        if (!id || *id != std::floor(*id)) throw fail(r, "expected a whole atom id");
-        if (!t || *t < 1 || std::size_t(*t) > types) throw fail(r, fmt::format("expected an atom type from 1 to {}", types));
+        if (!id || *id < 1) throw fail(r, "expected a whole atom id >= 1");
+        if (!t || *t < 1) throw fail(r, fmt::format("expected an atom type from 1 to {}", types));
         if (!index.emplace(std::int64_t(*id), ids.size()).second) throw fail(r, fmt::format("atom id {} appears twice", *id));
+        if (ids.size() == atoms) throw fail(r, fmt::format("more atoms than the header's {}", atoms));
         ids.push_back(std::int64_t(*id));
         type.push_back(int(*t));
         f.x.push_back(x);
@@ -316,7 +330,8 @@ ParticleFile read_lammps(const fs::path& path) {
       for (const std::size_t r : rows) {
         const auto w = words(strip(lines[r]));
         if (w.size() < 4) throw fail(r, "expected an atom id and three velocity components");
-        const auto id = number(w[0]), vx = number(w[1]), vy = number(w[2]), vz = number(w[3]);
+        const auto id = whole(w[0], 9e15);
+        const auto vx = number(w[1]), vy = number(w[2]), vz = number(w[3]);
         if (!id || !vx || !vy || !vz) throw fail(r, "expected an atom id and three velocity components");
         velocity[std::int64_t(*id)] = {*vx, *vy, *vz};
       }
