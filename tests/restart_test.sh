@@ -68,6 +68,10 @@ check_scene chain-verlet INT "$source/cases/harmonic-chain" --set integrator.typ
 check_scene rb-leapfrog KILL "$source/cases/rayleigh-benard/small.toml" --set integrator.type=leapfrog \
   --set stages.0.duration=600 --set stages.0.frame_interval=100 --set checkpoint.interval_steps=200
 
+# The MD measurements' running sums: the rdf histogram, the diffusion origins and correlations.
+check_scene lj-fluid KILL "$source/cases/lj-fluid" --set stages.0.duration=2 --set stages.1.duration=30 \
+  --set diagnostics.2.start=2 --set diagnostics.3.start=2 --set checkpoint.interval_steps=1500
+
 # Corrupted and truncated checkpoints are refused, and the outputs are left as they were.
 for damage in corrupt truncate; do
   d="$out/$damage"

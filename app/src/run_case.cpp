@@ -22,7 +22,7 @@ namespace {
 constexpr const char* kVersion = "0.1.0";
 
 template <int D>
-Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) {
+Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double time, const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics) {
   Frame f;
   f.time = time;
   f.step = step;
@@ -43,6 +43,8 @@ Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double tim
     f.arrays.push_back({y.layout().fields[k], 1, {field.begin(), field.end()}});
   }
   for (auto& [name, values] : s.particle_arrays(time, y)) f.arrays.push_back({name, 1, std::move(values)});
+  for (const auto& d : diagnostics)
+    for (auto& a : d->particle_arrays(s, y, time)) f.arrays.push_back({std::move(a.name), a.components, std::move(a.values)});
   if (!s.particles().mass.empty()) f.arrays.push_back({"mass", 1, s.particles().mass});  // rezoned
   f.id = s.particles().id;
   f.group.assign(s.particles().group.begin(), s.particles().group.end());
@@ -169,8 +171,8 @@ template <int D>
 class OutputObserver final : public Observer<D> {
  public:
   OutputObserver(const fs::path& out, const RunOptions& o, const std::optional<typename Simulation<D>::FieldOutput>& fields,
-                 std::string case_head)
-      : frames_(out, "particles", "vtp"), out_(out), progress_(o.progress), interrupt_(o.interrupt),
+                 std::string case_head, const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics)
+      : diagnostics_(diagnostics), frames_(out, "particles", "vtp"), out_(out), progress_(o.progress), interrupt_(o.interrupt),
         case_head_(std::move(case_head)), last_flush_(std::chrono::steady_clock::now()) {
     if (fields) {
       fields_ = *fields;
@@ -241,7 +243,7 @@ class OutputObserver final : public Observer<D> {
   }
 
   void frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
-    frames_.write(make_frame(s, y, step, time));
+    frames_.write(make_frame(s, y, step, time, diagnostics_));
     if (fields_) field_frames_->write(make_fields(s, y, *fields_, time));
     thermo_->flush();
   }
@@ -269,6 +271,7 @@ class OutputObserver final : public Observer<D> {
  private:
   double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
 
+  const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics_;
   FrameSeries frames_;
   std::optional<typename Simulation<D>::FieldOutput> fields_;
   std::optional<FrameSeries> field_frames_;
@@ -334,7 +337,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
 
   ArchiveWriter case_head;
   save_case(case_head, doc, info);
-  OutputObserver<D> observer(o.out, o, sim.fields, case_head.bytes());
+  OutputObserver<D> observer(o.out, o, sim.fields, case_head.bytes(), sim.diagnostics);
   if (output) observer.restore(std::move(*output));
   const std::size_t initial_particles = sim.state.particles();
   const RunResult r = run(sim, observer, resume);

@@ -20,6 +20,13 @@ struct Table {
   std::vector<std::vector<double>> rows;
 };
 
+/// A per-particle array a diagnostic adds to the frames (components values a particle).
+struct ParticleArray {
+  std::string name;
+  int components = 1;
+  std::vector<double> values;
+};
+
 template <int D>
 class Diagnostic {
  public:
@@ -33,6 +40,8 @@ class Diagnostic {
   /// Extra thermo.csv columns, and their values at a thermo row.
   virtual std::vector<std::string> columns() const { return {}; }
   virtual void values(System<D>&, const State<D>&, double /*t*/, std::vector<double>& /*out*/) {}
+  /// Per-particle arrays for a frame at time t.
+  virtual std::vector<ParticleArray> particle_arrays(System<D>&, const State<D>&, double /*t*/) { return {}; }
   /// Scalars for run.json, at the end.
   virtual std::vector<std::pair<std::string, double>> results() const { return {}; }
   virtual std::vector<Table> tables() const { return {}; }

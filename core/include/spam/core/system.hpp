@@ -129,6 +129,21 @@ class System {
   }
 
   double potential_energy(double t, const State<D>& y) { return sum_over_terms(t, y, &Term<D>::potential_energy); }
+  /// The active terms' virial at y (Term::add_virial).
+  void virial(double t, const State<D>& y, Virial<D>& w) {
+    refresh_neighbours(y);
+    const Context<D> c = context(t);
+    for (const Entry& e : terms_) {
+      if (e.active) e.term->add_virial(c, y, w);
+    }
+  }
+  /// The first term of the model, active or not, whose interparticle forces report no virial.
+  std::string term_without_virial() const {
+    for (const Entry& e : terms_) {
+      if (e.term->traits().interparticle && !e.term->has_virial()) return std::string(e.term->name());
+    }
+    return {};
+  }
   /// Energy stored in thermostat variables (total + reservoir is conserved by Nose-Hoover).
   double reservoir_energy(double t, const State<D>& y) { return sum_over_terms(t, y, &Term<D>::reservoir_energy); }
   bool has_reservoir() const {

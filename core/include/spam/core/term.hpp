@@ -31,6 +31,31 @@ struct Context {
   double mass_of(std::size_t i) const { return particles.mass.empty() ? mass : particles.mass[i]; }
 };
 
+/// The virial of the interparticle forces, W = sum over pairs r_ij f_ij^T (r_ij = x_i - x_j, f_ij
+/// the force on i from j), whose sum with sum_i m_i v_i v_i^T is the volume integral of the
+/// pressure tensor (Irving & Kirkwood). Where `per_particle` is not empty (D x D entries a
+/// particle, column-major), each pair also adds half of r_ij f_ij^T to both of its particles
+/// (LAMMPS's compute stress/atom convention, with the sign of a pressure).
+template <int D>
+struct Virial {
+  Eigen::Matrix<double, D, D> total = Eigen::Matrix<double, D, D>::Zero();
+  std::span<double> per_particle;
+
+  /// One pair's share: r = x_i - x_j, f the force on i.
+  void add_pair(std::size_t i, std::size_t j, const Vec<D>& r, const Vec<D>& f) {
+    const Eigen::Matrix<double, D, D> w = r * f.transpose();
+    total += w;
+    if (per_particle.empty()) return;
+    Eigen::Map<Eigen::Matrix<double, D, D>>(per_particle.data() + D * D * i) += 0.5 * w;
+    Eigen::Map<Eigen::Matrix<double, D, D>>(per_particle.data() + D * D * j) += 0.5 * w;
+  }
+  /// A particle's own share (a continuum particle's volume times its stress).
+  void add_particle(std::size_t i, const Eigen::Matrix<double, D, D>& w) {
+    total += w;
+    if (!per_particle.empty()) Eigen::Map<Eigen::Matrix<double, D, D>>(per_particle.data() + D * D * i) += w;
+  }
+};
+
 /// Properties the integrators need to know about a term.
 struct TermTraits {
   bool velocity_dependent = false;  ///< dv/dt depends on v (friction, thermostats)
@@ -41,6 +66,7 @@ struct TermTraits {
   bool reservoir = false;           ///< stores energy in its own variables (reservoir_energy)
   bool projects = false;            ///< changes its variables after each step (after_step)
   bool unequal_masses = false;      ///< reads each particle's mass (Particles::mass): unequal masses and rezoning allowed
+  bool interparticle = false;       ///< exerts forces between particles, whose virial add_virial reports
 };
 
 template <int D>
@@ -75,6 +101,13 @@ class Term {
   /// Conservative terms: adds grad_i^2 Phi (the Laplacian with respect to particle i's
   /// coordinates) to lap[i], for the configurational temperature (Eq. 5).
   virtual void add_laplacian(const Context<D>&, const State<D>&, std::span<double> /*lap*/) const {}
+  /// Interparticle terms: adds their virial (see Virial). Forces on single
+  /// particles from outside (gravity, walls, tethers, a ball) are body forces, which the local
+  /// pressure tensor leaves out, as LAMMPS leaves out fix gravity's; such terms add nothing.
+  /// A term whose interparticle forces have no virial yet says so (has_virial false), and the
+  /// pressure diagnostic refuses the model rather than report a wrong pressure.
+  virtual void add_virial(const Context<D>&, const State<D>&, Virial<D>&) const {}
+  virtual bool has_virial() const { return !traits().interparticle; }
   /// A particle the term finds where it must not be (past a wall, through it): its index and a
   /// description; the run stops on it. Empty when all is well.
   virtual std::optional<std::pair<std::size_t, std::string>> violation(const Context<D>&, const State<D>&) const { return {}; }

@@ -33,7 +33,7 @@ class HarmonicBonds final : public Term<D> {
   }
 
   std::string_view name() const override { return "harmonic_bonds"; }
-  TermTraits traits() const override { return {.conservative = true}; }
+  TermTraits traits() const override { return {.conservative = true, .interparticle = true}; }
 
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
     const auto x = y.x();
@@ -62,6 +62,16 @@ class HarmonicBonds final : public Term<D> {
     }
     return u;
   }
+
+  /// r_ji f_j^T for every bond, r_ji = x_j - x_i the minimum image and f_j the force on j.
+  void add_virial(const Context<D>& c, const State<D>& y, Virial<D>& w) const override {
+    const auto x = y.x();
+    for (const auto& [i, j] : bonds_) {
+      const Vec<D> r = c.box.minimum_image(x.col(Eigen::Index(j)) - x.col(Eigen::Index(i)));
+      w.add_pair(j, i, r, force_on_second(r));
+    }
+  }
+  bool has_virial() const override { return true; }
 
   /// grad_i^2 phi = phi'' + (D - 1) phi'/r = kappa [1 + (D - 1)(r - d)/r] at both ends (kappa in 1 D).
   void add_laplacian(const Context<D>& c, const State<D>& y, std::span<double> lap) const override {

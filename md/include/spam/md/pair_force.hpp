@@ -20,7 +20,7 @@ class PairForce final : public Term<D> {
       : name_(std::move(name)), p_(std::move(potential)), a_(std::move(a)), b_(std::move(b)), rc2_(p_.cutoff() * p_.cutoff()) {}
 
   std::string_view name() const override { return name_; }
-  TermTraits traits() const override { return {.conservative = true}; }
+  TermTraits traits() const override { return {.conservative = true, .interparticle = true}; }
   double cutoff() const override { return p_.cutoff(); }
   const P& potential() const { return p_; }
 
@@ -53,6 +53,14 @@ class PairForce final : public Term<D> {
       return u;
     }, c.neighbours->row_starts());
   }
+
+  /// r_ij (-phi'(r)/r) r_ij^T for every pair (serial: it runs at thermo rows and frames).
+  void add_virial(const Context<D>& c, const State<D>& y, Virial<D>& w) const override {
+    for_each_pair(c, y, 0, y.particles(), [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
+      w.add_pair(i, j, r, Vec<D>(e.force_over_r * r));
+    });
+  }
+  bool has_virial() const override { return true; }
 
   /// grad_i^2 phi(r_ij) = phi'' + (D - 1) phi'/r, the same for both particles.
   void add_laplacian(const Context<D>& c, const State<D>& y, std::span<double> lap) const override {

@@ -9,6 +9,7 @@
 #include "spam/core/term_registry.hpp"
 #include "spam/md/chain_profile.hpp"
 #include "spam/md/close_pairs.hpp"
+#include "spam/md/diffusion.hpp"
 #include "spam/md/column.hpp"
 #include "spam/md/expansion_entropy.hpp"
 #include "spam/md/gravity.hpp"
@@ -17,6 +18,8 @@
 #include "spam/md/momentum.hpp"
 #include "spam/md/velocity_mode.hpp"
 #include "spam/md/pair_force.hpp"
+#include "spam/md/pressure.hpp"
+#include "spam/md/structure.hpp"
 #include "spam/md/temperature.hpp"
 #include "spam/md/tether.hpp"
 #include "spam/md/thermostats.hpp"
@@ -33,6 +36,25 @@ inline std::string variable(const ConfigTable& t, const std::string& stem) {
   std::string fallback = stem;
   for (const auto& g : t.strings("groups")) fallback += "_" + g;
   return t.string_or("name", fallback);
+}
+// The pairs a term or diagnostic acts on: `between` = [A, B] (one particle in each), or within
+// `groups`, or every pair.
+template <int D>
+std::pair<GroupSelector, GroupSelector> pair_groups(const ConfigTable& t, const Scene<D>& s) {
+  if (t.has("between")) {
+    const std::vector<std::string> two = t.strings("between");
+    if (two.size() != 2) t.fail("between", "expected two group names");
+    for (const auto& n : two) {
+      if (n != "all" && std::find(s.particles.group_names.begin(), s.particles.group_names.end(), n) == s.particles.group_names.end())
+        t.fail("between", "no group named \"" + n + "\"");
+    }
+    return {GroupSelector(s.particles, std::span(two).first(1)), GroupSelector(s.particles, std::span(two).last(1))};
+  }
+  if (t.has("groups")) {
+    const GroupSelector g = select_groups(t, s);
+    return {g, g};
+  }
+  return {};
 }
 }  // namespace detail
 
@@ -54,19 +76,7 @@ void register_terms(TermRegistry<D>& r) {
   // (Eq. 18), "lennard_jones". Pairs within `groups`, or `between` two groups (one particle in
   // each), or every pair.
   r.add("pair", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Term<D>> {
-    GroupSelector a, b;
-    if (t.has("between")) {
-      const std::vector<std::string> two = t.strings("between");
-      if (two.size() != 2) t.fail("between", "expected two group names");
-      for (const auto& n : two) {
-        if (n != "all" && std::find(s.particles.group_names.begin(), s.particles.group_names.end(), n) == s.particles.group_names.end())
-          t.fail("between", "no group named \"" + n + "\"");
-      }
-      a = GroupSelector(s.particles, std::span(two).first(1));
-      b = GroupSelector(s.particles, std::span(two).last(1));
-    } else if (t.has("groups")) {
-      a = b = select_groups(t, s);
-    }
+    auto [a, b] = detail::pair_groups(t, s);
     const std::string p = t.choice("potential", {"hoover", "lucy", "lennard_jones", "core"});
     if (p == "hoover") return std::make_unique<PairForce<D, HooverPolynomial>>("pair_hoover", HooverPolynomial{}, a, b);
     if (p == "core") {
@@ -176,6 +186,46 @@ void register_diagnostics(DiagnosticRegistry<D>& r, const System<D>& system) {
   });
   // Total momentum and internal (centre-of-mass-free) energy.
   r.add("momentum", [](const ConfigTable&, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> { return std::make_unique<Momentum<D>>(); });
+  // The pressure tensor (kinetic part and the virial of the interparticle forces) over the
+  // box's volume or `volume`; `per_particle` puts each particle's share into the frames.
+  r.add("pressure", [&system](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Diagnostic<D>> {
+    const double volume = t.has("volume") ? t.number("volume", Range::positive()) : s.box.length().prod();
+    const bool per_particle = t.boolean_or("per_particle", false);
+    try {
+      return std::make_unique<PressureTensor<D>>(system, volume, per_particle);
+    } catch (const std::invalid_argument& e) {
+      t.fail("type", e.what());
+    }
+  });
+  // The radial distribution function of `between` = [A, B] (B around A), or within `groups`,
+  // time-averaged from `start` every `every` steps, to OUT/<file>.
+  r.add("rdf", [&system](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Diagnostic<D>> {
+    const double r_max = t.number("r_max", Range::positive());
+    if (!system.neighbours() || system.neighbours()->cutoff() < r_max)
+      t.fail("r_max", fmt::format("expected a range within a pair term's cutoff ({})", system.neighbours() ? system.neighbours()->cutoff() : 0.0));
+    auto [a, b] = detail::pair_groups(t, s);
+    return std::make_unique<RadialDistribution<D>>(r_max, std::size_t(t.integer_or("bins", 100, Range::between(1, 1e6))),
+                                                   t.number_or("start", 0.0, Range::non_negative()),
+                                                   std::uint64_t(t.integer_or("every", 10, Range::at_least(1))), a, b,
+                                                   t.string_or("file", "rdf.csv"));
+  });
+  // Mean squared displacement, velocity autocorrelation and the diffusion coefficient of a
+  // group, from one time origin at `start`, and with a `window` over many origins.
+  r.add("diffusion", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Diagnostic<D>> {
+    const GroupSelector g = t.has("groups") ? select_groups(t, s) : GroupSelector{};
+    std::string label;
+    for (const auto& n : t.has("groups") ? t.strings("groups") : std::vector<std::string>{"all"}) label += (label.empty() ? "" : "_") + n;
+    typename Diffusion<D>::Window w;
+    w.length = t.number_or("window", 0.0, Range::non_negative());
+    for (const char* k : {"every", "origins", "file"})
+      if (w.length == 0.0 && t.has(k)) t.fail(k, "expected with a correlation window (diagnostics.window, a time > 0)");
+    if (w.length > 0.0) {
+      w.every = std::uint64_t(t.integer_or("every", 1, Range::at_least(1)));
+      w.origins = std::uint64_t(t.integer_or("origins", 10 * w.every, Range::at_least(1)));
+      w.file = t.string_or("file", "diffusion.csv");
+    }
+    return std::make_unique<Diffusion<D>>(label, g, t.number_or("start", 0.0, Range::non_negative()), w);
+  });
   // Kinetic and configurational temperature of a group, as thermo columns.
   r.add("temperature", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Diagnostic<D>> {
     const GroupSelector g = select_groups(t, s);

@@ -86,6 +86,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     t.velocity_dependent = dissipative || m_.continuity || m_.eos.thermal() || m_.xsph || m_.solid;
     t.projects = bool(m_.solid);
     t.unequal_masses = true;
+    t.interparticle = true;
     t.changes_dxdt = bool(m_.xsph);
     // The artificial stress depends on the positions alone, but derives from no potential.
     t.conservative = !t.velocity_dependent && !m_.artificial_stress;
@@ -361,6 +362,25 @@ class Fluid final : public Term<D>, public Continuum<D> {
       out.emplace_back("nusselt", heat[layer->hot_wall] / (kappa * (layer->hot - layer->cold) / layer->height * area));
     }
     return out;
+  }
+
+  /// Each particle's volume m_i / rho_i times its pressure tensor p I - S - viscous stress (the
+  /// tensor it carries; images and mirrors, the walls' forces, add nothing). The pair forms of
+  /// viscosity and the artificial viscosity and stress act pair by pair and have no virial here.
+  void add_virial(const Context<D>& c, const State<D>& y, Virial<D>& w) const override {
+    std::vector<double> rho;
+    densities(c, y, rho);
+    std::vector<Tensor> gradv;
+    if (tensor_viscosity() || m_.solid) velocity_gradients(w_, mirrors_, c, y, rho, gradv, scratch_);
+    const std::span<const double> e = m_.eos.thermal() ? y.field(energy_field_) : std::span<const double>{};
+    for (std::size_t i = 0; i < y.particles(); ++i) {
+      const double p = pressure(y, i, rho[i], e.empty() ? 0.0 : e[i]) / (rho[i] * rho[i]);
+      const Tensor s = stress(elastic_stress(y, i, p, rho[i]), rho[i], gradv.empty() ? Tensor::Zero() : gradv[i]);
+      w.add_particle(i, c.mass_of(i) * rho[i] * s);
+    }
+  }
+  bool has_virial() const override {
+    return !m_.artificial && !m_.artificial_stress && !(m_.viscosity && !tensor_viscosity());
   }
 
   /// Density and pressure at every particle, for the frames.

@@ -18,7 +18,7 @@ class SurfaceEnergy final : public Term<D> {
  public:
   SurfaceEnergy(K kernel, double coefficient) : w_(kernel), c_(coefficient) {}
   std::string_view name() const override { return "surface_energy"; }
-  TermTraits traits() const override { return {.conservative = true}; }
+  TermTraits traits() const override { return {.conservative = true, .interparticle = true}; }
   double cutoff() const override { return w_.range(); }
 
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
@@ -31,6 +31,15 @@ class SurfaceEnergy final : public Term<D> {
       a.col(Eigen::Index(j)) -= f;
     });
   }
+
+  /// Each pair's force, -2 c m^2 H(r_ij) (g_i - g_j) on i, times r_ij.
+  void add_virial(const Context<D>& c, const State<D>& y, Virial<D>& w) const override {
+    gradients(c, y, g_);
+    for_pairs(c, y, [&](std::size_t i, std::size_t j, const Vec<D>& r) {
+      w.add_pair(i, j, r, Vec<D>(-2.0 * c_ * c.mass * hessian(r, g_[i] - g_[j])));
+    });
+  }
+  bool has_virial() const override { return true; }
 
   double potential_energy(const Context<D>& c, const State<D>& y) const override {
     std::vector<Vec<D>> g;
