@@ -21,6 +21,7 @@
 #include "spam/core/chaos.hpp"
 #include "spam/core/integrators.hpp"
 #include "spam/md/register.hpp"
+#include "spam/sph/local_fields.hpp"
 #include "spam/sph/register.hpp"
 #include "particle_sets.hpp"
 
@@ -361,8 +362,18 @@ Simulation<D> build_simulation(const ConfigTable& root) {
       out.cells[std::size_t(a)] = std::size_t(c[std::size_t(a)]);
     }
     out.h = f->number("h", Range::positive());
+    out.stress = f->boolean_or("stress", false);
+    if (out.stress) {
+      if (const std::string t = sim.system.term_without_virial(); !t.empty())
+        f->fail("stress", "the pressure field needs the virial of every interparticle force, and term " + t + " has none in this model");
+    }
+    out.every = std::uint64_t(f->integer_or("every", 0, Range::at_least(0)));
     f->finish();
     sim.fields = out;
+    // The time average between frames: a diagnostic, so that its sums go into checkpoints.
+    if (out.every > 0)
+      sim.diagnostics.push_back(std::make_unique<sph::FieldAverage<D>>(
+          sph::LocalFields<D>(sph::grid_over<D>(sim.system.box(), out.cells), out.h, out.stress), out.every));
   }
 
   // Rezoning makes the masses unequal, as do particle sets of different masses: what assumes
@@ -370,7 +381,6 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   const bool rezoned = std::any_of(sim.operations.begin(), sim.operations.end(), [](const auto& o) { return o.op->name() == "rezone"; });
   if (rezoned || unequal) {
     const std::string why = rezoned ? "a rezone operation splits and merges particles" : "the particle sets' masses differ";
-    if (sim.fields) root.table("fields").fail("cells", "grid fields assume equal masses, and " + why);
     for (std::size_t k = 0; k < sim.diagnostics.size(); ++k) {
       const std::string_view n = sim.diagnostics[k]->name();
       if (n == "chain_profile" || n == "expansion_entropy" || n == "lyapunov")

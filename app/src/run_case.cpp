@@ -11,7 +11,7 @@
 #include "spam/app/case_loader.hpp"
 #include "spam/app/output.hpp"
 #include "spam/core/checkpoint.hpp"
-#include "spam/sph/grid.hpp"
+#include "spam/sph/local_fields.hpp"
 
 namespace spam::app {
 
@@ -52,26 +52,49 @@ Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double tim
   return f;
 }
 
-// Density, momentum density, velocity and kinetic energy density on the case's grid (Eq. 22).
+// The grid fields (sph/local_fields.hpp): density, momentum density, velocity, kinetic energy
+// density (Eq. 22), temperature, and with `stress` the pressure and its tensor; the mean of the
+// samples since the last frame where the case averages them, else the frame's state alone.
 template <int D>
-ImageFrame make_fields(const System<D>& s, const State<D>& y, const typename Simulation<D>::FieldOutput& out, double time) {
-  const auto g = sph::interpolate<D>(s.box(), sph::grid_over<D>(s.box(), out.cells), sph::Lucy<D>(out.h), s.mass(), y.x(), y.v());
+ImageFrame make_fields(System<D>& s, const State<D>& y, const typename Simulation<D>::FieldOutput& out, double time,
+                       const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics) {
+  sph::LocalFields<D>* fields = nullptr;
+  for (const auto& d : diagnostics)
+    if (auto* a = dynamic_cast<sph::FieldAverage<D>*>(d.get())) fields = &a->fields();
+  std::optional<sph::LocalFields<D>> now;
+  if (!fields || fields->samples() == 0) {
+    now.emplace(sph::grid_over<D>(s.box(), out.cells), out.h, out.stress);
+    now->sample(s, y, time);
+  }
+  const sph::LocalFields<D>& source = now ? *now : *fields;
+  const auto r = source.average();
+  if (fields) fields->clear();
   ImageFrame f;
   f.time = time;
+  const sph::Grid<D>& g = source.grid();
   for (int a = 0; a < D; ++a) {
-    f.n[std::size_t(a)] = g.grid.n[std::size_t(a)];
-    f.origin[std::size_t(a)] = g.grid.origin[a];
-    f.spacing[std::size_t(a)] = g.grid.spacing[a];
+    f.n[std::size_t(a)] = g.n[std::size_t(a)];
+    f.origin[std::size_t(a)] = g.origin[a];
+    f.spacing[std::size_t(a)] = g.spacing[a];
   }
-  const std::size_t p = g.grid.points();
-  PointArray momentum{"momentum", 3, std::vector<double>(3 * p, 0.0)}, velocity{"velocity", 3, std::vector<double>(3 * p, 0.0)};
-  for (std::size_t i = 0; i < p; ++i) {
-    for (int a = 0; a < D; ++a) {
-      momentum.values[3 * i + std::size_t(a)] = g.momentum[D * i + std::size_t(a)];
-      velocity.values[3 * i + std::size_t(a)] = g.density[i] > 0.0 ? g.momentum[D * i + std::size_t(a)] / g.density[i] : 0.0;
-    }
+  const std::size_t p = g.points();
+  // Vectors padded to 3 components, tensors to 3 x 3 (row by row), as ParaView reads them.
+  const auto padded = [&](const std::string& name, const std::vector<double>& v) {
+    PointArray a{name, 3, std::vector<double>(3 * p, 0.0)};
+    for (std::size_t i = 0; i < p; ++i)
+      for (int c = 0; c < D; ++c) a.values[3 * i + std::size_t(c)] = v[D * i + std::size_t(c)];
+    return a;
+  };
+  f.arrays = {{"density", 1, r.density}, padded("momentum", r.momentum), padded("velocity", r.velocity), {"energy_density", 1, r.energy},
+              {"temperature", 1, r.temperature}};
+  if (out.stress) {
+    PointArray t{"pressure_tensor", 9, std::vector<double>(9 * p, 0.0)};
+    for (std::size_t i = 0; i < p; ++i)
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b) t.values[9 * i + std::size_t(3 * a + b)] = r.pressure_tensor[D * D * i + std::size_t(a + D * b)];
+    f.arrays.push_back({"pressure", 1, r.pressure});
+    f.arrays.push_back(std::move(t));
   }
-  f.arrays = {{"density", 1, g.density}, momentum, velocity, {"energy_density", 1, g.energy}};
   return f;
 }
 
@@ -244,7 +267,7 @@ class OutputObserver final : public Observer<D> {
 
   void frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
     frames_.write(make_frame(s, y, step, time, diagnostics_));
-    if (fields_) field_frames_->write(make_fields(s, y, *fields_, time));
+    if (fields_) field_frames_->write(make_fields(s, y, *fields_, time, diagnostics_));
     thermo_->flush();
   }
 

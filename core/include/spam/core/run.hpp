@@ -126,6 +126,8 @@ struct Simulation {
   struct FieldOutput {
     std::array<std::size_t, D> cells{};
     double h = 0.0;
+    bool stress = false;      ///< the pressure tensor too (the model's virial)
+    std::uint64_t every = 0;  ///< steps between the samples averaged into each frame; 0: the frame's state alone
   };
   std::optional<FieldOutput> fields;
   Limits limits;

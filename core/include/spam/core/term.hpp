@@ -1,6 +1,7 @@
 #pragma once
 // A model is a sum of terms. Each term adds its contribution to dy/dt; a scene lists the terms
 // it needs and nothing else.
+#include <functional>
 #include <optional>
 #include <span>
 #include <utility>
@@ -36,23 +37,30 @@ struct Context {
 /// pressure tensor (Irving & Kirkwood). Where `per_particle` is not empty (D x D entries a
 /// particle, column-major), each pair also adds half of r_ij f_ij^T to both of its particles
 /// (LAMMPS's compute stress/atom convention, with the sign of a pressure).
+/// Where each share is also wanted where it acts (a local pressure field), `on_pair` and
+/// `on_particle` see them one by one.
 template <int D>
 struct Virial {
-  Eigen::Matrix<double, D, D> total = Eigen::Matrix<double, D, D>::Zero();
+  using Matrix = Eigen::Matrix<double, D, D>;
+  Matrix total = Matrix::Zero();
   std::span<double> per_particle;
+  std::function<void(std::size_t i, std::size_t j, const Vec<D>& r, const Matrix& w)> on_pair;
+  std::function<void(std::size_t i, const Matrix& w)> on_particle;
 
   /// One pair's share: r = x_i - x_j, f the force on i.
   void add_pair(std::size_t i, std::size_t j, const Vec<D>& r, const Vec<D>& f) {
-    const Eigen::Matrix<double, D, D> w = r * f.transpose();
+    const Matrix w = r * f.transpose();
     total += w;
+    if (on_pair) on_pair(i, j, r, w);
     if (per_particle.empty()) return;
-    Eigen::Map<Eigen::Matrix<double, D, D>>(per_particle.data() + D * D * i) += 0.5 * w;
-    Eigen::Map<Eigen::Matrix<double, D, D>>(per_particle.data() + D * D * j) += 0.5 * w;
+    Eigen::Map<Matrix>(per_particle.data() + D * D * i) += 0.5 * w;
+    Eigen::Map<Matrix>(per_particle.data() + D * D * j) += 0.5 * w;
   }
   /// A particle's own share (a continuum particle's volume times its stress).
-  void add_particle(std::size_t i, const Eigen::Matrix<double, D, D>& w) {
+  void add_particle(std::size_t i, const Matrix& w) {
     total += w;
-    if (!per_particle.empty()) Eigen::Map<Eigen::Matrix<double, D, D>>(per_particle.data() + D * D * i) += w;
+    if (on_particle) on_particle(i, w);
+    if (!per_particle.empty()) Eigen::Map<Matrix>(per_particle.data() + D * D * i) += w;
   }
 };
 

@@ -53,6 +53,40 @@ struct GridFields {
   std::vector<std::vector<double>> scalars;
 };
 
+/// Calls f(i, r) for every grid point i within h of the position x, r = point - x (the minimum
+/// image; periodic axes wrap, points beyond an open axis's grid are left out).
+template <int D, class F>
+void for_points_near(const Box<D>& box, const Grid<D>& grid, double h, const Vec<D>& x, F&& f) {
+  const Vec<D> xj = box.wrap(x);
+  // The grid points within h of the position: a box of cells around it.
+  std::array<long, D> lo{}, span{};
+  for (int a = 0; a < D; ++a) {
+    lo[a] = long(std::ceil((xj[a] - h - grid.origin[a]) / grid.spacing[a]));
+    span[a] = long(std::floor((xj[a] + h - grid.origin[a]) / grid.spacing[a])) - lo[a] + 1;
+  }
+  std::array<long, D> k{};
+  std::size_t total = 1;
+  for (int a = 0; a < D; ++a) total *= std::size_t(std::max(span[a], 0L));
+  for (std::size_t c = 0; c < total; ++c) {
+    std::size_t rest = c;
+    Vec<D> r;
+    bool inside = true;
+    for (int a = 0; a < D; ++a) {
+      long q = lo[a] + long(rest % std::size_t(span[a]));
+      rest /= std::size_t(span[a]);
+      r[a] = grid.origin[a] + double(q) * grid.spacing[a];
+      if (box.periodic[a]) {
+        q = ((q % long(grid.n[a])) + long(grid.n[a])) % long(grid.n[a]);
+      } else if (q < 0 || q >= long(grid.n[a])) {
+        inside = false;
+      }
+      k[a] = q;
+    }
+    if (!inside) continue;
+    f(grid.index(k), box.minimum_image(Vec<D>(r - xj)));
+  }
+}
+
 template <int D>
 GridFields<D> interpolate(const Box<D>& box, const Grid<D>& grid, const Lucy<D>& w, double mass, ConstColumnsMap<D> x,
                           ConstColumnsMap<D> v, const std::vector<std::vector<double>>& scalars = {}) {
@@ -63,42 +97,15 @@ GridFields<D> interpolate(const Box<D>& box, const Grid<D>& grid, const Lucy<D>&
   f.energy.assign(p, 0.0);
   f.momentum.assign(D * p, 0.0);
   f.scalars.assign(scalars.size(), std::vector<double>(p, 0.0));
-  const double h = w.range();
   for (Eigen::Index j = 0; j < x.cols(); ++j) {
-    const Vec<D> xj = box.wrap(x.col(j));
-    // The grid points within h of particle j: a box of cells around it.
-    std::array<long, D> lo{}, span{};
-    for (int a = 0; a < D; ++a) {
-      lo[a] = long(std::ceil((xj[a] - h - grid.origin[a]) / grid.spacing[a]));
-      span[a] = long(std::floor((xj[a] + h - grid.origin[a]) / grid.spacing[a])) - lo[a] + 1;
-    }
-    std::array<long, D> k{};
-    std::size_t total = 1;
-    for (int a = 0; a < D; ++a) total *= std::size_t(std::max(span[a], 0L));
-    for (std::size_t c = 0; c < total; ++c) {
-      std::size_t rest = c;
-      Vec<D> r;
-      bool inside = true;
-      for (int a = 0; a < D; ++a) {
-        long q = lo[a] + long(rest % std::size_t(span[a]));
-        rest /= std::size_t(span[a]);
-        r[a] = grid.origin[a] + double(q) * grid.spacing[a];
-        if (box.periodic[a]) {
-          q = ((q % long(grid.n[a])) + long(grid.n[a])) % long(grid.n[a]);
-        } else if (q < 0 || q >= long(grid.n[a])) {
-          inside = false;
-        }
-        k[a] = q;
-      }
-      if (!inside) continue;
-      const double wj = mass * w.value(box.minimum_image(Vec<D>(r - xj)).norm());
-      if (wj == 0.0) continue;
-      const std::size_t i = grid.index(k);
+    for_points_near(box, grid, w.range(), Vec<D>(x.col(j)), [&](std::size_t i, const Vec<D>& r) {
+      const double wj = mass * w.value(r.norm());
+      if (wj == 0.0) return;
       f.density[i] += wj;
       f.energy[i] += wj * 0.5 * v.col(j).squaredNorm();
       for (int a = 0; a < D; ++a) f.momentum[D * i + a] += wj * v(a, j);
       for (std::size_t s = 0; s < scalars.size(); ++s) f.scalars[s][i] += wj * scalars[s][std::size_t(j)];
-    }
+    });
   }
   return f;
 }
