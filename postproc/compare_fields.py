@@ -20,9 +20,10 @@ fluid of Eq. 37 has no thermal energy).
     build/bin/spam-run cases/column-spam-collapse -o out/column-spam-collapse
     python3 postproc/compare_fields.py out/column-md out/column-spam-collapse -o docs/collapse_fields.png
 
-Both shipped cases write stress fields. --check makes the script compare the first run with
-itself as well (every difference must vanish) and check that each run's scaled density
-integrates to 2 (the column's scaled area) at the release, within 2%.
+Both shipped cases write stress fields. --check also checks each run at the release: its scaled
+density integrates to 2 (the column's scaled area) within 2% just after the release, and across
+a lateral period its scaled P_yy at the release is the weight of the column above within 0.08
+(hydrostatic balance, less the MD column's breathing).
 """
 import argparse
 import csv
@@ -37,6 +38,7 @@ from vtk.util.numpy_support import vtk_to_numpy
 
 from collapse_scaling import Column
 from figures import plt, save
+from vtk_frames import read_frame
 
 
 def field_frames(run):
@@ -91,15 +93,20 @@ class Run:
     def __init__(self, path, release, g, label):
         self.column = Column(path, release, g, label)
         self.label, self.g = label, g
-        self.frames = [(self.column.star(t), p) for t, p in field_frames(path)]
+        frames = [(self.column.star(t), p) for t, p in field_frames(path)]
         c = self.column
-        t0, p0 = min(self.frames, key=lambda f: abs(f[0]))
-        f0 = Fields(p0)
-        mass = f0.arrays["density"].sum() * f0.spacing[0] * f0.spacing[1]
-        self.rho0 = mass / (2.0 * c.W0 * c.H0)
-        self.centre = None  # the box's centre along x, from the first frame's grid
-        self.centre = f0.origin[0] + 0.5 * (f0.n[0] - 1) * f0.spacing[0]
-        self.release_frame = f0
+        # The release frame ends the laterally periodic equilibration: a grid wider than the
+        # period shows the column's images there, so the mass is taken from the first frame
+        # after the release, and the snapshots and differences from t* > 0 on.
+        self.release_frame = Fields(min(frames, key=lambda f: abs(f[0]))[1])
+        self.frames = [f for f in frames if f[0] > 1e-9]
+        if not self.frames:
+            sys.exit(f"compare_fields: {path} has no field frame after the release at t = {release}")
+        f1 = Fields(self.frames[0][1])
+        self.mass = f1.arrays["density"].sum() * f1.spacing[0] * f1.spacing[1]
+        self.rho0 = self.mass / (2.0 * c.W0 * c.H0)
+        points, _ = read_frame(c.frames()[0][1])
+        self.centre = float(points[:, 0].mean())  # the column's axis (it starts symmetric)
 
     def frame_near(self, s):
         return min(self.frames, key=lambda f: abs(f[0] - s))
@@ -113,7 +120,8 @@ class Run:
         u = fields.at("velocity", x, y)
         speed = np.sqrt((u[..., 0] ** 2 + u[..., 1] ** 2)) / math.sqrt(self.g * c.H0)
         T = fields.at("temperature", x, y) / (self.g * c.H0) if "temperature" in fields.arrays else np.zeros_like(rho)
-        return {"density": rho, "pressure": p, "speed": speed, "temperature": T}
+        pyy = fields.at("pressure_tensor", x, y)[..., 4] / (self.rho0 * self.g * c.H0)  # the 3 x 3 tensor's yy, row by row
+        return {"density": rho, "pressure": p, "speed": speed, "temperature": T, "pyy": pyy}
 
 
 def rms(a, b, mask):
@@ -128,8 +136,8 @@ def main():
     ap.add_argument("--spam-release", type=float, default=100.0, help="end of the SPAM equilibration (column-spam-collapse: 100)")
     ap.add_argument("--md-gravity", type=float, default=0.5)
     ap.add_argument("--spam-gravity", type=float, default=0.02)
-    ap.add_argument("--times", default="0,1,2", help="scaled times of the snapshots")
-    ap.add_argument("--extent", default="3,1.2", help="X, Y: the scaled grid's half-width and height")
+    ap.add_argument("--times", default="0.1,0.4,0.8", help="scaled times of the snapshots (column-md reaches 0.81)")
+    ap.add_argument("--extent", default="2,1.2", help="X, Y: the scaled grid's half-width and height")
     ap.add_argument("--points", default="180,60", help="the scaled grid's points across and up")
     ap.add_argument("-o", "--output", default="collapse_fields.png")
     ap.add_argument("--table", help="the RMS table's CSV (default: beside the figure)")
@@ -140,23 +148,35 @@ def main():
     sp = Run(a.spam, a.spam_release, a.spam_gravity, "SPAM")
     Xe, Ye = map(float, a.extent.split(","))
     nx, ny = map(int, a.points.split(","))
-    X, Y = np.meshgrid(np.linspace(-Xe, Xe, nx), np.linspace(0.0, Ye, ny))
-    dA = (2 * Xe / (nx - 1)) * (Ye / (ny - 1))
+    X, Y = np.meshgrid(np.linspace(-Xe, Xe, nx), np.linspace(-0.1, Ye, ny))  # below 0: the weights' reach under the floor
+    dA = (2 * Xe / (nx - 1)) * ((Ye + 0.1) / (ny - 1))
     names = ["density", "pressure", "speed"]
 
     failures = []
     if a.check:
+        # At the release both columns stand in hydrostatic balance: across the period (|x*| <
+        # 1), the scaled P_yy is the weight above, P_yy*(y*) = int_y*^top rho* dy*, both sides
+        # from the scaled grid (P_yy, not the mean pressure: a solid column's P_xx differs); and
+        # the scaled density integrates to the column's scaled area 2.
+        # The bound 0.08 is for the MD column's breathing: its height swings by about 0.3% with
+        # a period near 20, accelerations of about 5% of g, which the frame's pressure carries
+        # (measured 0.046 with samples averaged over the last 10 time units, 0.054 without;
+        # the SPAM column, damped, 0.009). A pressure scale off by 10% fails it.
         for run in (md, sp):
-            area = float(run.scaled(run.release_frame, X, Y)["density"].sum() * dA)
-            print(f"{run.label}: scaled density integrates to {area:.4f} at the release (2 expected)")
+            area = float(run.scaled(Fields(run.frames[0][1]), X, Y)["density"].sum() * dA)
+            f = run.scaled(run.release_frame, X, Y)
+            middle = np.abs(X[0]) < 1.0  # one lateral period: the shear stress of a solid averages out
+            rho, p = f["density"][:, middle].mean(axis=1), f["pyy"][:, middle].mean(axis=1)
+            dy = Y[1, 0] - Y[0, 0]
+            above = np.concatenate([np.cumsum((0.5 * (rho[1:] + rho[:-1]) * dy)[::-1])[::-1], [0.0]])
+            band = (Y[:, 0] > 0.2) & (Y[:, 0] < 0.8)
+            worst = float(np.max(np.abs(p[band] - above[band])))
+            print(f"{run.label}: scaled density integrates to {area:.4f} (2 expected) at t* = {run.frames[0][0]:.3f}; "
+                  f"hydrostatic balance at the release within {worst:.4f} of rho0 g H0 for y* in 0.2-0.8")
             if abs(area - 2.0) > 0.04:
                 failures.append(f"{run.label}'s scaled density integrates to {area:.4f}, not 2")
-        s0, p0 = md.frames[len(md.frames) // 2]
-        f = md.scaled(Fields(p0), X, Y)
-        g = md.scaled(Fields(p0), X, Y)
-        for n in names:
-            if np.any(f[n] != g[n]):
-                failures.append(f"MD against itself: {n} differs")
+            if worst > 0.08:
+                failures.append(f"{run.label}'s scaled P_yy misses the weight above by {worst:.4f}")
 
     # The RMS differences over the scaled times both runs reach, frame by frame of the MD run.
     rows = []
@@ -183,7 +203,7 @@ def main():
     times = [float(t) for t in a.times.split(",")]
     cols = ["density", "pressure", "speed"]
     fig, axes = plt.subplots(len(times), 10, figsize=(26, 2.2 * len(times) + 1), squeeze=False)
-    extent = (-Xe, Xe, 0.0, Ye)
+    extent = (-Xe, Xe, -0.1, Ye)
     for row, s in enumerate(times):
         (sm, pm), (ss, ps) = md.frame_near(s), sp.frame_near(s)
         f, g = md.scaled(Fields(pm), X, Y), sp.scaled(Fields(ps), X, Y)
@@ -204,7 +224,7 @@ def main():
         ax.tick_params(labelsize=6)
         fig.colorbar(im, ax=ax, fraction=0.046)
     fig.suptitle("Column collapse, MD against SPAM: scaled fields (x / W0, y / H0)")
-    save(fig, a.output)
+    save(fig, a.output, dpi=80)
     print(f"wrote {a.output} and {table}")
     if failures:
         sys.exit("compare_fields: " + "; ".join(failures))

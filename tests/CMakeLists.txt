@@ -108,6 +108,18 @@ if(SYSTEM_PYTHON)
                    --max-rms 0.10 -o ${bench_dir}/dam-break.png)
   add_test(NAME postproc_sod_run COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/sod-shock-tube -q --force -o ${bench_dir}/sod)
   add_test(NAME postproc_sod COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/sod.py ${bench_dir}/sod --max-l1 0.006 -o ${bench_dir}/sod.png)
+  # MD against SPAM field by field (postproc/compare_fields.py): both column cases at full size
+  # (about 20 s and 9 s), the comparison with --check (each column in hydrostatic balance at the
+  # release, its scaled density integrating to its area). Labelled long: the sanitized suite
+  # steps these cases in test_shipped_cases.
+  add_test(NAME postproc_fields_md_run COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/column-md -q --force -o ${bench_dir}/column-md)
+  add_test(NAME postproc_fields_spam_run
+           COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/column-spam-collapse -q --force -o ${bench_dir}/column-spam-collapse)
+  add_test(NAME postproc_compare_fields
+           COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/compare_fields.py ${bench_dir}/column-md ${bench_dir}/column-spam-collapse
+                   --check -o ${bench_dir}/collapse_fields.png)
+  set_tests_properties(postproc_fields_md_run postproc_fields_spam_run PROPERTIES FIXTURES_SETUP column_fields LABELS long COST 50)
+  set_tests_properties(postproc_compare_fields PROPERTIES FIXTURES_REQUIRED column_fields LABELS long)
   set_tests_properties(postproc_sod_run PROPERTIES FIXTURES_SETUP sod_run)
   set_tests_properties(postproc_sod PROPERTIES FIXTURES_REQUIRED sod_run)
   set_tests_properties(postproc_couette_run PROPERTIES FIXTURES_SETUP couette_run)

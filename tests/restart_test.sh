@@ -68,6 +68,11 @@ check_scene chain-verlet INT "$source/cases/harmonic-chain" --set integrator.typ
 check_scene rb-leapfrog KILL "$source/cases/rayleigh-benard/small.toml" --set integrator.type=leapfrog \
   --set stages.0.duration=600 --set stages.0.frame_interval=100 --set checkpoint.interval_steps=200
 
+# Grid fields averaged between frames (their sums in the checkpoint), with the pressure tensor.
+check_scene fields-average KILL "$source/cases/column-md" --set particles.columns=30 --set particles.rows=30 \
+  --set 'box.hi=[30.0,120.0]' --set 'fields.lo=[-15.0,-5.0]' --set 'fields.hi=[45.0,35.0]' --set 'fields.cells=[30,20]' \
+  --set fields.every=25 --set stages.0.duration=60 --set stages.1.duration=20 --set checkpoint.interval_steps=1050
+
 # The MD measurements' running sums: the rdf histogram, the diffusion origins and correlations.
 check_scene lj-fluid KILL "$source/cases/lj-fluid" --set stages.0.duration=2 --set stages.1.duration=30 \
   --set diagnostics.2.start=2 --set diagnostics.3.start=2 --set checkpoint.interval_steps=1500

@@ -323,3 +323,54 @@ thermo_interval = 1.0
     BOOST_TEST(a.temperature[i] == b.temperature[i], boost::test_tools::tolerance(1e-12));
   }
 }
+
+// A grid of its own extent (`[fields] lo, hi`) across a periodic axis: twice the period along
+// x, the box's along y. Every periodic image of a particle that reaches the grid adds to it, so
+// the grid shows the periodic state twice over: its points agree with those of the box's grid
+// at the same places (to round-off: the separations are taken from the images, not by the
+// minimum image), on either copy of the period.
+BOOST_AUTO_TEST_CASE(a_grid_of_its_own_extent_sees_the_periodic_images) {
+  Simulation<2> sim = build<2>(R"(
+[particles]
+lattice = "square"
+columns = 16
+rows = 16
+spacing = 1.0
+[box]
+periodic = [true, true]
+[[terms]]
+type = "pair"
+potential = "hoover"
+[[initial]]
+type = "maxwell"
+temperature = 1.0
+[integrator]
+type = "verlet"
+dt = 0.005
+[[stages]]
+name = "run"
+duration = 1.0
+thermo_interval = 1.0
+)");
+  Observer<2> quiet;
+  BOOST_REQUIRE(run(sim, quiet).exit == "completed");
+  const Box<2>& box = sim.system.box();
+  sph::LocalFields<2> own(sph::grid_over<2>(Vec<2>(-8.0, 0.0), Vec<2>(24.0, 16.0), {128, 64}), 2.0, true), boxed(sph::grid_over<2>(box, {64, 64}), 2.0, true);
+  BOOST_TEST(!sph::spans_period(box, own.grid(), 0));
+  BOOST_TEST(sph::spans_period(box, own.grid(), 1));
+  own.sample(sim.system, sim.state, sim.time);
+  boxed.sample(sim.system, sim.state, sim.time);
+  const auto a = own.average(), b = boxed.average();
+  double worst = 0.0, scale = 0.0;
+  for (long j = 0; j < 64; ++j) {
+    for (long i = 0; i < 64; ++i) {
+      const std::size_t q = boxed.grid().index({i, j});
+      scale = std::max(scale, std::abs(b.pressure[q]));
+      for (const long copy : {i + 32, (i + 96) % 128}) {  // x = 0.125 + 0.25 i, and the same less a period (or plus)
+        const std::size_t p = own.grid().index({copy, j});
+        worst = std::max({worst, std::abs(a.density[p] - b.density[q]), std::abs(a.pressure[p] - b.pressure[q])});
+      }
+    }
+  }
+  BOOST_TEST(worst < 1e-12 * scale);
+}

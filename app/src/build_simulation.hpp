@@ -362,6 +362,15 @@ Simulation<D> build_simulation(const ConfigTable& root) {
       out.cells[std::size_t(a)] = std::size_t(c[std::size_t(a)]);
     }
     out.h = f->number("h", Range::positive());
+    if (f->has("lo") || f->has("hi")) {
+      const Vec<D> lo = Eigen::Map<const Vec<D>>(f->numbers("lo", D).data()), hi = Eigen::Map<const Vec<D>>(f->numbers("hi", D).data());
+      for (int a = 0; a < D; ++a)
+        if (!(hi[a] > lo[a])) f->fail("hi", fmt::format("expected hi > lo on every axis, but axis {} has lo = {}, hi = {}", a, lo[a], hi[a]));
+      out.extent = std::array<Vec<D>, 2>{lo, hi};
+    }
+    for (int a = 0; a < D; ++a)
+      if (sim.system.box().periodic[a] && !(2.0 * out.h < sim.system.box().length()[a]))
+        f->fail("h", fmt::format("expected a range under half the periodic box's length {} on axis {}", sim.system.box().length()[a], a));
     out.stress = f->boolean_or("stress", false);
     if (out.stress) {
       if (const std::string t = sim.system.term_without_virial(); !t.empty())
@@ -373,7 +382,7 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     // The time average between frames: a diagnostic, so that its sums go into checkpoints.
     if (out.every > 0)
       sim.diagnostics.push_back(std::make_unique<sph::FieldAverage<D>>(
-          sph::LocalFields<D>(sph::grid_over<D>(sim.system.box(), out.cells), out.h, out.stress), out.every));
+          sph::LocalFields<D>(sph::field_grid<D>(out, sim.system.box()), out.h, out.stress), out.every));
   }
 
   // Rezoning makes the masses unequal, as do particle sets of different masses: what assumes

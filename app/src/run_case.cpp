@@ -63,7 +63,7 @@ ImageFrame make_fields(System<D>& s, const State<D>& y, const typename Simulatio
     if (auto* a = dynamic_cast<sph::FieldAverage<D>*>(d.get())) fields = &a->fields();
   std::optional<sph::LocalFields<D>> now;
   if (!fields || fields->samples() == 0) {
-    now.emplace(sph::grid_over<D>(s.box(), out.cells), out.h, out.stress);
+    now.emplace(sph::field_grid<D>(out, s.box()), out.h, out.stress);
     now->sample(s, y, time);
   }
   const sph::LocalFields<D>& source = now ? *now : *fields;

@@ -126,6 +126,7 @@ struct Simulation {
   struct FieldOutput {
     std::array<std::size_t, D> cells{};
     double h = 0.0;
+    std::optional<std::array<Vec<D>, 2>> extent;  ///< the grid's own [lo, hi], else the box's
     bool stress = false;      ///< the pressure tensor too (the model's virial)
     std::uint64_t every = 0;  ///< steps between the samples averaged into each frame; 0: the frame's state alone
   };

@@ -7,7 +7,9 @@
 // centres of an n_0 x ... x n_{D-1} grid over the box; periodic axes wrap.
 #include <array>
 #include <cmath>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "spam/core/box.hpp"
@@ -53,37 +55,111 @@ struct GridFields {
   std::vector<std::vector<double>> scalars;
 };
 
-/// Calls f(i, r) for every grid point i within h of the position x, r = point - x (the minimum
-/// image; periodic axes wrap, points beyond an open axis's grid are left out).
+/// A grid of its own extent [lo, hi] (a probe region of the case), its points at cell centres.
+template <int D>
+Grid<D> grid_over(const Vec<D>& lo, const Vec<D>& hi, const std::array<std::size_t, D>& cells) {
+  Box<D> b;
+  b.lo = lo;
+  b.hi = hi;
+  return grid_over<D>(b, cells);
+}
+
+/// Whether the grid covers the box's period along axis a exactly (its indices then wrap).
+template <int D>
+bool spans_period(const Box<D>& box, const Grid<D>& grid, int a) {
+  const double L = box.hi[a] - box.lo[a], tol = 1e-12 * L;
+  return box.periodic[a] && std::abs(grid.origin[a] - 0.5 * grid.spacing[a] - box.lo[a]) <= tol &&
+         std::abs(double(grid.n[a]) * grid.spacing[a] - L) <= tol;
+}
+
+namespace detail {
+// Axis A of the walk over the grid points near xj: the axes above A have fixed the point's
+// index so far (`index`), its separation components and their squared sum; A's own points
+// follow, and for each the axes below (axis 0 innermost, as VTK orders the points). A row
+// farther than h from xj ends the walk along it (with a margin, so that a point at the edge
+// still reaches f, whose weight is zero there).
+template <int D, int A, class F>
+[[gnu::always_inline]] inline void walk_axis(const Grid<D>& grid, const std::array<long, D>& lo, const std::array<long, D>& span,
+                                             const std::array<bool, D>& wraps, const std::array<std::size_t, D>& stride, const Vec<D>& xj,
+                                             double h2, std::size_t index, double r2, Vec<D>& d, F& f) {
+  for (long c = 0; c < span[A]; ++c) {
+    long q = lo[A] + c;
+    d[A] = grid.origin[A] + double(q) * grid.spacing[A] - xj[A];
+    const double r2a = r2 + d[A] * d[A];
+    if (r2a > h2) continue;
+    if (wraps[A]) {
+      q = ((q % long(grid.n[A])) + long(grid.n[A])) % long(grid.n[A]);
+    } else if (q < 0 || q >= long(grid.n[A])) {
+      continue;
+    }
+    const std::size_t i = index + std::size_t(q) * stride[A];
+    if constexpr (A == 0) {
+      f(i, std::as_const(d));
+    } else {
+      walk_axis<D, A - 1>(grid, lo, span, wraps, stride, xj, h2, i, r2a, d, f);
+    }
+  }
+}
+
+// The points within h of xj, a position wrapped on the axes in `wraps` (whose indices wrap)
+// and as given on the others: f(i, r), r = point - xj. The grid points are taken with their
+// unwrapped coordinates, so r is the short separation itself (the minimum image while h is
+// under half the period, which the walk requires of a wrapping axis).
 template <int D, class F>
-void for_points_near(const Box<D>& box, const Grid<D>& grid, double h, const Vec<D>& x, F&& f) {
-  const Vec<D> xj = box.wrap(x);
-  // The grid points within h of the position: a box of cells around it.
+void points_near(const Grid<D>& grid, double h, const Vec<D>& xj, const std::array<bool, D>& wraps, F& f) {
   std::array<long, D> lo{}, span{};
+  std::array<std::size_t, D> stride{};
+  std::size_t s = 1;
   for (int a = 0; a < D; ++a) {
     lo[a] = long(std::ceil((xj[a] - h - grid.origin[a]) / grid.spacing[a]));
     span[a] = long(std::floor((xj[a] + h - grid.origin[a]) / grid.spacing[a])) - lo[a] + 1;
+    stride[a] = s;
+    s *= grid.n[a];
   }
-  std::array<long, D> k{};
+  Vec<D> d;
+  walk_axis<D, D - 1>(grid, lo, span, wraps, stride, xj, h * h * (1.0 + 1e-9), 0, 0.0, d, f);
+}
+}  // namespace detail
+
+/// Calls f(i, r) for every grid point i within h of the position x, r = point - x. On a
+/// periodic axis the grid spans exactly, its indices wrap (r the minimum image); on one where
+/// the grid has an extent of its own, every periodic image of x within h of it is visited; grid
+/// points beyond an open axis's grid are left out.
+template <int D, class F>
+void for_points_near(const Box<D>& box, const Grid<D>& grid, double h, const Vec<D>& x, F&& f) {
+  const Vec<D> xj = box.wrap(x);
+  std::array<bool, D> wraps{};
+  bool images = false;
+  for (int a = 0; a < D; ++a) {
+    wraps[a] = spans_period(box, grid, a);
+    images = images || (box.periodic[a] && !wraps[a]);
+  }
+  for (int a = 0; a < D; ++a)
+    if (wraps[a] && !(2.0 * h < box.hi[a] - box.lo[a]))
+      throw std::invalid_argument("a grid field's range h must be under half the period of every periodic axis");
+  if (!images) return detail::points_near<D>(grid, h, xj, wraps, f);
+  // The images of x along the periodic axes with a grid of their own extent.
+  std::array<long, D> first{}, count{};
   std::size_t total = 1;
-  for (int a = 0; a < D; ++a) total *= std::size_t(std::max(span[a], 0L));
+  for (int a = 0; a < D; ++a) {
+    count[a] = 1;
+    if (!box.periodic[a] || wraps[a]) continue;
+    const double L = box.hi[a] - box.lo[a];
+    const double from = grid.origin[a] - 0.5 * grid.spacing[a] - h, to = grid.origin[a] + (double(grid.n[a]) - 0.5) * grid.spacing[a] + h;
+    first[a] = long(std::ceil((from - xj[a]) / L));
+    count[a] = std::max(0L, long(std::floor((to - xj[a]) / L)) - first[a] + 1);
+    total *= std::size_t(count[a]);
+  }
   for (std::size_t c = 0; c < total; ++c) {
     std::size_t rest = c;
-    Vec<D> r;
-    bool inside = true;
+    Vec<D> image = xj;
     for (int a = 0; a < D; ++a) {
-      long q = lo[a] + long(rest % std::size_t(span[a]));
-      rest /= std::size_t(span[a]);
-      r[a] = grid.origin[a] + double(q) * grid.spacing[a];
-      if (box.periodic[a]) {
-        q = ((q % long(grid.n[a])) + long(grid.n[a])) % long(grid.n[a]);
-      } else if (q < 0 || q >= long(grid.n[a])) {
-        inside = false;
-      }
-      k[a] = q;
+      if (count[a] <= 0) continue;
+      const long m = first[a] + long(rest % std::size_t(count[a]));
+      rest /= std::size_t(count[a]);
+      if (box.periodic[a] && !wraps[a]) image[a] += double(m) * (box.hi[a] - box.lo[a]);
     }
-    if (!inside) continue;
-    f(grid.index(k), box.minimum_image(Vec<D>(r - xj)));
+    detail::points_near<D>(grid, h, image, wraps, f);
   }
 }
 

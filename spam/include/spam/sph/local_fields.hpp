@@ -21,9 +21,16 @@
 #include <vector>
 
 #include "spam/core/diagnostic.hpp"
+#include "spam/core/run.hpp"
 #include "spam/sph/grid.hpp"
 
 namespace spam::sph {
+
+/// The grid of a case's [fields]: its own extent, or the box's.
+template <int D>
+Grid<D> field_grid(const typename Simulation<D>::FieldOutput& out, const Box<D>& box) {
+  return out.extent ? grid_over<D>((*out.extent)[0], (*out.extent)[1], out.cells) : grid_over<D>(box, out.cells);
+}
 
 template <int D>
 class LocalFields {
