@@ -2,6 +2,7 @@
 // The one pair loop: forces, energy and Laplacian of any pair potential P (pair_potentials.hpp)
 // over the shared half neighbour list. Templated on P so that evaluate() inlines; no virtual call
 // per pair. Threaded by particle chunks (parallel.hpp): bitwise repeatable for a thread count.
+#include <array>
 #include <string>
 #include <utility>
 
@@ -54,11 +55,39 @@ class PairForce final : public Term<D> {
     }, c.neighbours->row_starts());
   }
 
-  /// r_ij (-phi'(r)/r) r_ij^T for every pair (serial: it runs at thermo rows and frames).
+  /// r_ij (-phi'(r)/r) r_ij^T for every pair. The total alone (a thermo row's pressure) is
+  /// threaded and takes the force without the energy; shares by particle or by pair are serial.
   void add_virial(const Context<D>& c, const State<D>& y, Virial<D>& w) const override {
-    for_each_pair(c, y, 0, y.particles(), [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
-      w.add_pair(i, j, r, Vec<D>(e.force_over_r * r));
-    });
+    using Matrix = typename Virial<D>::Matrix;
+    if (!w.per_particle.empty() || w.on_pair) {
+      for_each_pair(c, y, 0, y.particles(), [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
+        w.add_pair(i, j, r, Vec<D>(e.force_over_r * r));
+      });
+      return;
+    }
+    // A central force's virial is symmetric: the upper triangle, summed in plain arrays.
+    using Sums = std::array<double, D * D>;
+    const Sums sums = parallel_reduce(
+        y.particles(),
+        [&](std::size_t begin, std::size_t end) {
+          Sums m{};
+          for_each_pair<true>(c, y, begin, end, [&](std::size_t, std::uint32_t, const Vec<D>& r, double f) {
+            for (int a = 0; a < D; ++a) {
+              const double fa = f * r[a];
+              for (int b = a; b < D; ++b) m[std::size_t(D * a + b)] += fa * r[b];
+            }
+          });
+          return m;
+        },
+        [](Sums a, const Sums& b) {
+          for (std::size_t k = 0; k < a.size(); ++k) a[k] += b[k];
+          return a;
+        },
+        c.neighbours->row_starts());
+    Matrix m;
+    for (int a = 0; a < D; ++a)
+      for (int b = a; b < D; ++b) m(a, b) = m(b, a) = sums[std::size_t(D * a + b)];
+    w.total += m;
   }
   bool has_virial() const override { return true; }
 
@@ -163,16 +192,23 @@ class PairForce final : public Term<D> {
   static constexpr bool vectorisable = requires(const P& p, simd::Double4 r2) { p.force_over_r(r2); };
 
   // Calls f(i, j, r_ij = x_i - x_j, pair) for every listed pair within the cutoff with i in
-  // [begin, end).
-  template <class F>
+  // [begin, end); with ForceOnly, f(i, j, r_ij, -phi'/r) instead.
+  template <bool ForceOnly = false, class F>
   void for_each_pair(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, F&& f) const {
+    const auto pair = [&](double r2) {
+      if constexpr (ForceOnly) {
+        return force_over_r(p_, r2);
+      } else {
+        return p_.evaluate(r2);
+      }
+    };
     const auto x = y.x();
     const bool all = a_.selects_all() && b_.selects_all();
     if (all) {
       for (std::size_t i = begin; i < end; ++i) {
         c.neighbours->for_each_neighbour(i, x.data(), [&](std::uint32_t j, const Vec<D>& r) {
           const double r2 = r.squaredNorm();
-          if (r2 < rc2_) f(i, j, r, p_.evaluate(r2));
+          if (r2 < rc2_) f(i, j, r, pair(r2));
         });
       }
       return;
@@ -187,7 +223,7 @@ class PairForce final : public Term<D> {
         const Vec<D> r = c.box.minimum_image(Vec<D>(xi - x.col(j)));
         const double r2 = r.squaredNorm();
         if (r2 >= rc2_) continue;
-        f(i, j, r, p_.evaluate(r2));
+        f(i, j, r, pair(r2));
       }
     }
   }
