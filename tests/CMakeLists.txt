@@ -132,6 +132,11 @@ else()
   set_tests_properties(postproc_scripts PROPERTIES DISABLED TRUE)
 endif()
 
+# Failing writes (fault injection): exit status 3, the files before whole, --restart exact.
+add_test(NAME spam_run_fault
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.sh $<TARGET_FILE:spam-run> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/fault)
+
 # SIGINT / SIGTERM stop a run cleanly with complete outputs.
 add_test(NAME spam_run_interrupt
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh $<TARGET_FILE:spam-run> ${PROJECT_SOURCE_DIR}

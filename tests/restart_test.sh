@@ -77,6 +77,28 @@ check_scene fields-average KILL "$source/cases/column-md" --set particles.column
 check_scene lj-fluid KILL "$source/cases/lj-fluid" --set stages.0.duration=2 --set stages.1.duration=30 \
   --set diagnostics.2.start=2 --set diagnostics.3.start=2 --set checkpoint.interval_steps=1500
 
+# A restart on another thread count (5000 particles: two threads take a part each) goes on: the
+# rows up to the checkpoint are the same bytes, the later ones agree to round-off (the sums split
+# differently): within 1e-9 of the total energy over the 400 steps after it (measured 1e-16 to
+# 4e-12). Later they drift apart, as any two chaotic trajectories do (2e-4 at step 3200).
+a=$out/threads-whole b=$out/threads-two
+threads_args=(--set stages.0.duration=30 --set stages.1.duration=2 --set checkpoint.interval_steps=1600)
+"$spam_run" "$source/cases/column-md" -q -o "$a" --threads 1 "${threads_args[@]}" || fail "threads: the uninterrupted run failed"
+"$spam_run" "$source/cases/column-md" -q -o "$b" --threads 1 "${threads_args[@]}" &
+pid=$!
+for _ in $(seq 600); do [ -f "$b/checkpoint.bin" ] && break; sleep 0.02; done
+kill -s KILL "$pid"
+wait "$pid" && fail "threads: the run finished before SIGKILL reached it; lengthen it"
+"$spam_run" --restart "$b" -q --threads 2 || fail "threads: the restart on two threads failed"
+at=$(grep -o '"restarted_at_step": [0-9]*' "$b/run.json" | grep -o '[0-9]*$')
+[ "$(wc -l < "$a/thermo.csv")" = "$(wc -l < "$b/thermo.csv")" ] || fail "threads: thermo.csv has other rows"
+paste -d, "$a/thermo.csv" "$b/thermo.csv" | awk -F, -v at="$at" -v n="$(head -1 "$a/thermo.csv" | awk -F, '{print NF}')" '
+  NR == 1 { next }
+  { e1 = $5; e2 = $(n + 5); d = e1 - e2; if (d < 0) d = -d; s = e1 < 0 ? -e1 : e1
+    if ($1 <= at) { for (k = 1; k <= n; ++k) if ($k != $(n + k)) { print "row of step " $1 " differs before the checkpoint"; exit 1 } }
+    else if ($1 <= at + 400 && d > 1e-9 * s) { print "step " $1 ": total energy " e1 " against " e2; exit 1 } }' || fail "threads: the restart on two threads strayed"
+echo "threads: restarted at step $at on two threads; rows before it identical, the next 400 steps within 1e-9"
+
 # Corrupted and truncated checkpoints are refused, and the outputs are left as they were.
 for damage in corrupt truncate; do
   d="$out/$damage"

@@ -5,6 +5,10 @@
 #define BOOST_TEST_MODULE checkpoint
 #include <boost/test/unit_test.hpp>
 
+#include <cstring>
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <limits>
@@ -89,6 +93,23 @@ BOOST_AUTO_TEST_CASE(damaged_checkpoints_are_refused) {
   }
   // A CRC-32 detects every error burst of up to 32 bits, so every one must be refused.
   BOOST_TEST(refused == tries);
+}
+
+// A checkpoint of another format version (an older spam-run's), its frame otherwise whole (the
+// right length and CRC): refused with a message naming both versions, before any of it is read.
+BOOST_AUTO_TEST_CASE(a_checkpoint_of_another_format_version_is_refused) {
+  std::string old = frame_checkpoint("payload of a version-1 checkpoint");
+  const std::uint32_t v1 = kCheckpointVersion - 1;
+  std::memcpy(old.data() + kCheckpointMagic.size(), &v1, 4);
+  std::string message;
+  try {
+    unframe_checkpoint(old, "old.bin");
+  } catch (const CheckpointError& e) {
+    message = e.what();
+  }
+  BOOST_TEST(message.find(fmt::format("checkpoint format version {}", v1)) != std::string::npos, message);
+  BOOST_TEST(message.find(fmt::format("this spam-run reads version {}", kCheckpointVersion)) != std::string::npos, message);
+  BOOST_TEST(message.rfind("old.bin: ", 0) == 0u, message);
 }
 
 // Every input that ever crashed the checkpoint fuzzer (tests/fuzz/regressions/*.bin) is read as

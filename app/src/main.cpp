@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "spam/app/case_loader.hpp"
+#include "spam/app/output.hpp"
 #include "spam/app/run_case.hpp"
 #include "spam/core/archive.hpp"
 
@@ -100,6 +101,9 @@ int main(int argc, char** argv) {
   } catch (const spam::ConfigError& e) {
     fmt::print(stderr, "spam-run: {}\n", e.what());
     return 2;
+  } catch (const spam::app::OutputError& e) {
+    fmt::print(stderr, "spam-run: stopped: {}; the files written before it are whole, and spam-run --restart goes on from the last checkpoint\n", e.what());
+    return 3;
   } catch (const std::exception& e) {
     fmt::print(stderr, "spam-run: error: {}\n", e.what());
     return 3;

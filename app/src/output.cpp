@@ -1,6 +1,9 @@
 #include "spam/app/output.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -33,13 +36,29 @@ namespace {
 fs::path temporary_for(const fs::path& path) {
   return path.parent_path() / fmt::format(".{}.tmp{}", path.filename().string(), ::getpid());
 }
+// SPAM_FAULT_WRITE=NAME[@K]: whether this write of `path` is the one to fail.
+bool injected_fault(const fs::path& path) {
+  static const std::pair<std::string, long> spec = [] {
+    const char* v = std::getenv("SPAM_FAULT_WRITE");
+    if (!v || !*v) return std::pair<std::string, long>{};
+    const std::string s(v);
+    const auto at = s.rfind('@');
+    if (at == std::string::npos) return std::pair<std::string, long>{s, 1};
+    return std::pair<std::string, long>{s.substr(0, at), std::max(1L, std::atol(s.c_str() + at + 1))};
+  }();
+  static long seen = 0;
+  return !spec.first.empty() && path.filename().string().find(spec.first) != std::string::npos && ++seen == spec.second;
+}
+[[noreturn]] void fail(const fs::path& tmp, const fs::path& path, const std::string& why) {
+  std::error_code ignored;
+  fs::remove(tmp, ignored);
+  throw OutputError(fmt::format("{}: cannot write: {}", path.string(), why));
+}
 void publish(const fs::path& tmp, const fs::path& path) {
+  if (injected_fault(path)) fail(tmp, path, "No space left on device (injected by SPAM_FAULT_WRITE)");
   std::error_code ec;
   fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), ec.message()));
-  }
+  if (ec) fail(tmp, path, ec.message());
 }
 // Adds named double arrays of n tuples to VTK point data.
 void add_arrays(vtkPointData* data, const std::vector<PointArray>& arrays, vtkIdType n) {
@@ -70,10 +89,7 @@ void write_xml(const fs::path& path, vtkDataObject* data) {
   w->SetInputData(data);
   w->SetDataModeToBinary();
   w->SetCompressorTypeToZLib();
-  if (w->Write() != 1) {
-    fs::remove(tmp);
-    throw std::runtime_error(fmt::format("{}: VTK could not write the file", path.string()));
-  }
+  if (w->Write() != 1) fail(tmp, path, fmt::format("VTK could not write the file ({})", std::strerror(errno)));
   publish(tmp, path);
 }
 }  // namespace
@@ -85,13 +101,14 @@ void write_atomically(const fs::path& path, const std::string& content) {
 void write_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
   const fs::path tmp = temporary_for(path);
   {
+    errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    write(out);
+    if (out) write(out);
     out.flush();
     if (!out) {
+      const std::string why = errno ? std::strerror(errno) : "the stream failed";
       out.close();
-      fs::remove(tmp);
-      throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
+      fail(tmp, path, why);
     }
   }
   publish(tmp, path);

@@ -363,7 +363,20 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   OutputObserver<D> observer(o.out, o, sim.fields, case_head.bytes(), sim.diagnostics);
   if (output) observer.restore(std::move(*output));
   const std::size_t initial_particles = sim.state.particles();
-  const RunResult r = run(sim, observer, resume);
+  RunResult r;
+  try {
+    r = run(sim, observer, resume);
+  } catch (const OutputError& e) {
+    // A write failed (a full disk, a removed directory): what was written before stays whole,
+    // and run.json says why the run stopped, where it still can be written.
+    JsonObject stop;
+    stop.add("reason", e.what()).add("step", sim.step).add("hint", "make room or mend the directory, then spam-run --restart OUT goes on from the last checkpoint");
+    try {
+      write_atomically(o.out / "run.json", JsonObject(head).add("stop", stop).add("exit", "write failed").str() + "\n");
+    } catch (const OutputError&) {
+    }
+    throw;
+  }
   observer.finish();
 
   // Particle-steps with the mean of the first and last counts (they differ after rezoning).

@@ -10,7 +10,20 @@
 #include <string>
 #include <vector>
 
+#include <stdexcept>
+
 namespace spam::app {
+
+/// A file that could not be written (no space, no directory, no permission): the message names
+/// the file and the reason. spam-run stops on it with exit status 3; the files written before it
+/// stay whole, since each went through a temporary file and a rename.
+///
+/// A test hook injects the failure: with SPAM_FAULT_WRITE=NAME (or NAME@K), the first (or K-th)
+/// write of a file whose name contains NAME fails as a full disk would.
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// Writes `content` to `path` through a temporary file and a rename.
 void write_atomically(const std::filesystem::path& path, const std::string& content);
