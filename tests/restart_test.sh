@@ -77,6 +77,11 @@ check_scene fields-average KILL "$source/cases/column-md" --set particles.column
 check_scene lj-fluid KILL "$source/cases/lj-fluid" --set stages.0.duration=2 --set stages.1.duration=30 \
   --set diagnostics.2.start=2 --set diagnostics.3.start=2 --set checkpoint.interval_steps=1500
 
+# The Langevin thermostat's random stream (kept in the checkpoint), killed within its stage.
+check_scene lj-langevin KILL "$source/cases/lj-fluid" --set operations.0.type=langevin --set operations.0.damping=0.5 \
+  --set stages.0.duration=20 --set stages.1.duration=4 --set diagnostics.2.start=20 --set diagnostics.3.start=20 \
+  --set checkpoint.interval_steps=1000
+
 # A restart on another thread count (5000 particles: two threads take a part each) goes on: the
 # rows up to the checkpoint are the same bytes, the later ones agree to round-off (the sums split
 # differently): within 1e-9 of the total energy over the 400 steps after it (measured 1e-16 to

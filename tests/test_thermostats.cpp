@@ -6,8 +6,10 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <numeric>
 #include <random>
 
+#include "spam/app/case_loader.hpp"
 #include "spam/core/integrators.hpp"
 #include "spam/core/run.hpp"
 #include "spam/md/pair_force.hpp"
@@ -153,4 +155,73 @@ BOOST_AUTO_TEST_CASE(nose_hoover_extended_energy_is_conserved) {
   const double coarse = drift(0.005), fine = drift(0.0025);
   BOOST_TEST_MESSAGE("extended energy drift over t = 10: " << coarse << " (dt 0.005), " << fine << " (dt 0.0025)");
   BOOST_TEST(coarse / fine > 16.0);
+}
+
+namespace {
+// Mean and standard error of a series by blocks of `block` samples (longer than the correlation
+// time, so that the block means are independent).
+std::pair<double, double> block_mean(const std::vector<double>& s, std::size_t first, std::size_t block) {
+  std::vector<double> means;
+  for (std::size_t b = first; b + block <= s.size(); b += block)
+    means.push_back(std::accumulate(s.begin() + long(b), s.begin() + long(b + block), 0.0) / double(block));
+  const double m = std::accumulate(means.begin(), means.end(), 0.0) / double(means.size());
+  double v = 0.0;
+  for (const double x : means) v += (x - m) * (x - m);
+  return {m, std::sqrt(v / double(means.size() - 1) / double(means.size()))};
+}
+}  // namespace
+
+// The Langevin thermostat (a step operation after velocity Verlet) on an Einstein crystal: 512
+// harmonic wells (kappa = 1, omega = 1) in 3D at kT = 0.7, damping time 1. In the canonical
+// state the kinetic and the potential energy are each (3/2) N kT. Over 400 time units (blocks of
+// 10, ten damping times each), both within four standard errors (about 0.15% each) plus the
+// scheme's configurational bias, of order (omega dt)^2 / 4 = 2.5e-5 at dt = 0.01. A thermostat
+// 1% off, or one that holds the kinetic energy alone (rescaling would hold it exactly and let
+// the wells be anything), fails.
+BOOST_AUTO_TEST_CASE(langevin_samples_the_canonical_distribution) {
+  const std::string text = R"(
+[case]
+name = "langevin"
+dimension = 3
+[[particles]]
+group = "atoms"
+lattice = "cubic"
+region = { type = "box", lo = [0.0, 0.0, 0.0], hi = [8.0, 8.0, 8.0] }
+spacing = 1.0
+[[terms]]
+type = "tether"
+stiffness = 1.0
+power = 2
+[[operations]]
+type = "langevin"
+temperature = 0.7
+damping = 1.0
+seed = 5
+[integrator]
+type = "verlet"
+dt = 0.01
+[[stages]]
+name = "run"
+duration = 420.0
+thermo_interval = 0.5
+)";
+  Simulation<3> sim = app::build_simulation<3>(CaseDocument::parse(text, "langevin.toml").root());
+  struct Rows final : Observer<3> {
+    std::vector<double> kinetic, potential;
+    void thermo(const ThermoRow& r) override {
+      kinetic.push_back(r.kinetic);
+      potential.push_back(r.potential);
+    }
+  } rows;
+  BOOST_REQUIRE(run(sim, rows).exit == "completed");
+  const double n = double(sim.state.particles()), expected = 1.5 * n * 0.7;
+  BOOST_REQUIRE(n == 512.0);
+  const std::size_t first = 40;  // 20 time units to forget the start at rest
+  const auto [k, k_error] = block_mean(rows.kinetic, first, 20);
+  const auto [u, u_error] = block_mean(rows.potential, first, 20);
+  BOOST_TEST_MESSAGE("Langevin: K / (3/2 N kT) = " << k / expected << " +- " << k_error / expected << ", U / (3/2 N kT) = " << u / expected
+                                                   << " +- " << u_error / expected);
+  BOOST_TEST(std::abs(k - expected) < 4.0 * k_error + 2.5e-5 * expected);
+  BOOST_TEST(std::abs(u - expected) < 4.0 * u_error + 2.5e-5 * expected);
+  BOOST_TEST(k_error < 0.003 * expected);  // the test resolves a 1% error
 }

@@ -51,6 +51,7 @@ void save(const Simulation<D>& sim, const ResumePoint& at, ArchiveWriter& w) {
     w.section(d->name());
     d->save(w);
   }
+  for (const auto& o : sim.operations) o.op->save(w);
 }
 
 /// Restores a checkpoint written by save() into `sim`, built from the same case and not yet run;
@@ -111,6 +112,7 @@ ResumePoint restore(Simulation<D>& sim, ArchiveReader& r) {
     r.section(d->name());
     d->load(r, sim.state);
   }
+  for (auto& o : sim.operations) o.op->load(r);
   return at;
 }
 

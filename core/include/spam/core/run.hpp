@@ -308,6 +308,8 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       sim.integrator->start(sim.system, sim.state, sim.time, stage.dt);
       for (auto& d : sim.diagnostics) d->start(sim.system, sim.state, sim.time, stage.dt);
     }
+    for (auto& o : sim.operations)
+      if (o.runs_in(stage.name)) o.op->start(sim.time, stage.dt);
     if (result.start_seconds == 0.0) result.start_seconds = seconds();
     for (std::uint64_t k = at.done + 1; k <= stage.steps; ++k) {
       if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) {

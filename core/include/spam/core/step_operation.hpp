@@ -3,6 +3,7 @@
 // velocity rescaling, releasing a periodic axis, rezoning.
 #include <string_view>
 
+#include "spam/core/archive.hpp"
 #include "spam/core/system.hpp"
 
 namespace spam {
@@ -15,6 +16,13 @@ class StepOperation {
   /// Applies the operation after a step ending at time t. Returns true if it changed y in a way
   /// that changes the rates f(t, y) (integrators keeping rates from the last step then refresh).
   virtual bool apply(System<D>& s, State<D>& y, double t) = 0;
+  /// At the start of each stage it runs in, and when a restart goes on within one: the time and
+  /// the stage's step.
+  virtual void start(double /*t*/, double /*dt*/) {}
+  /// Checkpoints: an operation's own state (a random stream); nothing for most, so that their
+  /// checkpoints hold no bytes for them.
+  virtual void save(ArchiveWriter&) const {}
+  virtual void load(ArchiveReader&) {}
 };
 
 }  // namespace spam

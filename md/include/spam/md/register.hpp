@@ -14,6 +14,7 @@
 #include "spam/md/expansion_entropy.hpp"
 #include "spam/md/gravity.hpp"
 #include "spam/md/harmonic_bonds.hpp"
+#include "spam/md/langevin.hpp"
 #include "spam/md/mixing.hpp"
 #include "spam/md/momentum.hpp"
 #include "spam/md/velocity_mode.hpp"
@@ -127,6 +128,12 @@ void register_operations(OperationRegistry<D>& r) {
   r.add("rescale", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<StepOperation<D>> {
     const GroupSelector g = t.has("groups") ? select_groups(t, s) : GroupSelector{};
     return std::make_unique<VelocityRescale<D>>(t.number("temperature", Range::positive()), g);
+  });
+  // A Langevin thermostat: the exact Ornstein-Uhlenbeck velocity update after every step.
+  r.add("langevin", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<StepOperation<D>> {
+    const GroupSelector g = t.has("groups") ? select_groups(t, s) : GroupSelector{};
+    return std::make_unique<Langevin<D>>(t.number("temperature", Range::positive()), t.number("damping", Range::positive()),
+                                         std::uint64_t(t.integer_or("seed", 1, Range::at_least(0))), g);
   });
 }
 
