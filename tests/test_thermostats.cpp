@@ -1,7 +1,8 @@
 // Thermostats and controls on named groups: friction (Eq. 24) against its exact decay,
-// velocity rescaling (Eq. 28), the scaled Nose-Hoover form (Eq. 3) holding <m v^2> = D N kT with
-// its extended energy conserved, and the kinetic and configurational temperatures (Eqs. 4, 5)
-// agreeing in equilibrium.
+// velocity rescaling (Eq. 28), the scaled Nose-Hoover form (Eq. 3) holding <m v^2> = D N kT
+// within four standard errors (resolving 1%) with its extended energy conserved, the kinetic and
+// configurational temperatures (Eqs. 4, 5) agreeing in equilibrium, and the Langevin
+// thermostat's canonical energies.
 #define BOOST_TEST_MODULE thermostats
 #include <boost/test/unit_test.hpp>
 
@@ -113,28 +114,48 @@ Simulation<2> thermostated_gas() {
   return sim;
 }
 
+namespace {
+// Mean and standard error of a series by blocks of `block` samples (longer than the correlation
+// time, so that the block means are independent).
+std::pair<double, double> block_mean(const std::vector<double>& s, std::size_t first, std::size_t block) {
+  std::vector<double> means;
+  for (std::size_t b = first; b + block <= s.size(); b += block)
+    means.push_back(std::accumulate(s.begin() + long(b), s.begin() + long(b + block), 0.0) / double(block));
+  const double m = std::accumulate(means.begin(), means.end(), 0.0) / double(means.size());
+  double v = 0.0;
+  for (const double x : means) v += (x - m) * (x - m);
+  return {m, std::sqrt(v / double(means.size() - 1) / double(means.size()))};
+}
+}  // namespace
+
 BOOST_AUTO_TEST_CASE(nose_hoover_holds_the_kinetic_temperature) {
   Simulation<2> sim = thermostated_gas();
   for (const std::string g : {"hot", "cold"})
     sim.diagnostics.push_back(std::make_unique<md::GroupTemperature<2>>(g, GroupSelector(sim.system.particles(), std::vector<std::string>{g})));
   sim.stages.push_back({"equilibrate", 0.005, 10000, 100, 0, {}});
-  sim.stages.push_back({"measure", 0.005, 40000, 100, 0, {}});
+  sim.stages.push_back({"measure", 0.005, 100000, 100, 0, {}});
   Rows r;
   BOOST_REQUIRE(run(sim, r).exit == "completed");
-  double hot_t = 0.0, cold_t = 0.0, hot_conf = 0.0;
-  int n = 0;
+  std::vector<double> hot, cold, conf;
   for (const auto& row : r.rows) {
     if (row.time <= 50.0) continue;
-    hot_t += row.extra[1], hot_conf += row.extra[2], cold_t += row.extra[3];
-    ++n;
+    hot.push_back(row.extra[1]), conf.push_back(row.extra[2]), cold.push_back(row.extra[3]);
   }
-  hot_t /= n, cold_t /= n, hot_conf /= n;
-  BOOST_TEST_MESSAGE("hot T_kinetic " << hot_t << ", T_configurational " << hot_conf << "; cold T_kinetic " << cold_t);
-  BOOST_TEST(hot_t == 0.8, boost::test_tools::tolerance(0.03));
-  BOOST_TEST(cold_t == 0.8, boost::test_tools::tolerance(0.03));
-  // Eq. 5: in equilibrium the configurational temperature equals the kinetic one (to the
-  // sampling noise of F^2 / grad^2 Phi over 300 rows: 5%).
-  BOOST_TEST(hot_conf == 0.8, boost::test_tools::tolerance(0.05));
+  // Blocks of 20 rows (10 time units, ten thermostat times tau: independent means), four
+  // standard errors; each error small enough that a temperature 1% off fails.
+  const auto [hot_t, hot_e] = block_mean(hot, 0, 20);
+  const auto [cold_t, cold_e] = block_mean(cold, 0, 20);
+  const auto [hot_conf, conf_e] = block_mean(conf, 0, 20);
+  BOOST_TEST_MESSAGE("hot T_kinetic " << hot_t << " +- " << hot_e << ", T_configurational " << hot_conf << " +- " << conf_e
+                                      << "; cold T_kinetic " << cold_t << " +- " << cold_e);
+  for (const auto& [t, e] : {std::pair{hot_t, hot_e}, std::pair{cold_t, cold_e}}) {
+    BOOST_TEST(std::abs(t - 0.8) < 4.0 * e);
+    BOOST_TEST(4.0 * e < 0.01 * 0.8);
+  }
+  // Eq. 5: in equilibrium the configurational temperature equals the kinetic one; its estimator
+  // F^2 / grad^2 Phi is noisier (a ratio of sums over 200 particles), so four of its standard
+  // errors, whatever they are.
+  BOOST_TEST(std::abs(hot_conf - 0.8) < 4.0 * conf_e);
 }
 
 // The extended energy E + n kT s + n kT tau^2 zeta^2 / 2 is a constant of the motion: what
@@ -157,19 +178,6 @@ BOOST_AUTO_TEST_CASE(nose_hoover_extended_energy_is_conserved) {
   BOOST_TEST(coarse / fine > 16.0);
 }
 
-namespace {
-// Mean and standard error of a series by blocks of `block` samples (longer than the correlation
-// time, so that the block means are independent).
-std::pair<double, double> block_mean(const std::vector<double>& s, std::size_t first, std::size_t block) {
-  std::vector<double> means;
-  for (std::size_t b = first; b + block <= s.size(); b += block)
-    means.push_back(std::accumulate(s.begin() + long(b), s.begin() + long(b + block), 0.0) / double(block));
-  const double m = std::accumulate(means.begin(), means.end(), 0.0) / double(means.size());
-  double v = 0.0;
-  for (const double x : means) v += (x - m) * (x - m);
-  return {m, std::sqrt(v / double(means.size() - 1) / double(means.size()))};
-}
-}  // namespace
 
 // The Langevin thermostat (a step operation after velocity Verlet) on an Einstein crystal: 512
 // harmonic wells (kappa = 1, omega = 1) in 3D at kT = 0.7, damping time 1. In the canonical
