@@ -12,6 +12,7 @@
 #include "spam/app/case_loader.hpp"
 #include "spam/md/pressure.hpp"
 #include "spam/sph/local_fields.hpp"
+#include "support.hpp"
 
 using namespace spam;
 
@@ -19,8 +20,35 @@ namespace {
 
 template <int D>
 Simulation<D> build(const std::string& body) {
-  const std::string text = "[case]\nname = \"fields\"\ndimension = " + std::to_string(D) + "\n" + body;
-  return app::build_simulation<D>(CaseDocument::parse(text, "fields.toml").root());
+  return test::case_from_text<D>("fields", body);
+}
+
+// A hot 2D fluid of Eq. 27 particles: 256 from a square lattice at density 1 in a periodic box,
+// Maxwell velocities at kT = 1, Verlet for `duration`, with `extra` tables.
+std::string hot_fluid(double duration, const std::string& extra) {
+  return R"(
+[particles]
+lattice = "square"
+columns = 16
+rows = 16
+spacing = 1.0
+[box]
+periodic = [true, true]
+[[terms]]
+type = "pair"
+potential = "hoover"
+[[initial]]
+type = "maxwell"
+temperature = 1.0
+)" + extra + fmt::format(R"(
+[integrator]
+type = "verlet"
+dt = 0.005
+[[stages]]
+name = "run"
+duration = {0}
+thermo_interval = {0}
+)", duration);
 }
 
 // The largest |sum_g psi(x_g - x) dV - 1| over random positions: the grid's quadrature error of
@@ -47,30 +75,7 @@ double quadrature_error(const Box<2>& box, const sph::Grid<2>& grid, double h) {
 // to the grid's quadrature of the weight (measured here, 2e-5 at h = 8 cells; the tolerance is
 // twice it, times the sum of the shares' sizes).
 BOOST_AUTO_TEST_CASE(the_fields_integrate_to_the_totals) {
-  Simulation<2> sim = build<2>(R"(
-[particles]
-lattice = "square"
-columns = 16
-rows = 16
-spacing = 1.0
-[box]
-periodic = [true, true]
-[[terms]]
-type = "pair"
-potential = "hoover"
-[[initial]]
-type = "maxwell"
-temperature = 1.0
-[[diagnostics]]
-type = "pressure"
-[integrator]
-type = "verlet"
-dt = 0.005
-[[stages]]
-name = "run"
-duration = 2.0
-thermo_interval = 2.0
-)");
+  Simulation<2> sim = build<2>(hot_fluid(2.0, "[[diagnostics]]\ntype = \"pressure\"\n"));
   Observer<2> quiet;
   BOOST_REQUIRE(run(sim, quiet).exit == "completed");  // a disordered state with a real flow field
   const Box<2>& box = sim.system.box();
@@ -330,28 +335,7 @@ thermo_interval = 1.0
 // at the same places (to round-off: the separations are taken from the images, not by the
 // minimum image), on either copy of the period.
 BOOST_AUTO_TEST_CASE(a_grid_of_its_own_extent_sees_the_periodic_images) {
-  Simulation<2> sim = build<2>(R"(
-[particles]
-lattice = "square"
-columns = 16
-rows = 16
-spacing = 1.0
-[box]
-periodic = [true, true]
-[[terms]]
-type = "pair"
-potential = "hoover"
-[[initial]]
-type = "maxwell"
-temperature = 1.0
-[integrator]
-type = "verlet"
-dt = 0.005
-[[stages]]
-name = "run"
-duration = 1.0
-thermo_interval = 1.0
-)");
+  Simulation<2> sim = build<2>(hot_fluid(1.0, ""));
   Observer<2> quiet;
   BOOST_REQUIRE(run(sim, quiet).exit == "completed");
   const Box<2>& box = sim.system.box();

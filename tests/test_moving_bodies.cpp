@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
+#include "support.hpp"
 
 using namespace spam;
 
@@ -19,8 +20,7 @@ namespace {
 
 template <int D>
 Simulation<D> build(const std::string& body) {
-  const std::string text = "[case]\nname = \"moving\"\ndimension = " + std::to_string(D) + "\n" + body;
-  return app::build_simulation<D>(CaseDocument::parse(text, "moving.toml").root());
+  return test::case_from_text<D>("moving", body);
 }
 
 // A 4 x 2 block moved by `law` (the moving term's keys) with `integrator` for `duration`; its

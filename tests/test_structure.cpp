@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
+#include "support.hpp"
 
 using namespace spam;
 
@@ -19,23 +20,41 @@ namespace {
 
 template <int D>
 Simulation<D> build(const std::string& body) {
-  const std::string text = "[case]\nname = \"structure\"\ndimension = " + std::to_string(D) + "\n" + body;
-  return app::build_simulation<D>(CaseDocument::parse(text, "structure.toml").root());
+  return test::case_from_text<D>("structure", body);
 }
 
-// Every thermo row: the energies, and the extra columns by name.
 template <int D>
-struct Rows final : Observer<D> {
-  std::vector<std::string> names;
-  std::vector<ThermoRow> rows;
-  void columns(const std::vector<std::string>& c) override { names = c; }
-  void thermo(const ThermoRow& r) override { rows.push_back(r); }
-  double at(std::size_t row, const std::string& n) const {
-    const auto it = std::find(names.begin(), names.end(), n);
-    BOOST_REQUIRE(it != names.end());
-    return rows[row].extra[std::size_t(it - names.begin())];
-  }
-};
+using Rows = test::ThermoRows<D>;
+
+// An Einstein crystal of 64 harmonic wells (kappa = 4, omega = 2) from its sites with Maxwell
+// velocities at kT = 0.5, Verlet at dt = 0.002 for 5 time units, with a `diffusion` diagnostic
+// and its extra keys.
+std::string einstein_crystal(const std::string& diffusion_keys) {
+  return R"(
+[particles]
+group = "atoms"
+lattice = "cubic"
+region = { type = "box", lo = [0.0, 0.0, 0.0], hi = [4.0, 4.0, 4.0] }
+spacing = 1.0
+[[terms]]
+type = "tether"
+stiffness = 4.0
+power = 2
+[[initial]]
+type = "maxwell"
+temperature = 0.5
+[[diagnostics]]
+type = "diffusion"
+)" + diffusion_keys + R"(
+[integrator]
+type = "verlet"
+dt = 0.002
+[[stages]]
+name = "run"
+duration = 5.0
+thermo_interval = 0.1
+)";
+}
 
 // The table a diagnostic writes to `file`.
 template <int D>
@@ -235,29 +254,7 @@ thermo_interval = 1.0
 // omega). Verlet at omega dt = 0.004: its phase error (omega dt)^2 omega t / 24 is below 1e-5
 // over the run; the tolerance 1e-4 of <v0^2> (of <v0^2> / omega^2 for the msd).
 BOOST_AUTO_TEST_CASE(an_einstein_crystal_follows_its_exact_motion) {
-  Simulation<3> sim = build<3>(R"(
-[particles]
-group = "atoms"
-lattice = "cubic"
-region = { type = "box", lo = [0.0, 0.0, 0.0], hi = [4.0, 4.0, 4.0] }
-spacing = 1.0
-[[terms]]
-type = "tether"
-stiffness = 4.0
-power = 2
-[[initial]]
-type = "maxwell"
-temperature = 0.5
-[[diagnostics]]
-type = "diffusion"
-[integrator]
-type = "verlet"
-dt = 0.002
-[[stages]]
-name = "run"
-duration = 5.0
-thermo_interval = 0.1
-)");
+  Simulation<3> sim = build<3>(einstein_crystal(""));
   const double v02 = sim.state.v().squaredNorm() / double(sim.state.particles()), w = 2.0;
   Rows<3> rows;
   BOOST_REQUIRE(run(sim, rows).exit == "completed");
@@ -279,32 +276,7 @@ thermo_interval = 0.1
 // table must hold every lag of the window (101), each averaged over the origins that fit, to the
 // integrator's accuracy as above.
 BOOST_AUTO_TEST_CASE(the_windowed_correlations_average_over_origins) {
-  Simulation<3> sim = build<3>(R"(
-[particles]
-group = "atoms"
-lattice = "cubic"
-region = { type = "box", lo = [0.0, 0.0, 0.0], hi = [4.0, 4.0, 4.0] }
-spacing = 1.0
-[[terms]]
-type = "tether"
-stiffness = 4.0
-power = 2
-[[initial]]
-type = "maxwell"
-temperature = 0.5
-[[diagnostics]]
-type = "diffusion"
-window = 1.0
-every = 5
-origins = 25
-[integrator]
-type = "verlet"
-dt = 0.002
-[[stages]]
-name = "run"
-duration = 5.0
-thermo_interval = 0.1
-)");
+  Simulation<3> sim = build<3>(einstein_crystal("window = 1.0\nevery = 5\norigins = 25\n"));
   const double v02 = sim.state.v().squaredNorm() / double(sim.state.particles()), w = 2.0, end = 5.0;
   Observer<3> quiet;
   BOOST_REQUIRE(run(sim, quiet).exit == "completed");
