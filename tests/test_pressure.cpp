@@ -327,6 +327,8 @@ temperature = 2.0
 stages = ["equilibrate"]
 [[diagnostics]]
 type = "pressure"
+[[diagnostics]]
+type = "energy_per_atom"
 [integrator]
 type = "verlet"
 dt = 0.004
@@ -343,6 +345,13 @@ thermo_interval = 0.02
   BOOST_REQUIRE(run(sim, rows).exit == "completed");
   const double n = double(sim.state.particles()), rho = 0.8, rc = 3.0;
   BOOST_REQUIRE(std::abs(n / sim.system.box().length().prod() - rho) < 1e-12);
+  // The per-atom columns (energy_per_atom) are the row's energies over N, to round-off.
+  for (std::size_t k = 0; k < rows.rows.size(); ++k) {
+    const ThermoRow& r = rows.rows[k];
+    BOOST_TEST(rows.at(k, "ke_atom") == r.kinetic / n, boost::test_tools::tolerance(1e-14));
+    BOOST_TEST(rows.at(k, "pe_atom") == r.potential / n, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(rows.at(k, "etotal_atom") == r.total() / n, boost::test_tools::tolerance(1e-12));
+  }
   const std::size_t first = 2;  // the equilibration stage's rows (start and end)
   const auto [p, p_error] = test::block_mean(rows["pressure"], first, 100);
   std::vector<double> kt = rows.kinetic();

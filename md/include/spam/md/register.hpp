@@ -19,6 +19,7 @@
 #include "spam/md/momentum.hpp"
 #include "spam/md/velocity_mode.hpp"
 #include "spam/md/pair_force.hpp"
+#include "spam/md/per_atom.hpp"
 #include "spam/md/pressure.hpp"
 #include "spam/md/structure.hpp"
 #include "spam/md/temperature.hpp"
@@ -190,6 +191,10 @@ void register_diagnostics(DiagnosticRegistry<D>& r, const System<D>& system) {
     const Vec<D> k = Eigen::Map<const Vec<D>>(t.numbers("wavevector", D).data());
     if (!(k.norm() > 0.0)) t.fail("wavevector", "expected a nonzero wavevector");
     return std::make_unique<VelocityMode<D>>(k, int(t.integer("component", Range::between(0, D - 1))));
+  });
+  // The kinetic, potential and total energy per particle (LAMMPS's normalised thermo output).
+  r.add("energy_per_atom", [](const ConfigTable&, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    return std::make_unique<EnergyPerAtom<D>>();
   });
   // Total momentum and internal (centre-of-mass-free) energy.
   r.add("momentum", [](const ConfigTable&, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> { return std::make_unique<Momentum<D>>(); });
