@@ -5,6 +5,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <filesystem>
+#include <map>
 #include <algorithm>
 
 #include <fmt/format.h>
@@ -51,23 +52,33 @@ BOOST_AUTO_TEST_CASE(every_bad_case_is_refused_with_file_line_key_and_expectatio
   }
 }
 
-// Inputs kept from fuzzing (tests/fuzz/regressions/): each is either a valid case or refused with
-// a ConfigError -- never another exception or a crash.
+// Inputs kept from fuzzing (tests/fuzz/regressions/): each is handled as recorded here, accepted
+// or refused with a ConfigError holding the recorded words -- never another exception or a
+// crash. A new regression input must have its outcome recorded.
 BOOST_AUTO_TEST_CASE(fuzzer_regressions_are_handled) {
+  const std::map<std::string, std::string> refused_with = {
+      {"empty.toml", "case: missing key, expected a table"},
+      {"extreme-numbers.toml", "expected at most 1e15 time steps"},
+  };
   const fs::path dir = fs::path(SPAM_SOURCE_DIR) / "tests/fuzz/regressions";
   std::size_t seen = 0;
   for (const auto& e : fs::directory_iterator(dir)) {
-    if (!e.is_regular_file() || e.path().extension() == ".md") continue;
+    if (!e.is_regular_file() || e.path().extension() != ".toml") continue;
     ++seen;
-    BOOST_TEST_CONTEXT(e.path().filename().string()) {
+    const std::string name = e.path().filename().string();
+    BOOST_TEST_CONTEXT(name) {
+      const auto expected = refused_with.find(name);
+      BOOST_REQUIRE_MESSAGE(expected != refused_with.end(), "record the outcome of " << name << " in this test");
+      std::string message;
       try {
         app::check_case(CaseDocument::parse(test::read_file(e.path()), e.path().string()));
-      } catch (const ConfigError&) {
-        // refused clearly: fine
+      } catch (const ConfigError& x) {
+        message = x.what();
       } catch (const std::exception& x) {
         BOOST_ERROR("not a ConfigError: " << x.what());
       }
+      BOOST_TEST(message.find(expected->second) != std::string::npos, message);
     }
   }
-  BOOST_TEST(seen >= 1u);
+  BOOST_TEST(seen == refused_with.size());
 }

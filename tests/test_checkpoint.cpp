@@ -6,6 +6,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cstring>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -113,23 +114,44 @@ BOOST_AUTO_TEST_CASE(a_checkpoint_of_another_format_version_is_refused) {
 }
 
 // Every input that ever crashed the checkpoint fuzzer (tests/fuzz/regressions/*.bin) is read as
-// a file and as a framed payload, and must be refused or accepted cleanly.
+// a file and as a framed payload. As a file each is refused (a payload, not a framed checkpoint);
+// framed, each is handled as recorded here: refused with a CheckpointError or a ConfigError
+// holding the recorded words, or accepted (an empty record). A new input needs its record.
 BOOST_AUTO_TEST_CASE(fuzz_regressions) {
+  // Both were found against an older layout; framed, they are now refused at the neighbour
+  // list's flag (byte 6724), before the code they once crashed.
+  const std::map<std::string, std::string> framed_outcome = {
+      {"far-neighbour-reference.bin", "neighbour list: expected 0 or 1"},
+      {"far-reference-timeout.bin", "neighbour list: expected 0 or 1"},
+  };
   std::size_t n = 0;
   for (const auto& f : fs::directory_iterator(fs::path(SPAM_SOURCE_DIR) / "tests/fuzz/regressions")) {
     if (f.path().extension() != ".bin") continue;
-    const std::string bytes = test::read_file(f.path());
-    for (const std::string& input : {bytes, frame_checkpoint(bytes)}) {
+    const std::string name = f.path().filename().string(), bytes = test::read_file(f.path());
+    const auto outcome = [&](const std::string& input) {
       try {
-        app::check_checkpoint(input, f.path().filename().string());
-      } catch (const CheckpointError&) {
-      } catch (const ConfigError&) {
+        app::check_checkpoint(input, name);
+      } catch (const CheckpointError& e) {
+        return std::string(e.what());
+      } catch (const ConfigError& e) {
+        return std::string(e.what());
       }
+      return std::string();
+    };
+    BOOST_TEST_CONTEXT(name) {
+      BOOST_TEST(outcome(bytes).find("not a spam checkpoint") != std::string::npos);
+      const auto expected = framed_outcome.find(name);
+      BOOST_REQUIRE_MESSAGE(expected != framed_outcome.end(), "record the outcome of " << name << " in this test");
+      const std::string got = outcome(frame_checkpoint(bytes));
+      BOOST_TEST_MESSAGE(name << " framed: " << (got.empty() ? "accepted" : got));
+      if (expected->second.empty())
+        BOOST_TEST(got.empty(), got);
+      else
+        BOOST_TEST(got.find(expected->second) != std::string::npos, got);
     }
     ++n;
   }
-  BOOST_TEST(n >= 1u);  // the directory holds at least the far-reference input
-  BOOST_TEST_MESSAGE(n << " checkpoint regression inputs");
+  BOOST_TEST(n == framed_outcome.size());
 }
 
 // Verlet hands the displacement it measured in its second kick to the next step's rebuild
