@@ -123,28 +123,7 @@ BOOST_AUTO_TEST_CASE(the_fields_integrate_to_the_totals) {
 // kT is 22% above it. Averaging over a window of time takes the bias away (u is then the mean
 // flow): the reason for `[fields] every`.
 BOOST_AUTO_TEST_CASE(a_snapshot_temperature_is_biased_by_the_weights_own_flow) {
-  Simulation<2> sim = build<2>(R"(
-[particles]
-lattice = "square"
-columns = 16
-rows = 16
-spacing = 1.0
-[box]
-periodic = [true, true]
-[[terms]]
-type = "pair"
-potential = "hoover"
-[[initial]]
-type = "maxwell"
-temperature = 1.0
-[integrator]
-type = "verlet"
-dt = 0.005
-[[stages]]
-name = "run"
-duration = 22.0
-thermo_interval = 22.0
-)");
+  Simulation<2> sim = build<2>(hot_fluid(22.0, ""));
   struct Snapshots final : Diagnostic<2> {
     sph::Grid<2> grid;
     double field = 0.0, lab = 0.0;
