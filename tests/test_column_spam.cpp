@@ -9,6 +9,8 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <tuple>
+#include <vector>
 
 #include "spam/app/case_loader.hpp"
 #include "spam/app/run_case.hpp"
@@ -60,33 +62,68 @@ BOOST_AUTO_TEST_CASE(equilibrium_profile_is_hydrostatic, *boost::unit_test::labe
   // The case's g gives the paper's mean density 8/5 (and aspect ratio H / W ~ 5).
   BOOST_TEST(particles / width / H == 1.6, boost::test_tools::tolerance(0.01));
 
-  std::istringstream csv(test::read_file(out / "profile.csv"));
-  std::string line;
-  std::getline(csv, line);
-  BOOST_REQUIRE(line == "y,density,samples");
-  double worst = 0.0, top = 0.0, mean = 0.0;
-  int bins = 0;
-  while (std::getline(csv, line)) {
-    double y, rho, n;
-    BOOST_REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf", &y, &rho, &n) == 3);
-    top = std::max(top, y);
-    // The interior: a kernel range h above the reflecting floor (where the summation density
-    // lacks the neighbours below: the first bin is 6% low) and 2h below the free surface (whose
-    // density deficit reaches a kernel range in, and whose tension pulls on the layer beneath).
-    if (y < h || y > H - 2 * h) continue;
-    const double e = rho / exact.at_depth(H - y) - 1.0;
-    worst = std::max(worst, std::abs(e));
-    mean += e;
-    ++bins;
+  struct Bin {
+    double y, rho, samples;
+  };
+  std::vector<Bin> bins;
+  {
+    std::istringstream csv(test::read_file(out / "profile.csv"));
+    std::string line;
+    std::getline(csv, line);
+    BOOST_REQUIRE(line == "y,density,samples");
+    while (std::getline(csv, line)) {
+      Bin b{};
+      BOOST_REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf", &b.y, &b.rho, &b.samples) == 3);
+      bins.push_back(b);
+    }
   }
-  mean /= bins;
-  BOOST_TEST_MESSAGE("relative profile error in " << bins << " interior bins: mean " << mean << ", largest " << worst << "; top bin at " << top);
-  // Measured: mean -1.1%, largest 2.3% (just below the surface layer), growing smoothly from
-  // -0.5% at the floor; SPAM's density sum over an irregular, layered arrangement is biased low
-  // by about a percent. Allowed: 1.5% on the mean, 3% anywhere in the interior.
-  BOOST_TEST(bins > 25);
-  BOOST_TEST(std::abs(mean) < 0.015);
-  BOOST_TEST(worst < 0.03);
+  // Hydrostatic balance in the mass coordinate: the pressure at a height carries the weight
+  // above it, P(rho(y)) = g M(y), M the mass per unit width above y. M is counted from the
+  // particles (the profile's samples: each of the 500 particles once per sample), with no
+  // kernel in it; rho is the SPAM density. Against the exact profile in y (the message below)
+  // this removes the column's shift: the floor's layer, short of neighbours below, is
+  // compressed and lowers everything above it by about half a layer, which shows as a profile
+  // 1% low in y. The interior as before: a kernel range h above the floor and 2h below the
+  // free surface (whose density deficit reaches a kernel range in).
+  double total = 0.0;
+  for (const Bin& b : bins) total += b.samples;
+  const double samples = total / particles;  // sampling times
+  const auto balance = [&](double g_assumed) {
+    double above = 0.0, worst = 0.0, mean = 0.0;
+    int n = 0;
+    for (auto b = bins.rbegin(); b != bins.rend(); ++b) {
+      const double M = (above + 0.5 * b->samples) / samples / width;  // mass per width above the bin's middle
+      above += b->samples;
+      if (b->y < h || b->y > H - 2 * h) continue;
+      double rho = 1.5;  // P(rho) = rho^3 - rho^2 = g M by Newton, on the branch rho > 1
+      for (int k = 0; k < 50; ++k) rho -= (rho * rho * rho - rho * rho - g_assumed * M) / (3 * rho * rho - 2 * rho);
+      const double e = b->rho / rho - 1.0;
+      worst = std::max(worst, std::abs(e));
+      mean += e;
+      ++n;
+    }
+    return std::make_tuple(mean / n, worst, n);
+  };
+  const auto [mean, worst, interior] = balance(g);
+  BOOST_TEST_MESSAGE("P(rho) against g M in " << interior << " interior bins: mean " << mean << ", largest " << worst);
+  // Measured: mean +0.04%, largest 0.19%. The bounds: 0.3% on the mean and 1% in any bin
+  // (a bin's mid-point mass is uncertain by where its layers lie within it, up to half a
+  // layer, 0.6 per width, most where M is small). A g or a pressure off by 10% moves the mean
+  // by 2% (the same data against g / 0.9 and g / 1.1, checked next), seven times the bound.
+  BOOST_TEST(interior > 25);
+  BOOST_TEST(std::abs(mean) < 0.003);
+  BOOST_TEST(worst < 0.01);
+  for (const double wrong : {0.9 * g, 1.1 * g}) BOOST_TEST(std::abs(std::get<0>(balance(wrong))) > 0.015);
+
+  double top = 0.0, in_y = 0.0;
+  int n_y = 0;
+  for (const Bin& b : bins) {
+    top = std::max(top, b.y);
+    if (b.y < h || b.y > H - 2 * h) continue;
+    in_y += b.rho / exact.at_depth(H - b.y) - 1.0;
+    ++n_y;
+  }
+  BOOST_TEST_MESSAGE("against the exact profile in y: mean " << in_y / n_y << " (the floor layer's shift); top bin at " << top);
   BOOST_TEST(std::abs(top - H) < h);  // the free surface where the exact column ends
 }
 
