@@ -9,11 +9,15 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <numbers>
 #include <tuple>
 #include <vector>
 
 #include "spam/app/case_loader.hpp"
 #include "spam/app/run_case.hpp"
+#include "spam/sph/lucy.hpp"
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
 #include "support.hpp"
 
 using namespace spam;
@@ -221,4 +225,81 @@ BOOST_AUTO_TEST_CASE(tension_makes_the_particles_clump_unless_artificial_stress_
   BOOST_TEST(clumped_p == 0.0);
   BOOST_TEST(grown_r < 10.0);
   BOOST_TEST(clumped_r == 0.0);
+}
+
+namespace {
+// The fastest growth rate of tension.toml's lattice by linearising its equations of motion about
+// the stretched lattice, over the wave vectors its periodic box holds. Displacements
+// xi_j = xi e^{i k x_j} give omega^2 xi = M(k) xi with
+//   M = m^2 (c^2 / rho^2 - 2 p / rho^3) g g^T + (2 p m / rho^2) C + 2 c_s m C C,
+//   g = sum_s grad w(s) sin(k . s),  C = sum_s H(s) (1 - cos(k . s)),
+// the sums over one particle's lattice neighbours s, H the Hessian of Lucy's w: the first two
+// terms are the SPAM motion equation's (Eq. 32b with the summation density; the sound-wave
+// test in test_spam.cpp checks their longitudinal part), the third the surface energy's
+// (Eq. 44, Phi = c_s sum |grad rho|^2, whose density gradients are m C xi). In tension (p < 0)
+// the second is negative: the unstable modes are those with a negative eigenvalue, growing as
+// e^{sigma t}, sigma^2 = -lambda_min. Returns the largest sigma.
+double linear_growth_rate(const Simulation<2>& s, double surface) {
+  const sph::Lucy<2> w(3.0);
+  double rho = 0.0;
+  for (const auto& [name, values] : const_cast<Simulation<2>&>(s).system.particle_arrays(0.0, s.state))
+    if (name == "density") rho = values.front();
+  const double m = s.system.mass(), p = rho * rho * rho - rho * rho, c2 = 3 * rho * rho - 2 * rho;  // rho0 = 1
+  const Vec<2> L = s.system.box().hi - s.system.box().lo;
+  std::vector<Vec<2>> near;
+  for (std::size_t j = 1; j < s.state.particles(); ++j) {
+    Vec<2> r = s.state.x().col(0) - s.state.x().col(Eigen::Index(j));
+    for (int a = 0; a < 2; ++a) r[a] -= L[a] * std::round(r[a] / L[a]);
+    if (r.norm() < 3.0) near.push_back(r);
+  }
+  double fastest = 0.0;
+  for (int n1 = 0; n1 < 20; ++n1) {    // k = 2 pi (n1 / Lx, n2 / Ly): 400 modes, one per particle,
+    for (int n2 = 0; n2 < 20; ++n2) {  // distinct modulo the triangular lattice's reciprocal one
+      const Vec<2> k(2 * std::numbers::pi * n1 / L[0], 2 * std::numbers::pi * n2 / L[1]);
+      Vec<2> g = Vec<2>::Zero();
+      Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+      for (const Vec<2>& r : near) {
+        const double q = r.norm(), d = w.derivative(q), dd = w.second_derivative(q);
+        const Vec<2> e = r / q;
+        const Eigen::Matrix2d H = dd * e * e.transpose() + d / q * (Eigen::Matrix2d::Identity() - e * e.transpose());
+        g += d * e * std::sin(k.dot(r));
+        C += H * (1.0 - std::cos(k.dot(r)));
+      }
+      const Eigen::Matrix2d M = m * m * (c2 / (rho * rho) - 2 * p / (rho * rho * rho)) * g * g.transpose() +
+                                2 * p * m / (rho * rho) * C + 2 * surface * m * C * C;
+      const double lowest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(M).eigenvalues()[0];
+      if (lowest < 0.0) fastest = std::max(fastest, std::sqrt(-lowest));
+    }
+  }
+  return fastest;
+}
+}  // namespace
+
+// The tensile instability's growth against its linear rate (Swegle, Hicks & Attaway 1995 derive
+// it for 1D SPH; here it is computed for this 2D lattice, above). tension.toml's noise (kT = 1e-8)
+// seeds every mode; the kinetic energy then grows as e^{2 sigma t} once the fastest mode leads.
+// Measured: the largest slope of ln K over 2 time units is 0.4658 against 2 sigma = 0.4742
+// without the surface energy (-1.8%, at t = 28, just before the clumps saturate it), and 0.3334
+// against 0.3498 with the case's (-4.7%, at t = 34: with it more modes grow at nearly the
+// fastest rate, and the slope is their weighted mean). The measured slope approaches 2 sigma
+// from below: allowed 3% (bare) and 6% (with the surface energy) below, 1% above. A pressure 10% off moves
+// sigma by about 5% (sigma^2 is nearly proportional to -p); the surface energy moves it by 26%.
+BOOST_AUTO_TEST_CASE(tension_grows_at_the_linear_rate, *boost::unit_test::label("long")) {
+  for (const double surface : {0.0, 0.1}) {
+    BOOST_TEST_CONTEXT("surface energy coefficient " << surface) {
+      Simulation<2> s = app::build_simulation<2>(
+          app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/column-spam-collapse/tension.toml",
+                         {"stages.0.duration=40", "stages.0.thermo_interval=0.5", fmt::format("terms.1.coefficient={}", surface)})
+              .root());
+      const double sigma = linear_growth_rate(s, surface);
+      Rows r;
+      BOOST_REQUIRE(run(s, r).exit == "completed");
+      double steepest = 0.0;
+      for (std::size_t i = 0; i + 4 < r.rows.size(); ++i)
+        steepest = std::max(steepest, std::log(r.rows[i + 4].kinetic / r.rows[i].kinetic) / (r.rows[i + 4].time - r.rows[i].time));
+      BOOST_TEST_MESSAGE("steepest d ln K / dt " << steepest << " against 2 sigma = " << 2 * sigma << " (" << steepest / (2 * sigma) - 1 << ")");
+      BOOST_TEST(steepest / (2 * sigma) > (surface > 0.0 ? 0.94 : 0.97));
+      BOOST_TEST(steepest / (2 * sigma) < 1.01);
+    }
+  }
 }
