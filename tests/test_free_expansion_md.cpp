@@ -93,3 +93,49 @@ BOOST_AUTO_TEST_CASE(grid_interpolation_conserves_mass_and_momentum) {
   BOOST_TEST_MESSAGE("grid momentum " << px << " against " << total_px << ": " << std::abs(px - total_px) / size << " of sum |p_x|");
   BOOST_TEST(std::abs(px - total_px) < 1e-5 * size);
 }
+
+// The full-size scene (N = 16384, t = 64), late average over t = 32 ... 64 against ln 4:
+// - entropy_lab counts every particle's kinetic energy as heat. Once the streams have mixed it
+//   holds no bias but the remaining flow: the sound still ringing in the periodic cell, which
+//   swings the entropy by +-3% between rows. Measured +1.2% over the window; allowed 2%.
+// - entropy_particle subtracts the local flow, a kernel average over the neighbours, and with it
+//   a share of the thermal motion: for independent velocities the weighted variance is short by
+//   eps = sum_j w_j^2 / (sum_j w_j)^2 (the self term included), so that its thermal energy is
+//   u + K (1 - eps) for u + K, u and K the potential and kinetic energies per particle. In a
+//   uniform gas of number density n, eps = (w(0)^2 + n int w^2) / (w(0) + n)^2 = 0.0895 for
+//   Lucy's h = 3 at n = 1: ln 4 + ln((u + K (1 - eps)) / (u + K)) = 1.317. Measured 1.329 (+0.9%,
+//   the ringing again); allowed 2%.
+// The approach with size: at N = 1024 the same window averages 1.22 (particles) and 1.28 (lab),
+// the edges of the initial square (within h of a quarter of its particles) and the small cell's
+// sound holding them back.
+BOOST_AUTO_TEST_CASE(full_size_expansion_thermalises_to_ln_4, *boost::unit_test::label("long")) {
+  Simulation<2> sim = app::build_simulation<2>(
+      app::load_case(app::case_file(std::string(SPAM_SOURCE_DIR) + "/cases/free-expansion-md"),
+                     {"stages.0.duration=64", "stages.0.frame_interval=64", "fields.cells=[16,16]"})
+          .root());
+  Rows r;
+  BOOST_REQUIRE(run(sim, r).exit == "completed");
+  const double n_particles = double(sim.state.particles()), area = 128.0 * 128.0, h = 3.0;
+  double particle = 0.0, lab = 0.0, u = 0.0, kinetic = 0.0;
+  int count = 0;
+  for (const auto& row : r.rows) {
+    if (row.time < 32.0) continue;
+    particle += row.extra[0], lab += row.extra[2], u += row.potential, kinetic += row.kinetic;
+    ++count;
+  }
+  particle /= count, lab /= count, u /= count * n_particles, kinetic /= count * n_particles;
+  // int w^2 dA of Lucy's 2D weight w = 5 / (pi h^2) (1 + 3q)(1 - q)^3 by Simpson's rule in q.
+  const double c = 5.0 / (std::numbers::pi * h * h);
+  double integral = 0.0;
+  const int steps = 2000;
+  for (int k = 0; k <= steps; ++k) {
+    const double q = double(k) / steps, f = std::pow(c * (1 + 3 * q) * std::pow(1 - q, 3), 2) * 2 * std::numbers::pi * q * h * h;
+    integral += f * (k == 0 || k == steps ? 1.0 : (k % 2 ? 4.0 : 2.0)) / (3.0 * steps);
+  }
+  const double n = n_particles / area, eps = (c * c + n * integral) / std::pow(c + n, 2);
+  const double expected = std::log(4.0) + std::log((u + kinetic * (1 - eps)) / (u + kinetic));
+  BOOST_TEST_MESSAGE("t = 32 ... 64: u " << u << ", K " << kinetic << " per particle; eps " << eps << "; entropy_particle " << particle
+                                         << " against " << expected << ", entropy_lab " << lab << " against ln 4");
+  BOOST_TEST(particle == expected, boost::test_tools::tolerance(0.02));
+  BOOST_TEST(lab == std::log(4.0), boost::test_tools::tolerance(0.02));
+}
