@@ -4,7 +4,9 @@
 #define BOOST_TEST_MODULE nose_hoover_oscillator
 #include <boost/test/unit_test.hpp>
 
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -105,19 +107,68 @@ BOOST_AUTO_TEST_CASE(the_poincare_section_is_consistent) {
   }
 }
 
-// The largest Lyapunov exponent. In the chaotic sea, from (0, 5, 0), the running estimate at
-// t = 20000 is 0.0145 (at t = 40000 0.0152; Posch, Hoover & Vesely's chaotic sea has about
-// 0.014): the finite-time estimate still wanders by about 0.002 between t = 10^4 and 4 10^4, hence
-// the window [0.011, 0.019]. From (0, 1, 0), on a torus, the estimate decays like ln(t)/t:
-// below 2e-3 at t = 20000.
+namespace {
+// The largest Lyapunov exponent of q' = p, p' = -q - zeta p, zeta' = p^2 - 1 (the case's
+// equations, T = 1, tau = 1), computed apart from the code: one tangent vector d' = J d along the
+// trajectory, J = [[0, 1, 0], [-1, -zeta, -p], [0, 2p, 0]], by RK4 (dt = 0.005, as the case),
+// normalised every unit time. Returns the finite-time exponents of consecutive segments of
+// length `segment` from (0, 5, 0).
+std::vector<double> tangent_space_exponents(double segment, int segments) {
+  using V = std::array<double, 6>;  // q, p, zeta, dq, dp, dzeta
+  const auto f = [](const V& y) {
+    return V{y[1], -y[0] - y[2] * y[1], y[1] * y[1] - 1.0, y[4], -y[3] - y[2] * y[4] - y[1] * y[5], 2.0 * y[1] * y[4]};
+  };
+  V y{0.0, 5.0, 0.0, 1.0, 0.0, 0.0};
+  const double dt = 0.005;
+  const long per_unit = 200, units = std::lround(segment);
+  std::vector<double> out;
+  for (int k = 0; k < segments; ++k) {
+    double growth = 0.0;
+    for (long u = 0; u < units; ++u) {
+      for (long s = 0; s < per_unit; ++s) {
+        V a = f(y), b, c, d, t;
+        for (int i = 0; i < 6; ++i) t[i] = y[i] + 0.5 * dt * a[i];
+        b = f(t);
+        for (int i = 0; i < 6; ++i) t[i] = y[i] + 0.5 * dt * b[i];
+        c = f(t);
+        for (int i = 0; i < 6; ++i) t[i] = y[i] + dt * c[i];
+        d = f(t);
+        for (int i = 0; i < 6; ++i) y[i] += dt / 6.0 * (a[i] + 2 * b[i] + 2 * c[i] + d[i]);
+      }
+      const double norm = std::sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5]);
+      growth += std::log(norm);
+      for (int i = 3; i < 6; ++i) y[i] /= norm;
+    }
+    out.push_back(growth / segment);
+  }
+  return out;
+}
+}  // namespace
+
+// The largest Lyapunov exponent. In the chaotic sea, from (0, 5, 0), the code's estimate (two
+// trajectories 1e-8 apart, renormalised) over t = 2 10^5 against the tangent-space computation
+// above over 10^6: the mean of five segments of 2 10^5 and their spread, the finite-time wander
+// any estimate of that length carries. The wander is large: the sea holds sticky regions near
+// its islands, and 20000-long segments scatter by 0.0035 (25%) about the mean, 2 10^5-long ones
+// by about 0.001. Measured: 0.01468 against 0.0141 +- 0.0009 (the tangent space reaches 0.01437 over
+// 2 10^6; Posch, Hoover & Vesely, Phys. Rev. A 33, 4253 (1986), give about 0.014). Allowed:
+// three spreads. At this length the exponent cannot see a thermostat coupling 10% off
+// (zeta' = 1.1 (p^2 - 1): 0.0148 over the first 2 10^5, against 0.0129 at 1.0), only chaos
+// against order. From (0, 1, 0), on a torus, the estimate decays like ln(t)/t: below 2e-3 at
+// t = 20000.
 BOOST_AUTO_TEST_CASE(lyapunov_exponent_separates_chaos_from_tori, *boost::unit_test::label("long")) {
   Observer<1> none;
-  Simulation<1> chaotic = load("case.toml", {"stages.0.duration=20000", "stages.0.thermo_interval=1000", "stages.0.frame_interval=20000"});
+  Simulation<1> chaotic = load("case.toml", {"stages.0.duration=200000", "stages.0.thermo_interval=10000", "stages.0.frame_interval=200000"});
   BOOST_REQUIRE(run(chaotic, none).exit == "completed");
   const double l = result(chaotic, "lyapunov_exponent");
-  BOOST_TEST_MESSAGE("chaotic sea: lambda = " << l);
-  BOOST_TEST(l > 0.011);
-  BOOST_TEST(l < 0.019);
+  const std::vector<double> segments = tangent_space_exponents(200000.0, 5);
+  double mean = 0.0, var = 0.0;
+  for (const double e : segments) mean += e / double(segments.size());
+  for (const double e : segments) var += (e - mean) * (e - mean) / double(segments.size() - 1);
+  const double spread = std::sqrt(var);
+  BOOST_TEST_MESSAGE("chaotic sea: lambda = " << l << " against the tangent space's " << mean << " +- " << spread);
+  BOOST_TEST(std::abs(l - mean) < 3.0 * spread);
+  BOOST_TEST(spread < 0.2 * mean);  // the segments resolve the exponent
 
   Simulation<1> torus = load("case.toml", {"initial.0.value=[1.0]", "stages.0.duration=20000", "stages.0.thermo_interval=1000",
                                            "stages.0.frame_interval=20000"});

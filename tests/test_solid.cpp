@@ -265,7 +265,9 @@ BOOST_AUTO_TEST_CASE(plate_penetration_energy_accounting_closes, *boost::unit_te
 // remedy.toml, the penetration with Monaghan's artificial stress (tensor form), 12 time units:
 // its work is booked as heat, so the accounting closes as without it (1e-4 of 600; measured
 // 5.9e-5 over 20 units), and the remedy changes the outcome little (README: the tension stays
-// mild and failure removes it): residual speed within 0.005 of case.toml's 1.5673.
+// mild and failure removes it): residual speed within 0.005 of case.toml's 1.5673. That number
+// is a regression value, case.toml's own output; what pins it physically is the refinement test
+// below (its first-order limit 1.64, 4% above it).
 BOOST_AUTO_TEST_CASE(plate_penetration_with_the_artificial_stress) {
   const Run r = run_file("cases/plate-penetration/remedy.toml", {"stages.0.duration=12"});
   double worst = 0.0;
@@ -281,8 +283,9 @@ BOOST_AUTO_TEST_CASE(plate_penetration_with_the_artificial_stress) {
 // units (the ball is through and its speed steady by t = 8, before waves from the plate's ends,
 // 30 units away at c_L = 1.22, return) for 10 time units. Measured 1.5673, 1.6039, 1.6223 on the
 // full plate: differences 0.037 and 0.018, first order (the artificial viscosity and the contact
-// range are first order in a), extrapolating to 1.64. Allowed: the difference at least halving
-// less a third (ratio > 1.5), the speeds within 0.1 of each other.
+// range are first order in a), extrapolating to 1.64. Allowed: the observed order
+// log2(ratio) between 0.6 and 1.6 (first order, with the slack of three resolutions), the speeds
+// within 0.1 of each other.
 BOOST_AUTO_TEST_CASE(plate_penetration_residual_speed_converges, *boost::unit_test::label("long")) {
   std::vector<double> speed;
   for (const double a : {1.0, 0.5, 0.25}) {
@@ -296,7 +299,8 @@ BOOST_AUTO_TEST_CASE(plate_penetration_residual_speed_converges, *boost::unit_te
   const double ratio = (speed[1] - speed[0]) / (speed[2] - speed[1]);
   BOOST_TEST_MESSAGE(fmt::format("difference ratio {:.3f} (order {:.2f}), extrapolated {:.4f}", ratio, std::log2(ratio),
                                  speed[2] + (speed[2] - speed[1]) / (ratio - 1)));
-  BOOST_TEST(ratio > 1.5);
+  BOOST_TEST(std::log2(ratio) > 0.6);
+  BOOST_TEST(std::log2(ratio) < 1.6);
   BOOST_TEST(std::abs(speed[2] - speed[0]) < 0.1);
 }
 
