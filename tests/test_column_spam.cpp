@@ -13,11 +13,12 @@
 #include <tuple>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
 #include "spam/app/case_loader.hpp"
 #include "spam/app/run_case.hpp"
 #include "spam/sph/lucy.hpp"
-#include <Eigen/Eigenvalues>
-#include <fmt/format.h>
 #include "support.hpp"
 
 using namespace spam;
@@ -113,7 +114,7 @@ BOOST_AUTO_TEST_CASE(equilibrium_profile_is_hydrostatic, *boost::unit_test::labe
   // Measured: mean +0.04%, largest 0.19%. The bounds: 0.3% on the mean and 1% in any bin
   // (a bin's mid-point mass is uncertain by where its layers lie within it, up to half a
   // layer, 0.6 per width, most where M is small). A g or a pressure off by 10% moves the mean
-  // by 2% (the same data against g / 0.9 and g / 1.1, checked next), seven times the bound.
+  // by 2% (the same data against 0.9 g and 1.1 g, checked next), seven times the bound.
   BOOST_TEST(interior > 25);
   BOOST_TEST(std::abs(mean) < 0.003);
   BOOST_TEST(worst < 0.01);
@@ -239,10 +240,10 @@ namespace {
 // (Eq. 44, Phi = c_s sum |grad rho|^2, whose density gradients are m C xi). In tension (p < 0)
 // the second is negative: the unstable modes are those with a negative eigenvalue, growing as
 // e^{sigma t}, sigma^2 = -lambda_min. Returns the largest sigma.
-double linear_growth_rate(const Simulation<2>& s, double surface) {
+double linear_growth_rate(Simulation<2>& s, double surface) {
   const sph::Lucy<2> w(3.0);
   double rho = 0.0;
-  for (const auto& [name, values] : const_cast<Simulation<2>&>(s).system.particle_arrays(0.0, s.state))
+  for (const auto& [name, values] : s.system.particle_arrays(0.0, s.state))
     if (name == "density") rho = values.front();
   const double m = s.system.mass(), p = rho * rho * rho - rho * rho, c2 = 3 * rho * rho - 2 * rho;  // rho0 = 1
   const Vec<2> L = s.system.box().hi - s.system.box().lo;
@@ -282,8 +283,9 @@ double linear_growth_rate(const Simulation<2>& s, double surface) {
 // without the surface energy (-1.8%, at t = 28, just before the clumps saturate it), and 0.3334
 // against 0.3498 with the case's (-4.7%, at t = 34: with it more modes grow at nearly the
 // fastest rate, and the slope is their weighted mean). The measured slope approaches 2 sigma
-// from below: allowed 3% (bare) and 6% (with the surface energy) below, 1% above. A pressure 10% off moves
-// sigma by about 5% (sigma^2 is nearly proportional to -p); the surface energy moves it by 26%.
+// from below: allowed 3% (bare) and 6% (with the surface energy) below, 1% above. A pressure
+// 10% off moves sigma by about 5% (sigma^2 is nearly proportional to -p); the surface energy
+// moves it by 26%.
 BOOST_AUTO_TEST_CASE(tension_grows_at_the_linear_rate, *boost::unit_test::label("long")) {
   for (const double surface : {0.0, 0.1}) {
     BOOST_TEST_CONTEXT("surface energy coefficient " << surface) {

@@ -150,9 +150,9 @@ std::vector<double> tangent_space_exponents(double segment, int segments) {
 // above over 10^6: the mean of five segments of 2 10^5 and their spread, the finite-time wander
 // any estimate of that length carries. The wander is large: the sea holds sticky regions near
 // its islands, and 20000-long segments scatter by 0.0035 (25%) about the mean, 2 10^5-long ones
-// by about 0.001. Measured: 0.01468 against 0.0141 +- 0.0009 (the tangent space reaches 0.01437 over
-// 2 10^6; Posch, Hoover & Vesely, Phys. Rev. A 33, 4253 (1986), give about 0.014). Allowed:
-// three spreads. At this length the exponent cannot see a thermostat coupling 10% off
+// by about 0.001. Measured: 0.01468 against 0.0141 +- 0.0009 (the tangent space reaches
+// 0.01437 over 2 10^6; Posch, Hoover & Vesely, Phys. Rev. A 33, 4253 (1986), give about
+// 0.014). Allowed: three spreads. At this length the exponent cannot see a thermostat coupling 10% off
 // (zeta' = 1.1 (p^2 - 1): 0.0148 over the first 2 10^5, against 0.0129 at 1.0), only chaos
 // against order. From (0, 1, 0), on a torus, the estimate decays like ln(t)/t: below 2e-3 at
 // t = 20000.
