@@ -28,6 +28,7 @@ function(spam_test name)
 endfunction()
 
 spam_test(test_integrators)
+spam_test(test_minimize)
 spam_test(test_neighbour_list)
 spam_test(test_threads)
 spam_test(test_config)

@@ -19,6 +19,7 @@
 
 #include "spam/boundaries/register.hpp"
 #include "spam/core/chaos.hpp"
+#include "spam/core/fire.hpp"
 #include "spam/core/integrators.hpp"
 #include "spam/md/register.hpp"
 #include "spam/sph/local_fields.hpp"
@@ -411,6 +412,23 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     st.thermo_every = whole_steps(s, "thermo_interval", s.number("thermo_interval", Range::positive()), st.dt);
     st.frame_every = s.has("frame_interval") ? whole_steps(s, "frame_interval", s.number("frame_interval", Range::positive()), st.dt) : 0;
     if (s.has("periodic")) st.periodic = s.booleans("periodic", D);
+    if (s.has("minimize")) {  // FIRE in this stage (core/fire.hpp), as LAMMPS's min_style fire
+      const ConfigTable m = s.table("minimize");
+      FireSettings f;
+      f.ftol = m.number_or("ftol", f.ftol, Range::positive());
+      f.etol = m.number_or("etol", f.etol, Range::non_negative());
+      f.dt_max = m.number_or("dt_max", f.dt_max, Range::at_least(1.0));
+      m.finish();
+      if (const Term<D>* t = Fire<D>::unfit(sim.system.terms_in(st.name)))
+        s.fail("minimize", fmt::format("minimisation needs forces from a potential energy alone, but term {} depends on velocities, "
+                                       "changes dx/dt or carries variables of its own; limit it to the other stages (its `stages` key)",
+                                       t->name()));
+      for (const auto& o : sim.operations)
+        if (o.runs_in(st.name))
+          s.fail("minimize", fmt::format("step operation {} would act between the minimiser's iterations; limit it to the other stages (its `stages` key)",
+                                         o.op->name()));
+      sim.stage_methods[sim.stages.size()] = std::make_unique<Fire<D>>(f);
+    }
     s.finish();
     sim.stages.push_back(std::move(st));
   }

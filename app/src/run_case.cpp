@@ -404,6 +404,15 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
       .add("neighbour_sorts", std::uint64_t(sim.system.sorts()))
       .add("frames", std::uint64_t(observer.frames()))
       .add("energy", energy);
+  if (!sim.stage_methods.empty()) {  // each minimize stage's outcome, under its name
+    JsonObject stages;
+    for (const auto& [index, m] : sim.stage_methods) {
+      JsonObject one;
+      for (const auto& [key, value] : m->results()) one.add(key, value);
+      stages.add(sim.stages[index].name, one);
+    }
+    result.add("minimize", stages);
+  }
   for (const auto& d : sim.diagnostics) {
     for (const auto& [key, value] : d->results()) result.add(key, value);
     for (const Table& t : d->tables()) write_table(o.out / t.file, t);

@@ -46,6 +46,10 @@ void save(const Simulation<D>& sim, const ResumePoint& at, ArchiveWriter& w) {
   sim.system.save(w);
   w.section(sim.integrator->name());
   sim.integrator->save(w);
+  for (const auto& [stage, m] : sim.stage_methods) {  // none unless the case has a minimize stage
+    w.section(m->name());
+    m->save(w);
+  }
   w.u64(sim.diagnostics.size());
   for (const auto& d : sim.diagnostics) {
     w.section(d->name());
@@ -107,6 +111,10 @@ ResumePoint restore(Simulation<D>& sim, ArchiveReader& r) {
   sim.system.load(r);
   r.section(sim.integrator->name());
   sim.integrator->load(r, sim.state);
+  for (auto& [stage, m] : sim.stage_methods) {
+    r.section(m->name());
+    m->load(r, sim.state);
+  }
   if (r.u64("diagnostic count") != sim.diagnostics.size()) r.fail("the case has a different number of diagnostics");
   for (auto& d : sim.diagnostics) {
     r.section(d->name());

@@ -2,7 +2,10 @@
 // Integrators see only y and f(t, y) (System::rates). They are interchangeable from the case
 // file through the registry in integrators.hpp.
 #include <span>
+#include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "spam/core/archive.hpp"
 #include "spam/core/parallel.hpp"
@@ -45,6 +48,11 @@ class Integrator {
     step(s, y, t, dt);
     return false;
   }
+  /// True once the method has reached its goal (a minimiser's convergence): the stage ends there.
+  virtual bool finished() const { return false; }
+  /// What the method reports in run.json at the end of its stage (a minimiser: converged,
+  /// iterations, force norm).
+  virtual std::vector<std::pair<std::string, double>> results() const { return {}; }
   /// Particles were reordered (new k = old perm[k]): reorder any per-particle history.
   virtual void permute(std::span<const std::size_t>) {}
   /// A step operation changed y between steps; `rates_changed` is false when f is known to be

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <numeric>
 #include <string>
@@ -119,6 +120,12 @@ struct Simulation {
   System<D> system;
   State<D> state;
   std::unique_ptr<Integrator<D>> integrator;
+  /// A stage's own method, by stage index (a minimize stage's FIRE); the integrator elsewhere.
+  std::map<std::size_t, std::unique_ptr<Integrator<D>>> stage_methods;
+  Integrator<D>& method(std::size_t stage) {
+    const auto it = stage_methods.find(stage);
+    return it == stage_methods.end() ? *integrator : *it->second;
+  }
   std::vector<Operation> operations;
   std::vector<Stage> stages;
   std::vector<std::unique_ptr<Diagnostic<D>>> diagnostics;
@@ -168,6 +175,7 @@ namespace detail {
 template <int D>
 void permute_all(Simulation<D>& sim, std::span<const std::size_t> perm) {
   sim.integrator->permute(perm);
+  for (auto& [stage, m] : sim.stage_methods) m->permute(perm);
   for (auto& d : sim.diagnostics) d->permute(perm);
 }
 // The index of the first particle with a non-finite position or velocity, or -1.
@@ -291,6 +299,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
 
   for (std::size_t si = at.stage; si < sim.stages.size(); ++si) {
     const Stage& stage = sim.stages[si];
+    Integrator<D>& method = sim.method(si);
     const bool resumed = resume && si == resume->stage;  // the stage in progress at the checkpoint
     detail::enter(sim, stage);
     at.stage = si;
@@ -305,7 +314,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
                     &sim.state);
       }
       if (auto s = detail::courant_stop(sim, stage.dt)) return stop(std::move(*s), &sim.state);
-      sim.integrator->start(sim.system, sim.state, sim.time, stage.dt);
+      method.start(sim.system, sim.state, sim.time, stage.dt);
       for (auto& d : sim.diagnostics) d->start(sim.system, sim.state, sim.time, stage.dt);
     }
     for (auto& o : sim.operations)
@@ -314,9 +323,9 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
     for (std::uint64_t k = at.done + 1; k <= stage.steps; ++k) {
       if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) {
         detail::permute_all(sim, perm);
-        sim.integrator->sync(sim.system, sim.state, sim.time, false);
+        method.sync(sim.system, sim.state, sim.time, false);
       }
-      const bool finite = sim.integrator->advance(sim.system, sim.state, good, sim.time, stage.dt);
+      const bool finite = method.advance(sim.system, sim.state, good, sim.time, stage.dt);
       ++sim.step;
       at.done = k;
       // Time from the step count, not by summing dt, so that rows of runs with different dt
@@ -331,7 +340,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       if (const auto parents = sim.system.take_remap(); !parents.empty()) detail::permute_all(sim, parents);  // rezoned
       if (any) {
         sim.system.forget_displacement();  // an operation may have moved particles
-        sim.integrator->sync(sim.system, sim.state, sim.time, changed);
+        method.sync(sim.system, sim.state, sim.time, changed);
       }
       if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); bad >= 0) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
@@ -346,7 +355,8 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       }
       for (auto& d : sim.diagnostics) d->after_step(sim.system, sim.state, sim.time, stage.dt);
 
-      const bool last = k == stage.steps;
+      const bool last = k == stage.steps || method.finished();  // a minimiser's stage ends where it converges
+      if (last) at.done = stage.steps;  // so that a checkpoint from here goes on with the next stage
       if (k % stage.thermo_every == 0 || last) {
         const ThermoRow row = measure(sim);
         if (!std::isfinite(row.total())) return stop({"non-finite energy", sim.step, -1, "reduce the time step"}, &good);
@@ -376,6 +386,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
         last_progress = now;
         observer.progress(double(sim.step) / double(total), double(sim.step) / seconds());
       }
+      if (last) break;
     }
   }
   output([&] { observer.checkpoint(sim, at); });

@@ -372,6 +372,13 @@ class System {
     for (const Entry& e : terms_) out.push_back(e.term.get());
     return out;
   }
+  /// The terms that act in stage `stage` (those without a `stages` list act in every one).
+  std::vector<const Term<D>*> terms_in(const std::string& stage) const {
+    std::vector<const Term<D>*> out;
+    for (const Entry& e : terms_)
+      if (e.stages.empty() || std::find(e.stages.begin(), e.stages.end(), stage) != e.stages.end()) out.push_back(e.term.get());
+    return out;
+  }
 
   const Box<D>& box() const { return box_; }
   const Particles& particles() const { return particles_; }
