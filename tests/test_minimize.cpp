@@ -25,7 +25,7 @@ double result(const Simulation<1>& s, std::size_t stage, const std::string& key)
 
 // A chain of ten particles with springs (stiffness 1, rest length 1) whose first particle is
 // fixed at x = 1, pulled along +x by gravity g: `max` iterations of FIRE to |F| < 1e-12.
-Simulation<1> hanging_chain(double g, const std::string& max_time) {
+Simulation<1> hanging_chain(double g, const std::string& max_time, const std::string& tolerances = "ftol = 1e-12") {
   return test::case_from_text<1>("hanging", R"(
 [particles]
 lattice = "chain"
@@ -46,7 +46,7 @@ dt = 0.1
 name = "relax"
 duration = )" + max_time + R"(
 thermo_interval = 10.0
-minimize = { ftol = 1e-12 }
+minimize = { )" + tolerances + R"( }
 )");
 }
 
@@ -84,6 +84,24 @@ BOOST_AUTO_TEST_CASE(an_unconverged_minimisation_ends_at_its_limit) {
   BOOST_TEST(sim.step == 10u);
   BOOST_TEST(result(sim, 0, "converged") == 0.0);
   BOOST_TEST(result(sim, 0, "iterations") == 10.0);
+}
+
+// With etol the stage ends where an iteration changes the energy by less than etol of its size
+// (LAMMPS's etol, checked only `delay` iterations after a reset), before the force is small:
+// fewer iterations (202 against 614), and an energy error a few tens of etol (etol = 1e-10:
+// measured 2.4e-9 against the ftol = 1e-12 run's energy; allowed 1e-8). Checked at every
+// iteration instead, it stopped at 166 with an error of 4e-8.
+BOOST_AUTO_TEST_CASE(the_energy_tolerance_ends_a_minimisation_sooner) {
+  test::ThermoRows<1> by_force, by_energy;
+  Simulation<1> f = hanging_chain(0.05, "1000.0"), e = hanging_chain(0.05, "1000.0", "ftol = 1e-300, etol = 1e-10");
+  BOOST_REQUIRE(run(f, by_force).exit == "completed");
+  BOOST_REQUIRE(run(e, by_energy).exit == "completed");
+  const double ef = by_force.rows.back().potential, ee = by_energy.rows.back().potential;
+  BOOST_TEST_MESSAGE("energy " << ee << " after " << result(e, 0, "iterations") << " iterations (etol) against " << ef << " after "
+                               << result(f, 0, "iterations") << " (ftol): relative difference " << std::abs(ee / ef - 1));
+  BOOST_TEST(result(e, 0, "converged") == 1.0);
+  BOOST_TEST(result(e, 0, "iterations") < result(f, 0, "iterations"));
+  BOOST_TEST(std::abs(ee - ef) < 1e-8 * std::abs(ef));
 }
 
 // A Lennard-Jones fcc crystal (256 atoms at rho = 1, cutoff 2.5 sigma: under some tension, zero

@@ -11,7 +11,8 @@
 //   v += dt F / m;  v = (1 - alpha) v + alpha |v| F / |F|;  x += dt v;  F = F(x).
 // Norms are over the whole force and velocity vectors. Converged when |F| < ftol (LAMMPS's
 // ftol: the length of the global force vector) or, with etol > 0, when the potential energy
-// changed by less than etol times its mean magnitude over the last iteration (LAMMPS's etol).
+// changed by less than etol times its mean magnitude over the last iteration (LAMMPS's etol,
+// checked, as there, only `delay` iterations after the last reset).
 // A minimisation stage's time is fictitious: each iteration counts the stage's dt.
 #include <algorithm>
 #include <cmath>
@@ -116,7 +117,9 @@ class Fire final : public Integrator<D> {
     converged_ = force_norm_ < set_.ftol;
     if (set_.etol > 0.0) {
       const double e = s.potential_energy(t + dt_, y);
-      converged_ = converged_ || std::abs(e - energy_) < set_.etol * 0.5 * (std::abs(e) + std::abs(energy_) + 1e-300);
+      // Only once `delay` iterations have passed since the last reset, as LAMMPS does: just
+      // after one the velocity is zero and the energy barely moves.
+      converged_ = converged_ || (positive_ > set_.delay && std::abs(e - energy_) < set_.etol * 0.5 * (std::abs(e) + std::abs(energy_) + 1e-300));
       energy_ = e;
     }
   }
