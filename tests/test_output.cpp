@@ -3,7 +3,10 @@
 #define BOOST_TEST_MODULE output
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <numeric>
 #include <fstream>
 #include <random>
 
@@ -130,4 +133,103 @@ BOOST_AUTO_TEST_CASE(a_shorter_run_leaves_no_stale_frames) {
   o.force = true;
   BOOST_REQUIRE(app::run_case(app::load_case(file, {"integrator.dt=0.04", "stages.0.duration=25.6"}), o) == "completed");
   BOOST_TEST(fs::exists(foreign / "frames/notes.txt"));
+}
+
+// [output] lammps_data writes the last state as a LAMMPS data file that reads back as the same
+// particles: two sets of different masses streaming across the periodic x faces and falling
+// under gravity onto a reflecting floor (open in y). Read back as a case's particle file, the
+// positions (wrapped into the box on x), velocities, masses and groups are those of the last
+// frame, to the 17 digits written (exact but for the wrap's one subtraction: 1e-15 of the box).
+BOOST_AUTO_TEST_CASE(lammps_data_output_reads_back_as_the_last_state) {
+  const fs::path dir = test::fresh_dir("spam-test-lammps-data");
+  const auto write = [&](const std::string& file, const std::string& text) {
+    std::ofstream(dir / file) << text;
+    return dir / file;
+  };
+  const fs::path a = write("a.toml", R"([case]
+name = "stream"
+dimension = 2
+[[particles]]
+group = "light"
+mass = 0.5
+spacing = 1.0
+velocity = [1.3, 0.2]
+region = { type = "box", lo = [0.0, 2.0], hi = [8.0, 4.0] }
+[[particles]]
+group = "heavy"
+mass = 2.0
+spacing = 1.0
+velocity = [-0.7, 0.0]
+region = { type = "box", lo = [0.0, 5.0], hi = [8.0, 7.0] }
+[box]
+periodic = [true, false]
+lo = [0.0, 0.0]
+hi = [8.0, 10.0]
+[[terms]]
+type = "gravity"
+acceleration = [0.0, -0.5]
+[[operations]]
+type = "reflect"
+axis = 1
+position = 0.0
+side = "lower"
+[integrator]
+type = "rk4"
+dt = 0.01
+[[stages]]
+name = "run"
+duration = 7.3
+thermo_interval = 7.3
+[output]
+lammps_data = true
+)");
+  app::RunOptions o;
+  o.out = dir / "a";
+  o.quiet = true;
+  BOOST_REQUIRE(app::run_case(app::load_case(a, {}), o) == "completed");
+  const std::string data = test::read_file(o.out / "final.data");
+  BOOST_TEST(data.find("32 atoms\n2 atom types\n") != std::string::npos);
+  BOOST_TEST(data.find("1 0.5 # light\n2 2 # heavy\n") != std::string::npos);
+  const app::Frame last = app::read_vtp(o.out / "frames/particles_000001.vtp");
+
+  const fs::path b = write("b.toml", R"([case]
+name = "back"
+dimension = 2
+[[particles]]
+file = "a/final.data"
+types = ["light", "heavy"]
+[box]
+periodic = [true, false]
+lo = [0.0, 0.0]
+hi = [8.0, 10.0]
+[[terms]]
+type = "gravity"
+acceleration = [0.0, -0.5]
+[integrator]
+type = "rk4"
+dt = 0.01
+[[stages]]
+name = "run"
+duration = 0.01
+thermo_interval = 0.01
+)");
+  const Simulation<2> back = app::build_simulation<2>(app::load_case(b, {}).root());
+  BOOST_REQUIRE(back.state.particles() == last.id.size());
+  std::vector<std::size_t> order(last.id.size());  // the frame's rows in id order, as the file's
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return last.id[p] < last.id[q]; });
+  double worst = 0.0, left_box = 0.0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::size_t i = order[k];
+    const double x = last.points[3 * i] - 8.0 * std::floor(last.points[3 * i] / 8.0);
+    left_box = std::max(left_box, std::abs(last.points[3 * i] - x));
+    worst = std::max({worst, std::abs(back.state.x()(0, Eigen::Index(k)) - x), std::abs(back.state.x()(1, Eigen::Index(k)) - last.points[3 * i + 1])});
+    BOOST_TEST(back.state.v()(0, Eigen::Index(k)) == last.arrays[0].values[3 * i]);
+    BOOST_TEST(back.state.v()(1, Eigen::Index(k)) == last.arrays[0].values[3 * i + 1]);
+    const std::string group = last.group_names[std::size_t(last.group[i])];
+    BOOST_TEST(back.system.particles().group_names[std::size_t(back.system.particles().group[k])] == group);
+    BOOST_TEST(back.system.mass(k) == (group == "light" ? 0.5 : 2.0));
+  }
+  BOOST_TEST(left_box > 1.0);  // particles did cross the periodic faces
+  BOOST_TEST(worst < 1e-14);
 }

@@ -404,6 +404,31 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     }
   }
 
+  if (root.has("output")) {
+    const ConfigTable t = root.table("output");
+    sim.output.frames = t.boolean_or("frames", true);
+    if (t.has("arrays")) {
+      sim.output.arrays = t.strings("arrays");
+      sim.output.arrays_key = t.where_key("arrays");
+    }
+    sim.output.lammps_data = t.boolean_or("lammps_data", false);
+    if (sim.output.lammps_data) {
+      if (rezoned) t.fail("lammps_data", "a rezone operation gives particles masses of their own, and an atomic LAMMPS data file has one mass a type");
+      const Particles& p = sim.system.particles();
+      if (!p.mass.empty()) {
+        std::vector<double> first(p.group_names.size(), -1.0);
+        for (std::size_t i = 0; i < p.mass.size(); ++i) {
+          double& m = first[std::size_t(p.group[i])];
+          if (m < 0.0) m = p.mass[i];
+          if (m != p.mass[i])
+            t.fail("lammps_data", fmt::format("group {} holds particles of different masses, and an atomic LAMMPS data file has one mass a type (a group)",
+                                              p.group_names[std::size_t(p.group[i])]));
+        }
+      }
+    }
+    t.finish();
+  }
+
   for (const ConfigTable& s : stage_tables) {
     Stage st;
     st.name = s.string("name");

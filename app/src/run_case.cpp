@@ -1,7 +1,11 @@
 #include "spam/app/run_case.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <numeric>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -194,8 +198,10 @@ template <int D>
 class OutputObserver final : public Observer<D> {
  public:
   OutputObserver(const fs::path& out, const RunOptions& o, const std::optional<typename Simulation<D>::FieldOutput>& fields,
-                 std::string case_head, const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics)
-      : diagnostics_(diagnostics), frames_(out, "particles", "vtp"), out_(out), progress_(o.progress), interrupt_(o.interrupt),
+                 typename Simulation<D>::OutputChoices choices, std::string case_head,
+                 const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics)
+      : diagnostics_(diagnostics), choices_(std::move(choices)), frames_(out, "particles", "vtp"), out_(out), progress_(o.progress),
+        interrupt_(o.interrupt),
         case_head_(std::move(case_head)), last_flush_(std::chrono::steady_clock::now()) {
     if (fields) {
       fields_ = *fields;
@@ -205,7 +211,7 @@ class OutputObserver final : public Observer<D> {
 
   /// Goes on from a checkpoint's output state (before the run calls columns()).
   void restore(OutputState s) {
-    frames_.restore(std::move(s.particle_frames));
+    if (choices_.frames) frames_.restore(std::move(s.particle_frames));
     if (field_frames_) field_frames_->restore(std::move(s.field_frames));
     else if (!s.field_frames.empty()) throw CheckpointError("the checkpoint has grid-field frames, the case has no [fields]");
     pending_thermo_ = std::move(s.thermo);
@@ -266,7 +272,11 @@ class OutputObserver final : public Observer<D> {
   }
 
   void frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
-    frames_.write(make_frame(s, y, step, time, diagnostics_));
+    if (choices_.frames) {
+      Frame f = make_frame(s, y, step, time, diagnostics_);
+      if (choices_.arrays) f.arrays = chosen(std::move(f.arrays), *choices_.arrays, choices_.arrays_key);
+      frames_.write(f);
+    }
     if (fields_) field_frames_->write(make_fields(s, y, *fields_, time, diagnostics_));
     thermo_->flush();
   }
@@ -294,7 +304,26 @@ class OutputObserver final : public Observer<D> {
  private:
   double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
 
+  // The frame arrays the case asked for ([output] arrays), in its order; a name the frames do
+  // not have is the case's error, found at the first frame (the arrays come from the terms and
+  // diagnostics as they run).
+  static std::vector<PointArray> chosen(std::vector<PointArray> all, const std::vector<std::string>& names, const std::string& key) {
+    std::string have;
+    for (const PointArray& a : all) have += (have.empty() ? "" : ", ") + a.name;
+    std::vector<PointArray> out;
+    for (const std::string& n : names) {
+      const auto it = std::find_if(all.begin(), all.end(), [&](const PointArray& a) { return a.name == n; });
+      if (it == all.end()) {
+        throw ConfigError(fmt::format("{}: the frames have no per-particle array \"{}\"; this run's are {} (id and group come always)", key, n,
+                                      have.empty() ? "none" : have));
+      }
+      out.push_back(std::move(*it));
+    }
+    return out;
+  }
+
   const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics_;
+  typename Simulation<D>::OutputChoices choices_;
   FrameSeries frames_;
   std::optional<typename Simulation<D>::FieldOutput> fields_;
   std::optional<FrameSeries> field_frames_;
@@ -310,6 +339,67 @@ class OutputObserver final : public Observer<D> {
   bool have_first_ = false;
   double max_drift_ = 0.0, scale_ = 0.0;
 };
+
+// The state as a LAMMPS data file (`write_data`, atom style atomic), which read_data and spam's
+// own reader take: ids from 1 in spam's id order, a type per group (type k + 1 is group k, its
+// name in the Masses comment), the box, the positions (wrapped into the box on periodic axes) and
+// the velocities. An open axis gets the box's bounds widened to hold every particle, since
+// LAMMPS drops atoms outside a data file's box; the unused axes of 1D and 2D get [-0.5, 0.5].
+template <int D>
+std::string lammps_data(const Simulation<D>& sim, const std::string& name) {
+  const Box<D>& box = sim.system.box();
+  const Particles& p = sim.system.particles();
+  const std::size_t n = sim.state.particles();
+  std::array<double, 3> lo{-0.5, -0.5, -0.5}, hi{0.5, 0.5, 0.5};
+  std::vector<std::array<double, 3>> x(n, {0.0, 0.0, 0.0});
+  for (int a = 0; a < D; ++a) {
+    lo[std::size_t(a)] = box.lo[a], hi[std::size_t(a)] = box.hi[a];
+    const double length = box.hi[a] - box.lo[a];
+    for (std::size_t i = 0; i < n; ++i) {
+      double q = sim.state.x()(a, Eigen::Index(i));
+      if (box.periodic[a]) {
+        q -= length * std::floor((q - box.lo[a]) / length);
+        if (q >= box.hi[a]) q = box.lo[a];  // round-off at the upper face
+      }
+      x[i][std::size_t(a)] = q;
+    }
+    if (!box.periodic[a]) {
+      for (std::size_t i = 0; i < n; ++i) {
+        lo[std::size_t(a)] = std::min(lo[std::size_t(a)], x[i][std::size_t(a)]);
+        hi[std::size_t(a)] = std::max(hi[std::size_t(a)], x[i][std::size_t(a)]);
+      }
+    }
+  }
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  std::string t = fmt::format("LAMMPS data file written by spam: case {}, t = {:.17g}, step {}\n\n{} atoms\n{} atom types\n\n", name, sim.time,
+                              sim.step, n, p.group_names.size());
+  for (std::size_t a = 0; a < 3; ++a) t += fmt::format("{:.17g} {:.17g} {}lo {}hi\n", lo[a], hi[a], "xyz"[a], "xyz"[a]);
+  t += "\nMasses\n\n";
+  for (std::size_t g = 0; g < p.group_names.size(); ++g) {
+    double m = sim.system.mass();
+    for (std::size_t i = 0; i < n; ++i)
+      if (std::size_t(p.group[i]) == g) {
+        m = sim.system.mass(i);
+        break;
+      }
+    t += fmt::format("{} {:.17g} # {}\n", g + 1, m, p.group_names[g]);
+  }
+  t += "\nAtoms # atomic\n\n";
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::size_t i = order[r];
+    t += fmt::format("{} {} {:.17g} {:.17g} {:.17g}\n", r + 1, p.group[i] + 1, x[i][0], x[i][1], x[i][2]);
+  }
+  t += "\nVelocities\n\n";
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::size_t i = order[r];
+    std::array<double, 3> v{0.0, 0.0, 0.0};
+    for (int a = 0; a < D; ++a) v[std::size_t(a)] = sim.state.v()(a, Eigen::Index(i));
+    t += fmt::format("{} {:.17g} {:.17g} {:.17g}\n", r + 1, v[0], v[1], v[2]);
+  }
+  return t;
+}
 
 std::string read_text(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -364,7 +454,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
 
   ArchiveWriter case_head;
   save_case(case_head, doc, info);
-  OutputObserver<D> observer(o.out, o, sim.fields, case_head.bytes(), sim.diagnostics);
+  OutputObserver<D> observer(o.out, o, sim.fields, sim.output, case_head.bytes(), sim.diagnostics);
   if (output) observer.restore(std::move(*output));
   const std::size_t initial_particles = sim.state.particles();
   RunResult r;
@@ -381,8 +471,14 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
     } catch (const OutputError&) {
     }
     throw;
+  } catch (const ConfigError& e) {  // found as the run went (an [output] array no frame has)
+    JsonObject stop;
+    stop.add("reason", e.what()).add("step", sim.step).add("hint", "mend the case file");
+    write_atomically(o.out / "run.json", JsonObject(head).add("stop", stop).add("exit", "bad input").str() + "\n");
+    throw;
   }
   observer.finish();
+  if (sim.output.lammps_data && r.exit == "completed") write_atomically(o.out / "final.data", lammps_data(sim, info.name));
 
   // Particle-steps with the mean of the first and last counts (they differ after rezoning).
   const double particle_steps = double(r.steps) * 0.5 * double(initial_particles + sim.state.particles());

@@ -89,6 +89,11 @@ void ConfigTable::fail(std::string_view key, std::string_view message) const {
   throw ConfigError(fmt::format("{}: {}: {}", where(s), key_path(key), message));
 }
 
+std::string ConfigTable::where_key(std::string_view key) const {
+  const toml::node* n = find(key);
+  return fmt::format("{}: {}", where(n ? n->source() : table_->source()), key_path(key));
+}
+
 std::string ConfigTable::where_table() const {
   return fmt::format("{}: {}", where(table_->source()), path_.empty() ? "(top level)" : path_);
 }

@@ -85,6 +85,8 @@ class ConfigTable {
 
   /// "file:line: table" for messages about the table as a whole.
   std::string where_table() const;
+  /// "file:line: table.key" of `key` (the table's line if absent), for a check made later.
+  std::string where_key(std::string_view key) const;
 
   /// Dotted name of a key of this table, e.g. "integrator.dt".
   std::string key_path(std::string_view key) const;

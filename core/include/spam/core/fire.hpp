@@ -13,7 +13,8 @@
 // ftol: the length of the global force vector) or, with etol > 0, when the potential energy
 // changed by less than etol times its mean magnitude over the last iteration (LAMMPS's etol,
 // checked, as there, only `delay` iterations after the last reset).
-// A minimisation stage's time is fictitious: each iteration counts the stage's dt.
+// It starts from rest, whatever the velocities it is handed, as LAMMPS's minimize does. A
+// minimisation stage's time is fictitious: each iteration counts the stage's dt.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -72,6 +73,7 @@ class Fire final : public Integrator<D> {
     double* const x = y.data().data();
     double* const v = x + m;
     const double* const a = a_.data().data() + m;
+    if (iteration_ == 0) parallel_for(m, [&](std::size_t c) { v[c] = 0.0; });  // from rest, as LAMMPS's minimize
     const auto dot = [&](auto&& f) { return parallel_sum(y.particles(), [&](std::size_t b, std::size_t e) {
                                        double sum = 0.0;
                                        for (std::size_t i = b; i < e; ++i) sum += f(i);

@@ -138,6 +138,14 @@ struct Simulation {
     std::uint64_t every = 0;  ///< steps between the samples averaged into each frame; 0: the frame's state alone
   };
   std::optional<FieldOutput> fields;
+  /// What the app writes of the particles (the case's [output] table).
+  struct OutputChoices {
+    bool frames = true;                               ///< the .vtp frames and particles.pvd
+    std::optional<std::vector<std::string>> arrays;  ///< the frames' per-particle arrays; all if absent
+    std::string arrays_key;                           ///< "file:line: output.arrays", for the check at the first frame
+    bool lammps_data = false;                         ///< OUT/final.data, the last state as LAMMPS's write_data
+  };
+  OutputChoices output;
   Limits limits;
   std::uint64_t checkpoint_every = 0;  ///< steps between checkpoints (over the whole run); 0: none
   /// Wall-clock seconds between checkpoints, beside the step interval (15 minutes unless the case
