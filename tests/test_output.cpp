@@ -233,3 +233,46 @@ thermo_interval = 0.01
   BOOST_TEST(left_box > 1.0);  // particles did cross the periodic faces
   BOOST_TEST(worst < 1e-14);
 }
+
+// [output] frames = false writes no particle frames and no collection; arrays chooses the
+// frames' arrays, in its order; an array the frames lack stops the run at its first frame, with
+// the key's place, the arrays the run has, and run.json saying so.
+BOOST_AUTO_TEST_CASE(output_choices_limit_the_frames) {
+  const auto file = app::case_file(std::string(SPAM_SOURCE_DIR) + "/cases/harmonic-chain");
+  const auto run_with = [&](const std::string& name, std::vector<std::string> sets) {
+    app::RunOptions o;
+    o.out = test::fresh_dir(name) / "run";
+    o.quiet = true;
+    sets.push_back("stages.0.duration=12.8");
+    return std::make_pair(o.out, app::run_case(app::load_case(file, sets), o));
+  };
+  const auto [none, done] = run_with("spam-test-no-frames", {"output.frames=false"});
+  BOOST_TEST(done == "completed");
+  BOOST_TEST(!fs::exists(none / "particles.pvd"));
+  BOOST_TEST(fs::is_empty(none / "frames"));
+  BOOST_TEST(fs::exists(none / "thermo.csv"));
+
+  // A SPAM run's frames hold velocity, density and pressure: two of them, in the case's order.
+  app::RunOptions o;
+  o.out = test::fresh_dir("spam-test-some-arrays") / "run";
+  o.quiet = true;
+  BOOST_TEST(app::run_case(app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/column-spam-equilibrium/small.toml",
+                                          {"stages.0.duration=1", "output.arrays=[\"pressure\", \"velocity\"]"}),
+                           o) == "completed");
+  const app::Frame f = app::read_vtp(o.out / "frames/particles_000001.vtp");
+  BOOST_REQUIRE(f.arrays.size() == 2u);
+  BOOST_TEST(f.arrays[0].name == "pressure");
+  BOOST_TEST(f.arrays[1].name == "velocity");
+  BOOST_TEST(f.id.size() == 500u);
+
+  std::string message;
+  o.out = test::fresh_dir("spam-test-missing-array") / "run";
+  try {
+    app::run_case(app::load_case(file, {"output.arrays=[\"density\"]"}), o);
+  } catch (const ConfigError& e) {
+    message = e.what();
+  }
+  BOOST_TEST_MESSAGE(message);
+  BOOST_TEST(message.find("output.arrays: the frames have no per-particle array \"density\"; this run's are velocity") != std::string::npos);
+  BOOST_TEST(test::read_file(o.out / "run.json").find("\"exit\": \"bad input\"") != std::string::npos);
+}
