@@ -70,9 +70,11 @@ check_scene fields-average KILL "$source/cases/column-md" --set particles.column
 check_scene lj-fluid KILL "$source/cases/lj-fluid" --set stages.0.duration=2 --set stages.1.duration=30 \
   --set diagnostics.2.start=2 --set diagnostics.3.start=2 --set checkpoint.interval_steps=1500
 
-# A FIRE minimisation (its step, mixing and counters kept in the checkpoint), killed within it.
+# A FIRE minimisation (its step, mixing and counters kept in the checkpoint), killed within it;
+# frames as VTK and extended XYZ, and the LAMMPS data file at the end.
 check_scene lj-minimize KILL "$source/cases/lj-fluid" --set stages.0.duration=2 --set 'stages.1.minimize={ftol=1e-6}' \
-  --set stages.1.duration=20 --set diagnostics.2.start=2 --set diagnostics.3.start=2 --set checkpoint.interval_steps=800
+  --set stages.1.duration=20 --set diagnostics.2.start=2 --set diagnostics.3.start=2 --set checkpoint.interval_steps=800 \
+  --set 'output={formats=["vtk","xyz"],lammps_data=true}'
 
 # The Langevin thermostat's random stream (kept in the checkpoint), killed within its stage.
 check_scene lj-langevin KILL "$source/cases/lj-fluid" --set operations.0.type=langevin --set operations.0.damping=0.5 \

@@ -276,3 +276,37 @@ BOOST_AUTO_TEST_CASE(output_choices_limit_the_frames) {
   BOOST_TEST(message.find("output.arrays: the frames have no per-particle array \"density\"; this run's are velocity") != std::string::npos);
   BOOST_TEST(test::read_file(o.out / "run.json").find("\"exit\": \"bad input\"") != std::string::npos);
 }
+
+// formats = ["vtk", "xyz"]: each frame also as extended XYZ, the same particles and numbers as
+// its .vtp (17 digits: exact), with the box as Lattice and Origin, pbc and the time.
+BOOST_AUTO_TEST_CASE(extended_xyz_frames_hold_the_vtk_frames_numbers) {
+  app::RunOptions o;
+  o.out = test::fresh_dir("spam-test-xyz") / "run";
+  o.quiet = true;
+  BOOST_REQUIRE(app::run_case(app::load_case(fs::path(SPAM_SOURCE_DIR) / "cases/column-spam-equilibrium/small.toml",
+                                             {"stages.0.duration=1", "output.formats=[\"vtk\", \"xyz\"]"}),
+                              o) == "completed");
+  const app::Frame f = app::read_vtp(o.out / "frames/particles_000001.vtp");
+  std::istringstream in(test::read_file(o.out / "frames/particles_000001.xyz"));
+  std::string line;
+  std::getline(in, line);
+  BOOST_TEST(line == "500");
+  std::getline(in, line);
+  BOOST_TEST_MESSAGE(line);
+  BOOST_TEST(line.find("Lattice=\"8 0 0 0 60 0 0 0 1\" Origin=\"0 0 -0.5\" pbc=\"T F F\" Time=1 ") == 0u);  // 2D: a unit thickness
+  BOOST_TEST(line.find("Properties=species:S:1:pos:R:3:id:I:1:velocity:R:3:density:R:1:pressure:R:1") != std::string::npos);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < 500; ++i) {
+    std::getline(in, line);
+    std::istringstream row(line);
+    std::string species;
+    double x[3], v[3], rho, p;
+    std::int64_t id;
+    row >> species >> x[0] >> x[1] >> x[2] >> id >> v[0] >> v[1] >> v[2] >> rho >> p;
+    BOOST_TEST(species == "bulk");
+    BOOST_TEST(id == f.id[i]);
+    for (int a = 0; a < 3; ++a) worst = std::max({worst, std::abs(x[a] - f.points[3 * i + std::size_t(a)]), std::abs(v[a] - f.arrays[0].values[3 * i + std::size_t(a)])});
+    worst = std::max({worst, std::abs(rho - f.arrays[1].values[i]), std::abs(p - f.arrays[2].values[i])});
+  }
+  BOOST_TEST(worst == 0.0);
+}

@@ -407,6 +407,13 @@ Simulation<D> build_simulation(const ConfigTable& root) {
   if (root.has("output")) {
     const ConfigTable t = root.table("output");
     sim.output.frames = t.boolean_or("frames", true);
+    if (t.has("formats")) {
+      const std::vector<std::string> f = t.strings("formats");
+      for (const std::string& name : f)
+        if (name != "vtk" && name != "xyz") t.fail("formats", fmt::format("expected \"vtk\" or \"xyz\", got \"{}\"", name));
+      sim.output.vtk = std::find(f.begin(), f.end(), "vtk") != f.end();
+      sim.output.xyz = std::find(f.begin(), f.end(), "xyz") != f.end();
+    }
     if (t.has("arrays")) {
       sim.output.arrays = t.strings("arrays");
       sim.output.arrays_key = t.where_key("arrays");

@@ -217,8 +217,29 @@ std::string FrameSeries::name(std::size_t index) const { return fmt::format("fra
 
 void FrameSeries::write(const Frame& frame) {
   const std::string file = name(entries_.size());
-  write_vtp(dir_ / file, frame);
+  if (vtk_) write_vtp(dir_ / file, frame);
+  if (xyz_) write_xyz(dir_ / fs::path(file).replace_extension(".xyz"), frame);
   add(frame.time, file);
+}
+
+void write_xyz(const fs::path& path, const Frame& f) {
+  const std::size_t n = f.id.size();
+  std::string t = fmt::format("{}\nLattice=\"{:.17g} 0 0 0 {:.17g} 0 0 0 {:.17g}\" Origin=\"{:.17g} {:.17g} {:.17g}\" pbc=\"{} {} {}\" Time={:.17g} "
+                              "Properties=species:S:1:pos:R:3:id:I:1",
+                              n, f.hi[0] - f.lo[0], f.hi[1] - f.lo[1], f.hi[2] - f.lo[2], f.lo[0], f.lo[1], f.lo[2], f.periodic[0] ? "T" : "F",
+                              f.periodic[1] ? "T" : "F", f.periodic[2] ? "T" : "F", f.time);
+  for (const PointArray& a : f.arrays) t += fmt::format(":{}:R:{}", a.name, a.components);
+  t += "\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t g = std::size_t(f.group[i]);
+    t += g < f.group_names.size() ? f.group_names[g] : fmt::format("g{}", g);
+    for (std::size_t a = 0; a < 3; ++a) t += fmt::format(" {:.17g}", f.points[3 * i + a]);
+    t += fmt::format(" {}", f.id[i]);
+    for (const PointArray& a : f.arrays)
+      for (int c = 0; c < a.components; ++c) t += fmt::format(" {:.17g}", a.values[std::size_t(a.components) * i + std::size_t(c)]);
+    t += "\n";
+  }
+  write_atomically(path, t);
 }
 
 void FrameSeries::write(const ImageFrame& frame) {
@@ -229,7 +250,7 @@ void FrameSeries::write(const ImageFrame& frame) {
 
 void FrameSeries::add(double time, const std::string& file) {
   entries_.emplace_back(time, file);
-  write_collection();
+  if (vtk_) write_collection();
 }
 
 void FrameSeries::write_collection() const {
@@ -244,15 +265,17 @@ void FrameSeries::restore(std::vector<std::pair<double, std::string>> entries) {
     if (entries[k].second != name(k)) throw CheckpointError(fmt::format("frame {} of {}.pvd is named {}, expected {}", k, stem_, entries[k].second, name(k)));
   }
   entries_ = std::move(entries);
-  const std::string prefix = stem_ + "_", suffix = "." + extension_;
-  for (const auto& f : fs::directory_iterator(dir_ / "frames")) {
-    const std::string file = f.path().filename().string();
-    if (file.size() <= prefix.size() + suffix.size() || file.rfind(prefix, 0) != 0 || !file.ends_with(suffix)) continue;
-    const std::string digits = file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
-    if (digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
-    if (std::stoull(digits) >= entries_.size()) fs::remove(f.path());
+  const std::string prefix = stem_ + "_";
+  for (const std::string& suffix : {"." + extension_, std::string(".xyz")}) {
+    for (const auto& f : fs::directory_iterator(dir_ / "frames")) {
+      const std::string file = f.path().filename().string();
+      if (file.size() <= prefix.size() + suffix.size() || file.rfind(prefix, 0) != 0 || !file.ends_with(suffix)) continue;
+      const std::string digits = file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
+      if (digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+      if (std::stoull(digits) >= entries_.size()) fs::remove(f.path());
+    }
   }
-  write_collection();
+  if (vtk_) write_collection();
 }
 
 ThermoTable::ThermoTable(fs::path file, std::vector<std::string> columns) : file_(std::move(file)), columns_(columns.size()) {

@@ -53,6 +53,13 @@ Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double tim
   f.id = s.particles().id;
   f.group.assign(s.particles().group.begin(), s.particles().group.end());
   f.group_names = s.particles().group_names;
+  f.lo = {-0.5, -0.5, -0.5};  // the unused axes of 1D and 2D: a unit thickness, as in the LAMMPS data file
+  f.hi = {0.5, 0.5, 0.5};
+  for (int a = 0; a < D; ++a) {
+    f.lo[std::size_t(a)] = s.box().lo[a];
+    f.hi[std::size_t(a)] = s.box().hi[a];
+    f.periodic[std::size_t(a)] = s.box().periodic[a];
+  }
   return f;
 }
 
@@ -203,6 +210,7 @@ class OutputObserver final : public Observer<D> {
       : diagnostics_(diagnostics), choices_(std::move(choices)), frames_(out, "particles", "vtp"), out_(out), progress_(o.progress),
         interrupt_(o.interrupt),
         case_head_(std::move(case_head)), last_flush_(std::chrono::steady_clock::now()) {
+    frames_.formats(choices_.vtk, choices_.xyz);
     if (fields) {
       fields_ = *fields;
       field_frames_.emplace(out, "fields", "vti");

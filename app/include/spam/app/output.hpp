@@ -49,10 +49,15 @@ struct Frame {
   std::vector<std::int32_t> group;
   std::vector<std::string> group_names;  ///< by group index (field data "group_names")
   std::vector<PointArray> arrays;
+  std::array<double, 3> lo{}, hi{};  ///< the box (unused axes [-0.5, 0.5]), for the extended XYZ's Lattice
+  std::array<bool, 3> periodic{};
 };
 
 /// Binary, zlib-compressed VTK XML PolyData, one vertex cell per particle.
 void write_vtp(const std::filesystem::path& path, const Frame& frame);
+/// Extended XYZ (as ASE and OVITO read it): the count, a comment line with Lattice, Origin, pbc,
+/// Time and Properties (species = the group's name, pos, id, then every array), a row a particle.
+void write_xyz(const std::filesystem::path& path, const Frame& frame);
 /// Reads a .vtp written by write_vtp back (used by the round-trip test and postproc).
 Frame read_vtp(const std::filesystem::path& path);
 
@@ -72,7 +77,11 @@ void write_vti(const std::filesystem::path& path, const ImageFrame& frame);
 class FrameSeries {
  public:
   FrameSeries(std::filesystem::path out_dir, std::string stem, std::string extension);
-  void write(const Frame& frame);       ///< .vtp
+  /// Which files a particle frame makes: the .vtp and the collection (`vtk`, the default), an
+  /// extended XYZ file of the same number (`xyz`), or neither (the frames are counted all the
+  /// same, so that a checkpoint's entries mean the same whichever are written).
+  void formats(bool vtk, bool xyz) { vtk_ = vtk, xyz_ = xyz; }
+  void write(const Frame& frame);       ///< .vtp and/or .xyz
   void write(const ImageFrame& frame);  ///< .vti
   std::size_t count() const { return entries_.size(); }
   /// The collection's entries (time, file name relative to the output directory).
@@ -89,6 +98,7 @@ class FrameSeries {
 
   std::filesystem::path dir_;
   std::string stem_, extension_;
+  bool vtk_ = true, xyz_ = false;
   std::vector<std::pair<double, std::string>> entries_;  // time, relative file name
 };
 

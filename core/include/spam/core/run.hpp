@@ -140,7 +140,8 @@ struct Simulation {
   std::optional<FieldOutput> fields;
   /// What the app writes of the particles (the case's [output] table).
   struct OutputChoices {
-    bool frames = true;                               ///< the .vtp frames and particles.pvd
+    bool frames = true;                               ///< particle frames at all
+    bool vtk = true, xyz = false;                     ///< their formats: .vtp with particles.pvd, extended XYZ
     std::optional<std::vector<std::string>> arrays;  ///< the frames' per-particle arrays; all if absent
     std::string arrays_key;                           ///< "file:line: output.arrays", for the check at the first frame
     bool lammps_data = false;                         ///< OUT/final.data, the last state as LAMMPS's write_data
