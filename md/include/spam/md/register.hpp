@@ -14,6 +14,7 @@
 #include "spam/md/expansion_entropy.hpp"
 #include "spam/md/gravity.hpp"
 #include "spam/md/harmonic_bonds.hpp"
+#include "spam/md/table_potential.hpp"
 #include "spam/md/langevin.hpp"
 #include "spam/md/mixing.hpp"
 #include "spam/md/momentum.hpp"
@@ -79,8 +80,22 @@ void register_terms(TermRegistry<D>& r) {
   // each), or every pair.
   r.add("pair", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Term<D>> {
     auto [a, b] = detail::pair_groups(t, s);
-    const std::string p = t.choice("potential", {"hoover", "lucy", "lennard_jones", "core"});
+    const std::string p = t.choice("potential", {"hoover", "lucy", "lennard_jones", "core", "table"});
     if (p == "hoover") return std::make_unique<PairForce<D, HooverPolynomial>>("pair_hoover", HooverPolynomial{}, a, b);
+    if (p == "table") {  // LAMMPS's pair_style table format: `file` (relative to the case file), `keyword`
+      const std::filesystem::path name = t.string("file");
+      const std::filesystem::path file = name.is_absolute() ? name : std::filesystem::path(t.file()).parent_path() / name;
+      std::shared_ptr<const PairTable> table;
+      try {
+        table = std::make_shared<const PairTable>(read_pair_table(file, t.string("keyword")));
+      } catch (const std::runtime_error& e) {
+        t.fail("file", e.what());
+      }
+      const double rc = t.number_or("cutoff", table->r.back(), Range::positive());
+      if (!(rc > table->r.front() && rc <= table->r.back()))
+        t.fail("cutoff", fmt::format("expected a cutoff within the table's rows, r = {} to {}", table->r.front(), table->r.back()));
+      return std::make_unique<PairForce<D, TablePotential>>("pair_table", TablePotential(table, rc), a, b);
+    }
     if (p == "core") {
       const CorePotential core{t.number_or("strength", 1.0, Range::positive()), t.number_or("sigma", 0.6, Range::positive())};
       return std::make_unique<PairForce<D, CorePotential>>("pair_core", core, a, b);
