@@ -15,6 +15,7 @@
 #include "spam/md/gravity.hpp"
 #include "spam/md/harmonic_bonds.hpp"
 #include "spam/md/table_potential.hpp"
+#include "spam/md/pair_mixture.hpp"
 #include "spam/md/langevin.hpp"
 #include "spam/md/mixing.hpp"
 #include "spam/md/momentum.hpp"
@@ -59,6 +60,76 @@ std::pair<GroupSelector, GroupSelector> pair_groups(const ConfigTable& t, const 
   }
   return {};
 }
+// A Lennard-Jones mixture (pair_mixture.hpp): `types`, an array of tables, each a group with
+// its like pairs' epsilon, sigma and cutoff (default 2.5 sigma); `mixing` ("geometric", the
+// default, or "arithmetic") for the unlike pairs; `pairs`, an array of tables, each `between`
+// two groups with its own epsilon, sigma and cutoff (default 2.5 of its sigma where it gives
+// one, else the mixed cutoff), in place of the mixed ones.
+template <int D>
+std::unique_ptr<Term<D>> lennard_jones_mixture(const ConfigTable& t, const Scene<D>& s) {
+  for (const char* key : {"epsilon", "sigma", "cutoff", "groups", "between"})
+    if (t.has(key)) t.fail(key, "a mixture gives its coefficients in `types` and `pairs`, not here");
+  struct Like {
+    std::string group;
+    double epsilon, sigma, cutoff;
+  };
+  std::vector<Like> like;
+  const std::vector<ConfigTable> types = t.tables("types");
+  for (const ConfigTable& k : types) {
+    const std::string g = k.string("group");
+    if (std::find(s.particles.group_names.begin(), s.particles.group_names.end(), g) == s.particles.group_names.end())
+      k.fail("group", "no group named \"" + g + "\"");
+    for (const Like& l : like)
+      if (l.group == g) k.fail("group", "group " + g + " has its coefficients already");
+    const double sigma = k.number_or("sigma", 1.0, Range::positive());
+    like.push_back({g, k.number_or("epsilon", 1.0, Range::positive()), sigma, k.number_or("cutoff", 2.5 * sigma, Range::positive())});
+    k.finish();
+  }
+  for (const std::string& g : s.particles.group_names) {
+    const bool given = std::any_of(like.begin(), like.end(), [&](const Like& l) { return l.group == g; });
+    const bool used = std::find(s.particles.group.begin(), s.particles.group.end(), std::int32_t(&g - s.particles.group_names.data())) != s.particles.group.end();
+    if (!given && used) t.fail("types", "group " + g + " has particles but no coefficients (every pair of the mixture needs them, as LAMMPS's pair_coeff)");
+  }
+  const bool arithmetic = t.choice_or("mixing", "geometric", {"geometric", "arithmetic"}) == "arithmetic";
+  const auto distance = [&](double a, double b) { return arithmetic ? 0.5 * (a + b) : std::sqrt(a * b); };
+  struct Unlike {
+    std::size_t i, j;
+    double epsilon, sigma, cutoff;
+  };
+  std::vector<Unlike> pairs;
+  for (std::size_t i = 0; i < like.size(); ++i)
+    for (std::size_t j = i; j < like.size(); ++j)
+      pairs.push_back({i, j, std::sqrt(like[i].epsilon * like[j].epsilon), distance(like[i].sigma, like[j].sigma),
+                       distance(like[i].cutoff, like[j].cutoff)});
+  if (t.has("pairs")) {
+    for (const ConfigTable& k : t.tables("pairs")) {
+      const std::vector<std::string> two = k.strings("between");
+      const auto index = [&](const std::string& g) {
+        for (std::size_t q = 0; q < like.size(); ++q)
+          if (like[q].group == g) return q;
+        k.fail("between", "group " + g + " is not one of the mixture's types");
+      };
+      if (two.size() != 2) k.fail("between", "expected two group names");
+      const std::size_t i = std::min(index(two[0]), index(two[1])), j = std::max(index(two[0]), index(two[1]));
+      for (Unlike& u : pairs) {
+        if (u.i != i || u.j != j) continue;
+        u.epsilon = k.number_or("epsilon", u.epsilon, Range::positive());
+        const bool sigma_given = k.has("sigma");
+        u.sigma = k.number_or("sigma", u.sigma, Range::positive());
+        u.cutoff = k.number_or("cutoff", sigma_given ? 2.5 * u.sigma : u.cutoff, Range::positive());
+      }
+      k.finish();
+    }
+  }
+  std::vector<std::unique_ptr<Term<D>>> parts;
+  for (const Unlike& u : pairs) {
+    const std::vector<std::string> a{like[u.i].group}, b{like[u.j].group};
+    parts.push_back(std::make_unique<PairForce<D, LennardJones>>("pair_lennard_jones", LennardJones(u.epsilon, u.sigma, u.cutoff),
+                                                                 GroupSelector(s.particles, std::span(a)), GroupSelector(s.particles, std::span(b))));
+  }
+  return std::make_unique<PairMixture<D>>(std::move(parts));
+}
+
 }  // namespace detail
 
 template <int D>
@@ -103,6 +174,7 @@ void register_terms(TermRegistry<D>& r) {
     if (p == "lucy") {
       return std::make_unique<PairForce<D, LucyPotential<D>>>("pair_lucy", LucyPotential<D>(t.number("h", Range::positive())), a, b);
     }
+    if (t.has("types")) return detail::lennard_jones_mixture<D>(t, s);
     const double sigma = t.number_or("sigma", 1.0, Range::positive());
     const LennardJones lj(t.number_or("epsilon", 1.0, Range::positive()), sigma,
                           t.number_or("cutoff", 2.5 * sigma, Range::positive()));
