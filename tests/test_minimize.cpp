@@ -88,9 +88,10 @@ BOOST_AUTO_TEST_CASE(an_unconverged_minimisation_ends_at_its_limit) {
 
 // With etol the stage ends where an iteration changes the energy by less than etol of its size
 // (LAMMPS's etol, checked only `delay` iterations after a reset), before the force is small:
-// fewer iterations (202 against 614), and an energy error a few tens of etol (etol = 1e-10:
-// measured 2.4e-9 against the ftol = 1e-12 run's energy; allowed 1e-8). Checked at every
-// iteration instead, it stopped at 166 with an error of 4e-8.
+// fewer iterations (234 against 627), and an energy error of the order of etol (etol = 1e-10:
+// measured 8.4e-11 against the ftol = 1e-12 run's energy; allowed 1e-8). Checked at every
+// iteration instead, it stopped just after a reset, where the energy stalls (before the step
+// cap dmax: at 166 iterations, with an error of 4e-8).
 BOOST_AUTO_TEST_CASE(the_energy_tolerance_ends_a_minimisation_sooner) {
   test::ThermoRows<1> by_force, by_energy;
   Simulation<1> f = hanging_chain(0.05, "1000.0"), e = hanging_chain(0.05, "1000.0", "ftol = 1e-300, etol = 1e-10");
@@ -155,6 +156,45 @@ minimize = { ftol = 1e-10 }
   BOOST_TEST(converged == 1.0);
   BOOST_TEST(std::abs(relaxed / lattice - 1.0) < 1e-11);
   BOOST_TEST(rows.rows.back().kinetic < 1e-12);
+}
+
+// Two Lennard-Jones atoms overlapping at r = 0.3 sigma: the repulsion (3e8 epsilon / sigma)
+// would throw them tens of thousands of sigma apart in one iteration, beyond the cutoff, where
+// the force is zero and the minimiser would call that converged. dmax (0.1) holds each
+// iteration's drift, and they settle at the pair's minimum, r = 2^(1/6) sigma: to 1e-10 given
+// ftol 1e-10 and the well's curvature 57 epsilon / sigma^2. Without the cap (dmax = 1e9) they
+// end beyond the cutoff, as described.
+BOOST_AUTO_TEST_CASE(an_overlap_is_relaxed_not_exploded) {
+  const auto relaxed = [](const std::string& dmax) {
+    Simulation<3> s = test::case_from_text<3>("overlap", R"(
+[[particles]]
+group = "pair"
+spacing = 0.3
+region = { type = "box", lo = [0.0, 0.0, 0.0], hi = [0.6, 0.3, 0.3] }
+[box]
+lo = [-50.0, -50.0, -50.0]
+hi = [50.0, 50.0, 50.0]
+[[terms]]
+type = "pair"
+potential = "lennard_jones"
+[integrator]
+type = "verlet"
+dt = 0.005
+[[stages]]
+name = "relax"
+duration = 10.0
+thermo_interval = 10.0
+minimize = { ftol = 1e-10, dmax = )" + dmax + R"( }
+)");
+    BOOST_REQUIRE(s.state.particles() == 2u);
+    Observer<3> none;
+    BOOST_REQUIRE(run(s, none).exit == "completed");
+    return (s.state.x().col(0) - s.state.x().col(1)).norm();
+  };
+  const double capped = relaxed("0.1"), uncapped = relaxed("1e9");
+  BOOST_TEST_MESSAGE("distance after minimising from 0.3: " << capped << " with dmax 0.1, " << uncapped << " without");
+  BOOST_TEST(capped == std::pow(2.0, 1.0 / 6.0), boost::test_tools::tolerance(1e-10));
+  BOOST_TEST(uncapped > 2.5);
 }
 
 // Forces that do not come from the potential energy alone, or step operations, cannot act in a

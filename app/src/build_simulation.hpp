@@ -450,6 +450,7 @@ Simulation<D> build_simulation(const ConfigTable& root) {
       f.ftol = m.number_or("ftol", f.ftol, Range::positive());
       f.etol = m.number_or("etol", f.etol, Range::non_negative());
       f.dt_max = m.number_or("dt_max", f.dt_max, Range::at_least(1.0));
+      f.dmax = m.number_or("dmax", f.dmax, Range::positive());
       m.finish();
       if (const Term<D>* t = Fire<D>::unfit(sim.system.terms_in(st.name)))
         s.fail("minimize", fmt::format("minimisation needs forces from a potential energy alone, but term {} depends on velocities, "

@@ -8,7 +8,10 @@
 //   P > 0: after `delay` such iterations in a row, dt = min(1.1 dt, dt_max), alpha *= 0.99;
 //   P <= 0: dt = max(dt / 2, dt_min) and alpha = alpha0 (not within the first `delay`
 //           iterations), x -= dt v / 2, v = 0;
-//   v += dt F / m;  v = (1 - alpha) v + alpha |v| F / |F|;  x += dt v;  F = F(x).
+//   v += dt F / m;  v = (1 - alpha) v + alpha |v| F / |F|;  x += dt v;  F = F(x),
+// with dt this iteration cut to dmax / |v| where a velocity component would carry a particle
+// further than dmax (0.1, LAMMPS's default), so that an overlap's huge force cannot throw
+// particles across the box.
 // Norms are over the whole force and velocity vectors. Converged when |F| < ftol (LAMMPS's
 // ftol: the length of the global force vector) or, with etol > 0, when the potential energy
 // changed by less than etol times its mean magnitude over the last iteration (LAMMPS's etol,
@@ -34,6 +37,7 @@ struct FireSettings {
   int delay = 20;          ///< positive-power iterations before the step grows
   double alpha0 = 0.25;    ///< the mixing's start
   double grow = 1.1, shrink = 0.5, alpha_shrink = 0.99;
+  double dmax = 0.1;       ///< no particle moves further in one iteration (LAMMPS's dmax)
 };
 
 template <int D>
@@ -58,6 +62,7 @@ class Fire final : public Integrator<D> {
   void start(System<D>& s, const State<D>& y, double t, double dt) override {
     dt0_ = dt;
     dt_ = dt;
+    taken_ = dt;
     alpha_ = set_.alpha0;
     positive_ = 0;
     iteration_ = 0;
@@ -96,23 +101,29 @@ class Fire final : public Integrator<D> {
         alpha_ = set_.alpha0;
       }
       parallel_for(m, [&](std::size_t c) {
-        x[c] -= 0.5 * dt_ * v[c];
+        x[c] -= 0.5 * taken_ * v[c];
         v[c] = 0.0;
       });
     }
-    parallel_for(m, [&](std::size_t c) { v[c] += dt_ * a[c]; });
+    // The step this iteration takes: dt, or less where the kicked velocity would carry a
+    // particle further than dmax along an axis (an overlap's force, thousands of times the usual,
+    // would otherwise throw it across the box), as LAMMPS limits it.
+    const double fastest = parallel_max(m, [&](std::size_t b, std::size_t e) {
+      double q = 0.0;
+      for (std::size_t c = b; c < e; ++c) q = std::max(q, std::abs(v[c] + dt_ * a[c]));
+      return q;
+    });
+    taken_ = fastest * dt_ > set_.dmax ? set_.dmax / fastest : dt_;
+    parallel_for(m, [&](std::size_t c) { v[c] += taken_ * a[c]; });
     const double v_norm = std::sqrt(dot([&](std::size_t i) {
       double q = 0.0;
       for (int k = 0; k < D; ++k) q += v[D * i + std::size_t(k)] * v[D * i + std::size_t(k)];
       return q;
     }));
     const double mix = force_norm_ > 0.0 ? alpha_ * v_norm / force_norm_ : 0.0;
-    parallel_for(y.particles(), [&](std::size_t i) {
-      for (int k = 0; k < D; ++k) {
-        const std::size_t c = D * i + std::size_t(k);
-        v[c] = (1.0 - alpha_) * v[c] + mix * s.mass(i) * a[c];
-        x[c] += dt_ * v[c];
-      }
+    parallel_for(m, [&](std::size_t c) {
+      v[c] = (1.0 - alpha_) * v[c] + mix * s.mass(c / D) * a[c];
+      x[c] += taken_ * v[c];
     });
     ++iteration_;
     evaluate(s, y, t + dt_);
@@ -140,6 +151,7 @@ class Fire final : public Integrator<D> {
     w.array(a_.data());
     w.f64(dt0_);
     w.f64(dt_);
+    w.f64(taken_);
     w.f64(alpha_);
     w.f64(energy_);
     w.f64(force_norm_);
@@ -153,6 +165,7 @@ class Fire final : public Integrator<D> {
     std::copy(a.begin(), a.end(), a_.data().begin());
     dt0_ = r.f64("fire dt0");
     dt_ = r.f64("fire dt");
+    taken_ = r.f64("fire step taken");
     alpha_ = r.f64("fire alpha");
     energy_ = r.f64("fire energy");
     force_norm_ = r.f64("fire force norm");
@@ -177,7 +190,7 @@ class Fire final : public Integrator<D> {
 
   FireSettings set_;
   State<D> a_;  // the rates at y: its dv/dt part, times the masses, is the force
-  double dt0_ = 0.0, dt_ = 0.0, alpha_ = 0.0, energy_ = 0.0, force_norm_ = 0.0;
+  double dt0_ = 0.0, dt_ = 0.0, taken_ = 0.0, alpha_ = 0.0, energy_ = 0.0, force_norm_ = 0.0;  // taken_: the last iteration's step
   int positive_ = 0;
   std::uint64_t iteration_ = 0;
   bool converged_ = false;

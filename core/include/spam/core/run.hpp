@@ -316,7 +316,10 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       at.done = 0;
       at.stage_start = sim.time;
       if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) detail::permute_all(sim, perm);
-      if (const auto [omega, who] = detail::fastest_mode(sim); omega * stage.dt > sim.limits.max_omega_dt) {
+      // (Not before a stage of its own method: a minimiser keeps itself stable, by its resets and
+      // its cap on each iteration's displacement, from a start as overlapped as it comes.)
+      if (const auto [omega, who] = &method == sim.integrator.get() ? detail::fastest_mode(sim) : std::pair<double, long>{0.0, -1};
+          omega * stage.dt > sim.limits.max_omega_dt) {
         return stop({fmt::format("time step too large for the fastest vibration: omega_max dt = {:.4g} > limits.max_omega_dt = {:.4g} in stage {}",
                                  omega * stage.dt, sim.limits.max_omega_dt, stage.name),
                      sim.step, id(who), fmt::format("use dt <= {:.4g} (omega_max = {:.4g})", sim.limits.max_omega_dt / omega, omega)},
