@@ -25,6 +25,20 @@ namespace {
 
 constexpr const char* kVersion = "0.1.0";
 
+// The box in three dimensions for the files that want three (extended XYZ, LAMMPS data): the
+// unused axes of 1D and 2D get [-0.5, 0.5], a unit thickness, and are not periodic.
+template <int D>
+void padded_box(const Box<D>& box, std::array<double, 3>& lo, std::array<double, 3>& hi, std::array<bool, 3>& periodic) {
+  lo = {-0.5, -0.5, -0.5};
+  hi = {0.5, 0.5, 0.5};
+  periodic = {false, false, false};
+  for (int a = 0; a < D; ++a) {
+    lo[std::size_t(a)] = box.lo[a];
+    hi[std::size_t(a)] = box.hi[a];
+    periodic[std::size_t(a)] = box.periodic[a];
+  }
+}
+
 template <int D>
 Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double time, const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics) {
   Frame f;
@@ -53,13 +67,7 @@ Frame make_frame(System<D>& s, const State<D>& y, std::uint64_t step, double tim
   f.id = s.particles().id;
   f.group.assign(s.particles().group.begin(), s.particles().group.end());
   f.group_names = s.particles().group_names;
-  f.lo = {-0.5, -0.5, -0.5};  // the unused axes of 1D and 2D: a unit thickness, as in the LAMMPS data file
-  f.hi = {0.5, 0.5, 0.5};
-  for (int a = 0; a < D; ++a) {
-    f.lo[std::size_t(a)] = s.box().lo[a];
-    f.hi[std::size_t(a)] = s.box().hi[a];
-    f.periodic[std::size_t(a)] = s.box().periodic[a];
-  }
+  padded_box(s.box(), f.lo, f.hi, f.periodic);
   return f;
 }
 
@@ -358,20 +366,21 @@ std::string lammps_data(const Simulation<D>& sim, const std::string& name) {
   const Box<D>& box = sim.system.box();
   const Particles& p = sim.system.particles();
   const std::size_t n = sim.state.particles();
-  std::array<double, 3> lo{-0.5, -0.5, -0.5}, hi{0.5, 0.5, 0.5};
+  std::array<double, 3> lo, hi;
+  std::array<bool, 3> periodic;
+  padded_box(box, lo, hi, periodic);
   std::vector<std::array<double, 3>> x(n, {0.0, 0.0, 0.0});
   for (int a = 0; a < D; ++a) {
-    lo[std::size_t(a)] = box.lo[a], hi[std::size_t(a)] = box.hi[a];
     const double length = box.hi[a] - box.lo[a];
     for (std::size_t i = 0; i < n; ++i) {
       double q = sim.state.x()(a, Eigen::Index(i));
-      if (box.periodic[a]) {
+      if (periodic[std::size_t(a)]) {
         q -= length * std::floor((q - box.lo[a]) / length);
         if (q >= box.hi[a]) q = box.lo[a];  // round-off at the upper face
       }
       x[i][std::size_t(a)] = q;
     }
-    if (!box.periodic[a]) {
+    if (!periodic[std::size_t(a)]) {
       for (std::size_t i = 0; i < n; ++i) {
         lo[std::size_t(a)] = std::min(lo[std::size_t(a)], x[i][std::size_t(a)]);
         hi[std::size_t(a)] = std::max(hi[std::size_t(a)], x[i][std::size_t(a)]);
@@ -385,15 +394,9 @@ std::string lammps_data(const Simulation<D>& sim, const std::string& name) {
                               sim.step, n, p.group_names.size());
   for (std::size_t a = 0; a < 3; ++a) t += fmt::format("{:.17g} {:.17g} {}lo {}hi\n", lo[a], hi[a], "xyz"[a], "xyz"[a]);
   t += "\nMasses\n\n";
-  for (std::size_t g = 0; g < p.group_names.size(); ++g) {
-    double m = sim.system.mass();
-    for (std::size_t i = 0; i < n; ++i)
-      if (std::size_t(p.group[i]) == g) {
-        m = sim.system.mass(i);
-        break;
-      }
-    t += fmt::format("{} {:.17g} # {}\n", g + 1, m, p.group_names[g]);
-  }
+  std::vector<double> mass(p.group_names.size(), sim.system.mass());  // one a group (the loader checked)
+  for (std::size_t i = n; i-- > 0;) mass[std::size_t(p.group[i])] = sim.system.mass(i);
+  for (std::size_t g = 0; g < p.group_names.size(); ++g) t += fmt::format("{} {:.17g} # {}\n", g + 1, mass[g], p.group_names[g]);
   t += "\nAtoms # atomic\n\n";
   for (std::size_t r = 0; r < n; ++r) {
     const std::size_t i = order[r];

@@ -85,9 +85,10 @@ std::unique_ptr<Term<D>> lennard_jones_mixture(const ConfigTable& t, const Scene
     like.push_back({g, k.number_or("epsilon", 1.0, Range::positive()), sigma, k.number_or("cutoff", 2.5 * sigma, Range::positive())});
     k.finish();
   }
-  for (const std::string& g : s.particles.group_names) {
+  for (std::size_t k = 0; k < s.particles.group_names.size(); ++k) {
+    const std::string& g = s.particles.group_names[k];
     const bool given = std::any_of(like.begin(), like.end(), [&](const Like& l) { return l.group == g; });
-    const bool used = std::find(s.particles.group.begin(), s.particles.group.end(), std::int32_t(&g - s.particles.group_names.data())) != s.particles.group.end();
+    const bool used = std::find(s.particles.group.begin(), s.particles.group.end(), std::int32_t(k)) != s.particles.group.end();
     if (!given && used) t.fail("types", "group " + g + " has particles but no coefficients (every pair of the mixture needs them, as LAMMPS's pair_coeff)");
   }
   const bool arithmetic = t.choice_or("mixing", "geometric", {"geometric", "arithmetic"}) == "arithmetic";
