@@ -453,6 +453,18 @@ class NeighbourList {
     builds_ = builds;
   }
 
+  /// Empties the rows of particles `first` and above (a decomposed domain's ghosts, whose pairs
+  /// among themselves the ranks that own them list); their pairs with lower rows stay.
+  void keep_rows(std::size_t first) {
+    const std::size_t n = start_.size() - 1;
+    if (first >= n) return;
+    const std::size_t end = start_[first];
+    std::fill(start_.begin() + std::ptrdiff_t(first) + 1, start_.end(), end);
+    std::fill(wraps_.begin() + std::ptrdiff_t(first), wraps_.end(), std::uint8_t{0});
+    index_.resize(end);
+    image_.resize(end);
+  }
+
   /// Neighbours j > i of particle i, ascending, within cutoff + skin at the last build.
   std::span<const std::uint32_t> neighbours(std::size_t i) const {
     return std::span<const std::uint32_t>(index_).subspan(start_[i], start_[i + 1] - start_[i]);

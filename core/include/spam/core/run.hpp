@@ -229,6 +229,11 @@ std::pair<double, long> fastest_mode(Simulation<D>& sim) {
   long at = -1;
   for (std::size_t i = 0; i < lap.size(); ++i)
     if (const double w = lap[i] / sim.system.mass(i); w > worst || at < 0) worst = w, at = long(i);
+  if (sim.system.domain()) {  // over every rank; the particle only where this rank has it
+    const double local = worst;
+    worst = sim.system.max_over_ranks(worst);
+    if (local < worst) at = -1;
+  }
   return {std::sqrt(std::max(0.0, 2.0 * worst)), at};
 }
 
@@ -246,7 +251,9 @@ std::optional<Stop> courant_stop(Simulation<D>& sim, double dt, std::pair<double
 }
 template <int D>
 std::optional<Stop> courant_stop(Simulation<D>& sim, double dt) {
-  return courant_stop(sim, dt, sim.system.signal_rate(sim.time, sim.state));
+  auto [rate, who] = sim.system.signal_rate(sim.time, sim.state);
+  if (const double all = sim.system.max_over_ranks(rate); all > rate) rate = all, who = -1;  // over every rank
+  return courant_stop(sim, dt, {rate, who});
 }
 
 template <int D>
@@ -285,6 +292,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
   } else {
     if (!sim.stages.empty()) detail::enter(sim, sim.stages.front());
     if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) detail::permute_all(sim, perm);
+    sim.system.take_migrated();  // no method has started yet
     const ThermoRow start = measure(sim);  // once: diagnostics may keep the first row as their origin
     observer.thermo(start);
     observer.frame(sim.system, sim.state, sim.step, sim.time);
@@ -316,6 +324,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       at.done = 0;
       at.stage_start = sim.time;
       if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) detail::permute_all(sim, perm);
+      sim.system.take_migrated();  // the method starts below
       // (Not before a stage of its own method: a minimiser keeps itself stable, by its resets and
       // its cap on each iteration's displacement, from a start as overlapped as it comes.)
       if (const auto [omega, who] = &method == sim.integrator.get() ? detail::fastest_mode(sim) : std::pair<double, long>{0.0, -1};
@@ -337,6 +346,8 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
         detail::permute_all(sim, perm);
         method.sync(sim.system, sim.state, sim.time, false);
       }
+      // Particles changed ranks: the method's history (Verlet's accelerations) is made anew.
+      if (sim.system.take_migrated()) method.sync(sim.system, sim.state, sim.time, true);
       const bool finite = method.advance(sim.system, sim.state, good, sim.time, stage.dt);
       ++sim.step;
       at.done = k;
@@ -354,16 +365,20 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
         sim.system.forget_displacement();  // an operation may have moved particles
         method.sync(sim.system, sim.state, sim.time, changed);
       }
-      if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); bad >= 0) {
+      // (Every stop below is decided on every rank alike, System::any.)
+      if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); sim.system.any(bad >= 0)) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
       }
-      if (const auto [rate, who] = sim.system.evaluated_signal_rate(); rate * stage.dt > sim.limits.max_courant) {
+      if (const auto [local, who] = sim.system.evaluated_signal_rate(); sim.system.any(local * stage.dt > sim.limits.max_courant)) {
         // The evaluation's rate decides; the particle, where it did not say, from the state now.
-        const long where = who >= 0 ? who : sim.system.signal_rate(sim.time, sim.state).second;
+        const double rate = sim.system.max_over_ranks(local);
+        const long where = local < rate ? -1 : who >= 0 || sim.system.domain() ? who : sim.system.signal_rate(sim.time, sim.state).second;
         return stop(*detail::courant_stop(sim, stage.dt, {rate, where}), &good);
       }
-      if (const auto v = sim.system.violation(sim.time, sim.state)) {
-        return stop({v->second, sim.step, id(long(v->first)), "the particle went through the wall: reduce the time step or stiffen the wall"}, &good);
+      if (const auto v = sim.system.violation(sim.time, sim.state); sim.system.any(bool(v))) {
+        return stop({v ? v->second : "a particle went through a wall on another rank", sim.step, v ? id(long(v->first)) : -1,
+                     "the particle went through the wall: reduce the time step or stiffen the wall"},
+                    &good);
       }
       for (auto& d : sim.diagnostics) d->after_step(sim.system, sim.state, sim.time, stage.dt);
 
@@ -383,7 +398,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       }
       const bool framed = (stage.frame_every && k % stage.frame_every == 0) || last;
       if (framed) output([&] { observer.frame(sim.system, sim.state, sim.step, sim.time); });
-      if (observer.interrupted()) {
+      if (sim.system.any(observer.interrupted())) {
         observer.checkpoint(sim, at);
         return stop({"interrupted", sim.step, -1,
                      "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete, and spam-run --restart OUT goes on"},

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "spam/core/archive.hpp"
+#include "spam/core/domain.hpp"
 #include "spam/core/parallel.hpp"
 #include "spam/core/term.hpp"
 
@@ -88,6 +89,7 @@ class System {
  private:
   void evaluate(double t, const State<D>& y, State<D>& dydt, bool cleared, bool constraints) {
     refresh_neighbours(y);
+    refresh_ghosts(y);
     if (!cleared) {
       const std::span<double> after_dx = dydt.data().subspan(std::size_t(D) * y.particles());
       parallel_for(after_dx.size(), [=](std::size_t k) { after_dx[k] = 0.0; });
@@ -109,6 +111,7 @@ class System {
     for (; e != terms_.end(); ++e) {
       if (e->active && (constraints || phase(*e->term) < 2)) e->term->add_rates(c, y, dydt);
     }
+    if (domain_) domain_->reverse(dydt);
     ++evaluations_;
   }
 
@@ -116,6 +119,7 @@ class System {
   /// The conservative forces F = -grad Phi and Laplacians grad_i^2 Phi at y (Eq. 5's ingredients).
   void configurational(double t, const State<D>& y, Columns<D>& forces, std::vector<double>& laplacian) {
     refresh_neighbours(y);
+    refresh_ghosts(y);
     State<D> dydt(y.particles(), y.layout());
     const Context<D> c = context(t);
     laplacian.assign(y.particles(), 0.0);
@@ -123,6 +127,10 @@ class System {
       if (!e.active || phase(*e.term) != 0) continue;
       e.term->add_rates(c, y, dydt);
       e.term->add_laplacian(c, y, laplacian);
+    }
+    if (domain_) {
+      domain_->reverse(dydt);
+      domain_->reverse(std::span<double>(laplacian));
     }
     forces = dydt.v();
     for (std::size_t i = 0; i < y.particles(); ++i) forces.col(Eigen::Index(i)) *= mass(i);
@@ -151,11 +159,41 @@ class System {
   }
 
   double kinetic_energy(const State<D>& y) const {
-    if (particles_.mass.empty()) return 0.5 * mass_ * y.v().squaredNorm();
+    const std::size_t n = owned(y);
     double k = 0.0;
-    for (std::size_t i = 0; i < y.particles(); ++i) k += 0.5 * particles_.mass[i] * y.v().col(Eigen::Index(i)).squaredNorm();
-    return k;
+    if (particles_.mass.empty()) {
+      k = 0.5 * mass_ * y.v().leftCols(Eigen::Index(n)).squaredNorm();
+    } else {
+      for (std::size_t i = 0; i < n; ++i) k += 0.5 * particles_.mass[i] * y.v().col(Eigen::Index(i)).squaredNorm();
+    }
+    return domain_ ? domain_->comm().sum(k) : k;
   }
+
+  /// Spatial decomposition (core/domain.hpp): from a state every rank built whole, keeps this
+  /// rank's particles; the ghosts come at the first step. Every call after this one is
+  /// collective: each rank makes the same calls in the same order.
+  void decompose(std::shared_ptr<Domain<D>> domain, State<D>& y) {
+    domain_ = std::move(domain);
+    domain_->distribute(y, particles_, box_);
+    unsorted_rebuild_ = true;
+    measured_.reset();
+    last_displacement_ = 0.0;
+  }
+  const Domain<D>* domain() const { return domain_.get(); }
+  /// The particles [0, owned) of y that are this rank's own (all of them without a domain).
+  std::size_t owned(const State<D>& y) const { return domain_ ? domain_->owned() : y.particles(); }
+  /// Whether b holds on any rank (b itself without a domain): a decision every rank must share.
+  bool any(bool b) const { return domain_ ? domain_->comm().any(b) : b; }
+  /// The largest of v over the ranks.
+  double max_over_ranks(double v) const { return domain_ ? domain_->comm().max(v) : v; }
+  /// Whether the neighbour list may go on past half the skin while no pair it left out can have
+  /// closed in (NeighbourList::staleness). Not under a domain: a rank sees the particles near
+  /// its slab only as far as the halo reaches, so that the halo holds only while no particle
+  /// has moved half the skin (LAMMPS's criterion).
+  bool pair_criterion() const { return !domain_; }
+  /// Since the last call: the particles changed ranks (a rebuild under a domain), so that an
+  /// integrator's per-particle history must be made anew.
+  bool take_migrated() { return std::exchange(migrated_, false); }
 
   /// Lets every term set the variables that follow from the initial configuration (Term::prepare),
   /// but for the fields the initial conditions gave.
@@ -251,6 +289,7 @@ class System {
     const double d = measured ? measured->now : neighbours_->max_displacement(std::as_const(y).x());
     const double growth = std::isfinite(d) ? std::max(d - last_displacement_, 0.0) : 0.0;
     const double ahead = measured ? measured->ahead : d + growth;
+    if (domain_) return begin_distributed_step(y, d, unsorted_rebuild_ || !(ahead <= 0.5 * neighbours_->skin()));
     if (!unsorted_rebuild_ && ahead <= 0.5 * neighbours_->skin()) {
       last_displacement_ = d;
       at_begin_ = d;
@@ -421,7 +460,41 @@ class System {
     bool active;
   };
 
-  Context<D> context(double t) const { return {box_, particles_, neighbours(), mass_, t}; }
+  Context<D> context(double t) const {
+    Context<D> c{domain_ ? list_box_ : box_, particles_, neighbours(), mass_, t};
+    if (domain_) c.owned = domain_->owned();
+    return c;
+  }
+  // begin_step() under a domain: the ranks rebuild together, where any of them must. A rebuild
+  // migrates the particles, puts each rank's own in cell order, appends the ghosts and builds
+  // the list on all, the ghosts' rows emptied (Domain).
+  std::span<const std::size_t> begin_distributed_step(State<D>& y, double d, bool due) {
+    if (!domain_->comm().any(due)) {
+      last_displacement_ = d;
+      at_begin_ = d;
+      return {};
+    }
+    list_box_ = domain_->list_box(box_);
+    domain_->balance(y, box_);
+    domain_->migrate(y, particles_, box_);
+    const std::vector<std::size_t> perm = neighbours_->cell_order(list_box_, std::as_const(y).x());
+    y.permute(perm);
+    particles_.permute(perm);
+    domain_->add_ghosts(y, particles_);
+    neighbours_->build(list_box_, std::as_const(y).x());
+    neighbours_->keep_rows(domain_->owned());
+    last_displacement_ = 0.0;
+    at_begin_ = 0.0;
+    unsorted_rebuild_ = false;
+    migrated_ = true;
+    ++sorts_;
+    return {};
+  }
+  // Under a domain, the ghosts from their owners before an evaluation. They are a cache of other
+  // ranks' particles, not this rank's variables, so a const state's ghosts are written.
+  void refresh_ghosts(const State<D>& y) {
+    if (domain_) domain_->forward(const_cast<State<D>&>(y));
+  }
   // 0: conservative forces, 1: other terms, 2: constraints.
   static int phase(const Term<D>& t) {
     const TermTraits tr = t.traits();
@@ -440,12 +513,21 @@ class System {
     for (const Entry& e : terms_) {
       if (e.active) u += (e.term.get()->*f)(c, y);
     }
-    return u;
+    return domain_ ? domain_->comm().sum(u) : u;
   }
   // Within a step (e.g. between RK4 stages) the list is rebuilt without reordering if needed.
   void refresh_neighbours(const State<D>& y) {
     if (!neighbours_) return;
     const std::optional<double> bound = std::exchange(bound_, std::nullopt);
+    if (domain_) {
+      // A rebuild within a step would need a migration there; the integrators allowed under a
+      // domain (Verlet) rebuild only at a step's start.
+      const bool stale = !(bound && *bound <= 0.5 * neighbours_->skin()) && neighbours_->max_displacement(y.x()) > 0.5 * neighbours_->skin();
+      if (domain_->comm().any(stale)) {
+        throw std::runtime_error("the neighbour list went stale within a step, which a decomposed domain cannot rebuild; use integrator verlet");
+      }
+      return;
+    }
     if (bound && *bound <= 0.5 * neighbours_->skin()) return;  // the list cannot have gone stale
     if (neighbours_->needs_rebuild(y.x())) neighbours_->build(box_, y.x());
   }
@@ -465,6 +547,9 @@ class System {
   bool unsorted_rebuild_ = false;   // the box changed or the particles were remapped: rebuild and sort at the next step
   bool needs_forces_ = false;
   std::vector<std::size_t> remapped_;
+  std::shared_ptr<Domain<D>> domain_;  // null: one rank, every particle here
+  Box<D> list_box_;                    // under a domain, the box the list is built in (Domain::list_box)
+  bool migrated_ = false;
   Columns<D> forces_;
   std::vector<double> laplacian_;
 };

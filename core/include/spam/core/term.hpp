@@ -1,6 +1,7 @@
 #pragma once
 // A model is a sum of terms. Each term adds its contribution to dy/dt; a scene lists the terms
 // it needs and nothing else.
+#include <algorithm>
 #include <functional>
 #include <optional>
 #include <span>
@@ -28,6 +29,10 @@ struct Context {
   /// this y; set only for terms whose traits say needs_forces (configurational thermostats).
   const Columns<D>* forces = nullptr;
   const std::vector<double>* laplacian = nullptr;
+  /// Particles [0, owned) are this rank's own, the rest ghosts (Domain, core/domain.hpp): a term
+  /// that sums over particles sums over these. Without a decomposition, every particle.
+  std::size_t owned = std::size_t(-1);
+  std::size_t owned_count() const { return std::min(owned, particles.size()); }
   /// Particle i's mass: `mass`, or its own where the masses differ (Particles::mass).
   double mass_of(std::size_t i) const { return particles.mass.empty() ? mass : particles.mass[i]; }
 };
@@ -75,6 +80,11 @@ struct TermTraits {
   bool projects = false;            ///< changes its variables after each step (after_step)
   bool unequal_masses = false;      ///< reads each particle's mass (Particles::mass): unequal masses and rezoning allowed
   bool interparticle = false;       ///< exerts forces between particles, whose virial add_virial reports
+  /// Right on one rank's share of a decomposed domain (core/domain.hpp): it reads other particles
+  /// only through the neighbour list, carries no per-particle data or variables, adds a
+  /// particle's own rates (a body force) and sums its energy over Context::owned only, since a
+  /// ghost's rates are added to its owner's.
+  bool distributed = false;
 };
 
 template <int D>

@@ -77,7 +77,7 @@ class VelocityVerlet final : public Integrator<D> {
     if (built) {
       double now = std::sqrt(measure.now2), ahead = std::sqrt(measure.ahead2);
       last_ahead_ = ahead;
-      if (ahead > half) {
+      if (ahead > half && s.pair_criterion()) {
         // The fastest particle would pass half the skin: the pair criterion decides instead
         // (on the particles above the floors, found here or, not collected, by a pass).
         const auto vectors = [=](std::size_t i) { return displaced(x, v, a, built, i, dt); };
@@ -95,7 +95,9 @@ class VelocityVerlet final : public Integrator<D> {
   void permute(std::span<const std::size_t> perm) override { a_.permute(perm); }
 
   void sync(System<D>& s, const State<D>& y, double t, bool rates_changed) override {
-    if (rates_changed) s.rates(t, y, a_);
+    if (!rates_changed) return;
+    if (!a_.same_shape(y)) a_ = y;  // the particles changed ranks (System::take_migrated)
+    s.rates(t, y, a_);
   }
 
   void save(ArchiveWriter& w) const override { w.array(a_.data()); }

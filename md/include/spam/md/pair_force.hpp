@@ -21,7 +21,7 @@ class PairForce final : public Term<D> {
       : name_(std::move(name)), p_(std::move(potential)), a_(std::move(a)), b_(std::move(b)), rc2_(p_.cutoff() * p_.cutoff()) {}
 
   std::string_view name() const override { return name_; }
-  TermTraits traits() const override { return {.conservative = true, .interparticle = true}; }
+  TermTraits traits() const override { return {.conservative = true, .interparticle = true, .distributed = true}; }
   double cutoff() const override { return p_.cutoff(); }
   const P& potential() const { return p_; }
 

@@ -19,7 +19,7 @@ class PairMixture final : public Term<D> {
  public:
   explicit PairMixture(std::vector<std::unique_ptr<Term<D>>> parts) : parts_(std::move(parts)) {}
   std::string_view name() const override { return "pair_mixture"; }
-  TermTraits traits() const override { return {.conservative = true, .interparticle = true}; }
+  TermTraits traits() const override { return {.conservative = true, .interparticle = true, .distributed = true}; }
   double cutoff() const override {
     double rc = 0.0;
     for (const auto& p : parts_) rc = std::max(rc, p->cutoff());

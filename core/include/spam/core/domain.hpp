@@ -1,0 +1,349 @@
+#pragma once
+// Spatial decomposition over ranks (MPI, through Communicator): the box is cut into slabs along
+// one axis, one slab a rank. A rank's State holds the particles it owns, then its ghosts: copies
+// of the particles of the rank above that lie within the halo width (cutoff + skin) of the face
+// between them. Each pair across a face is therefore listed once, by the rank below it (the
+// ghosts' own rows are emptied), and the force on a ghost goes back to its owner: the half shell
+// of LAMMPS's newton on. Particles change rank (migrate) only at neighbour rebuilds, when every
+// rank also rebuilds its ghosts; in between, each rate evaluation refreshes the ghosts from their
+// owners (forward) and adds the ghosts' rates to their owners' (reverse).
+//
+// Why the halo suffices: a rebuild is due before any particle has moved half the skin, so a pair
+// within the cutoff now was within cutoff + skin at the build, when the particle above the face
+// was within the halo of it.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "spam/core/box.hpp"
+#include "spam/core/communicator.hpp"
+#include "spam/core/particles.hpp"
+#include "spam/core/state.hpp"
+
+namespace spam {
+
+template <int D>
+class Domain {
+ public:
+  /// Slabs along `axis` of equal width between lo and hi (the box's bounds on a periodic axis;
+  /// on an open one the particles' extent, the outer slabs then reaching to infinity), each at
+  /// least `halo` wide. Throws std::invalid_argument if the ranks are too many for that.
+  Domain(std::shared_ptr<Communicator> comm, const Box<D>& box, int axis, double lo, double hi, double halo)
+      : comm_(std::move(comm)), axis_(axis), periodic_(box.periodic[axis]), length_(box.hi[axis] - box.lo[axis]), halo_(halo) {
+    const int p = comm_->size();
+    const double width = (hi - lo) / p;
+    if (!(width >= halo)) {
+      throw std::invalid_argument(fmt::format("{} ranks cut axis {} ({:.6g} long) into slabs {:.6g} wide, narrower than cutoff + skin = {:.6g}; "
+                                              "use at most {} ranks",
+                                              p, "xyz"[axis], hi - lo, width, halo, std::max(1, int(std::floor((hi - lo) / halo)))));
+    }
+    cuts_.resize(std::size_t(p) + 1);
+    for (int r = 0; r <= p; ++r) cuts_[std::size_t(r)] = lo + width * r;
+    cuts_.back() = hi;
+    if (!periodic_) {
+      cuts_.front() = -std::numeric_limits<double>::infinity();
+      cuts_.back() = std::numeric_limits<double>::infinity();
+    }
+    const int r = comm_->rank();
+    down_ = r > 0 ? r - 1 : periodic_ ? p - 1 : -1;
+    up_ = r + 1 < p ? r + 1 : periodic_ ? 0 : -1;
+  }
+
+  /// The axis the slabs cut: the longest periodic one, else the longest extent of the particles.
+  static int choose_axis(const Box<D>& box, const Vec<D>& extent) {
+    int best = -1;
+    for (int a = 0; a < D; ++a)
+      if (box.periodic[a] && (best < 0 || box.length()[a] > box.length()[best])) best = a;
+    if (best >= 0) return best;
+    best = 0;
+    for (int a = 1; a < D; ++a)
+      if (extent[a] > extent[best]) best = a;
+    return best;
+  }
+
+  Communicator& comm() const { return *comm_; }
+  int axis() const { return axis_; }
+  std::size_t owned() const { return owned_; }
+  std::size_t ghosts() const { return ghosts_; }
+  /// The box the neighbour list is built in: open on the cut axis, where the ghosts stand in for
+  /// the periodic images.
+  Box<D> list_box(Box<D> box) const {
+    if (comm_->size() > 1) box.periodic[axis_] = false;
+    return box;
+  }
+
+  /// The rank whose slab holds coordinate q on the cut axis.
+  int owner(double q) const {
+    const auto it = std::upper_bound(cuts_.begin() + 1, cuts_.end() - 1, q);
+    return int(it - (cuts_.begin() + 1));
+  }
+
+  /// The imbalance above which a rebuild moves the cuts: the most particles a rank holds over
+  /// the mean (LAMMPS's `fix balance` is commonly given 1.1).
+  static constexpr double kRebalance = 1.1;
+
+  /// At a rebuild, before migrate(): where the imbalance (the most particles a rank owns over
+  /// the mean) passes kRebalance, moves the cuts to the quantiles of the particles' coordinates
+  /// on the cut axis (recursive coordinate bisection in one dimension: a histogram summed over
+  /// the ranks), each slab still at least the halo wide. Returns true if the cuts moved.
+  bool balance(const State<D>& y, const Box<D>& box) {
+    const int p = comm_->size();
+    const double mine = double(owned_), most = comm_->max(mine), total = comm_->sum(mine);
+    imbalance_ = total > 0.0 ? most / (total / p) : 1.0;
+    worst_imbalance_ = std::max(worst_imbalance_, imbalance_);
+    if (!(imbalance_ > kRebalance)) return false;
+    // The coordinates' range: the box on a periodic axis, else the particles' extent.
+    double lo = box.lo[axis_], hi = box.hi[axis_];
+    if (!periodic_) {
+      std::array<double, 2> ends{-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+      for (std::size_t i = 0; i < owned_; ++i) {
+        const double q = y.x()(axis_, Eigen::Index(i));
+        ends = {std::max(ends[0], -q), std::max(ends[1], q)};
+      }
+      comm_->max(ends);
+      lo = -ends[0];
+      hi = ends[1];
+    }
+    if (!(hi > lo)) return false;
+    // 256 bins a rank: the cuts within 1/256 of a slab's share of their quantiles.
+    const std::size_t bins = 256 * std::size_t(p);
+    std::vector<double> count(bins, 0.0);
+    const double per = double(bins) / (hi - lo);
+    for (std::size_t i = 0; i < owned_; ++i) {
+      const double q = periodic_ ? box.wrap(y.x().col(Eigen::Index(i)))[axis_] : y.x()(axis_, Eigen::Index(i));
+      count[std::min(bins - 1, std::size_t(std::max(0.0, (q - lo) * per)))] += 1.0;
+    }
+    comm_->sum(count);
+    std::vector<double> cuts = cuts_;
+    double below = 0.0;
+    std::size_t b = 0;
+    for (int r = 1; r < p; ++r) {
+      const double target = total * r / p;
+      while (b < bins && below + count[b] < target) below += count[b++];
+      const double within = b < bins && count[b] > 0.0 ? (target - below) / count[b] : 0.0;  // linear within the bin
+      cuts[std::size_t(r)] = lo + (double(b) + within) / per;
+    }
+    // Every slab at least the halo wide (the outer slabs of an open axis are unbounded).
+    for (int r = 1; r < p; ++r) {
+      if (r > 1 || periodic_) cuts[std::size_t(r)] = std::max(cuts[std::size_t(r)], cuts[std::size_t(r) - 1] + halo_);
+    }
+    for (int r = p - 1; r >= 1; --r) {
+      if (r < p - 1 || periodic_) cuts[std::size_t(r)] = std::min(cuts[std::size_t(r)], cuts[std::size_t(r) + 1] - halo_);
+    }
+    for (int r = 0; r < p; ++r) {
+      const bool unbounded = !periodic_ && (r == 0 || r == p - 1);
+      if (!unbounded && !(cuts[std::size_t(r) + 1] - cuts[std::size_t(r)] >= halo_ * (1.0 - 1e-12))) return false;  // no room: keep the cuts
+    }
+    cuts_ = cuts;
+    ++rebalances_;
+    return true;
+  }
+  /// The imbalance at the last rebuild, the largest seen at any, and the rebalances so far.
+  double imbalance() const { return imbalance_; }
+  double worst_imbalance() const { return worst_imbalance_; }
+  std::size_t rebalances() const { return rebalances_; }
+
+  /// From a state every rank holds whole (built the same on each): keeps this rank's particles.
+  void distribute(State<D>& y, Particles& p, const Box<D>& box) {
+    std::vector<std::size_t> mine;
+    for (std::size_t i = 0; i < y.particles(); ++i)
+      if (owner(box.wrap(y.x().col(Eigen::Index(i)))[axis_]) == comm_->rank()) mine.push_back(i);
+    y = select(y, mine);
+    p = select(p, mine);
+    owned_ = y.particles();
+    ghosts_ = 0;
+    send_.clear();
+  }
+
+  /// At a rebuild: drops the ghosts, wraps the positions into the box, and sends each particle
+  /// that has left the slab to the rank that now owns it (which appends it to its own).
+  void migrate(State<D>& y, Particles& p, const Box<D>& box) {
+    const int ranks = comm_->size(), me = comm_->rank();
+    const std::size_t fields = y.layout().fields.size(), record = 2 * D + fields + 2;
+    std::vector<std::vector<double>> out;
+    out.resize(std::size_t(ranks));
+    std::vector<std::size_t> stay;
+    auto x = y.x();
+    for (std::size_t i = 0; i < owned_; ++i) {
+      x.col(Eigen::Index(i)) = box.wrap(x.col(Eigen::Index(i)));
+      const int to = owner(x(axis_, Eigen::Index(i)));
+      if (to == me) {
+        stay.push_back(i);
+        continue;
+      }
+      pack(y, p, i, 0.0, out[std::size_t(to)]);
+    }
+    const std::vector<std::vector<double>> in = comm_->all_to_all(out);
+    std::size_t arriving = 0;
+    for (const auto& v : in) arriving += v.size() / record;
+    State<D> next = select(y, stay, arriving);
+    Particles q = select(p, stay, arriving);
+    std::size_t k = stay.size();
+    for (const auto& v : in)
+      for (std::size_t at = 0; at < v.size(); at += record) unpack(v.data() + at, next, q, k++);
+    y = std::move(next);
+    p = std::move(q);
+    owned_ = y.particles();
+    ghosts_ = 0;
+    send_.clear();
+  }
+
+  /// After migrate() and any reordering of the owned particles: appends the ghosts, the
+  /// particles of the rank above within the halo width of its lower face (shifted by a period
+  /// where that face is the box's), and notes which of this rank's own it sends below.
+  void add_ghosts(State<D>& y, Particles& p) {
+    const double face = cuts_[std::size_t(comm_->rank())];
+    const double shift = comm_->rank() == 0 && periodic_ ? length_ : 0.0;  // seen from the last rank, above it
+    send_.clear();
+    std::vector<double> out;
+    if (down_ >= 0) {
+      for (std::size_t i = 0; i < owned_; ++i)
+        if (y.x()(axis_, Eigen::Index(i)) < face + halo_) {
+          send_.push_back(i);
+          pack(y, p, i, shift, out);
+        }
+    }
+    std::vector<double> in;
+    comm_->shift(down_, out, up_, in);
+    const std::size_t record = 2 * D + y.layout().fields.size() + 2;
+    ghosts_ = in.size() / record;
+    std::vector<std::size_t> all(owned_);
+    for (std::size_t i = 0; i < owned_; ++i) all[i] = i;
+    State<D> next = select(y, all, ghosts_);
+    Particles q = select(p, all, ghosts_);
+    for (std::size_t k = 0; k < ghosts_; ++k) unpack(in.data() + k * record, next, q, owned_ + k);
+    y = std::move(next);
+    p = std::move(q);
+    send_shift_ = shift;
+  }
+
+  /// Before a rate evaluation: the ghosts' positions, velocities and fields from their owners.
+  /// (The ghost entries of a state are a cache of other ranks' particles; this is what writes them.)
+  void forward(State<D>& y) {
+    const std::size_t fields = y.layout().fields.size(), record = 2 * D + fields;
+    buffer_.resize(send_.size() * record);
+    const std::size_t n = y.particles();
+    const double* const s = y.data().data();
+    for (std::size_t k = 0; k < send_.size(); ++k) {
+      const std::size_t i = send_[k];
+      double* const b = buffer_.data() + k * record;
+      for (int a = 0; a < D; ++a) {
+        b[a] = s[D * i + a] + (a == axis_ ? send_shift_ : 0.0);
+        b[D + a] = s[D * n + D * i + a];
+      }
+      for (std::size_t f = 0; f < fields; ++f) b[2 * D + f] = y.field(f)[i];
+    }
+    incoming_.resize(ghosts_ * record);
+    comm_->shift(down_, buffer_, up_, incoming_);
+    double* const t = y.data().data();
+    for (std::size_t k = 0; k < ghosts_; ++k) {
+      const std::size_t i = owned_ + k;
+      const double* const b = incoming_.data() + k * record;
+      for (int a = 0; a < D; ++a) {
+        t[D * i + a] = b[a];
+        t[D * n + D * i + a] = b[D + a];
+      }
+      for (std::size_t f = 0; f < fields; ++f) y.field(f)[i] = b[2 * D + f];
+    }
+  }
+
+  /// After a rate evaluation: adds the ghosts' accelerations and field rates to their owners'
+  /// and clears every ghost entry of dydt.
+  void reverse(State<D>& dydt) {
+    const std::size_t fields = dydt.layout().fields.size(), record = D + fields, n = dydt.particles();
+    double* const r = dydt.data().data();
+    buffer_.resize(ghosts_ * record);
+    for (std::size_t k = 0; k < ghosts_; ++k) {
+      const std::size_t i = owned_ + k;
+      double* const b = buffer_.data() + k * record;
+      for (int a = 0; a < D; ++a) {
+        b[a] = r[D * n + D * i + a];
+        r[D * n + D * i + a] = 0.0;
+        r[D * i + a] = 0.0;
+      }
+      for (std::size_t f = 0; f < fields; ++f) {
+        b[D + f] = dydt.field(f)[i];
+        dydt.field(f)[i] = 0.0;
+      }
+    }
+    incoming_.resize(send_.size() * record);
+    comm_->shift(up_, buffer_, down_, incoming_);
+    for (std::size_t k = 0; k < send_.size(); ++k) {
+      const std::size_t i = send_[k];
+      const double* const b = incoming_.data() + k * record;
+      for (int a = 0; a < D; ++a) r[D * n + D * i + a] += b[a];
+      for (std::size_t f = 0; f < fields; ++f) dydt.field(f)[i] += b[D + f];
+    }
+  }
+
+  /// The same for one value a particle (the Laplacians of the configurational temperature).
+  void reverse(std::span<double> values) {
+    buffer_.assign(values.begin() + std::ptrdiff_t(owned_), values.begin() + std::ptrdiff_t(owned_ + ghosts_));
+    std::fill(values.begin() + std::ptrdiff_t(owned_), values.begin() + std::ptrdiff_t(owned_ + ghosts_), 0.0);
+    incoming_.resize(send_.size());
+    comm_->shift(up_, buffer_, down_, incoming_);
+    for (std::size_t k = 0; k < send_.size(); ++k) values[send_[k]] += incoming_[k];
+  }
+
+ private:
+  // One particle as doubles: x (shifted by `shift` on the cut axis), v, fields, id, group.
+  void pack(const State<D>& y, const Particles& p, std::size_t i, double shift, std::vector<double>& out) const {
+    for (int a = 0; a < D; ++a) out.push_back(y.x()(a, Eigen::Index(i)) + (a == axis_ ? shift : 0.0));
+    for (int a = 0; a < D; ++a) out.push_back(y.v()(a, Eigen::Index(i)));
+    for (std::size_t f = 0; f < y.layout().fields.size(); ++f) out.push_back(y.field(f)[i]);
+    out.push_back(double(p.id[i]));  // exact: ids stay far below 2^53
+    out.push_back(double(p.group[i]));
+  }
+  static void unpack(const double* b, State<D>& y, Particles& p, std::size_t i) {
+    for (int a = 0; a < D; ++a) y.x()(a, Eigen::Index(i)) = b[a];
+    for (int a = 0; a < D; ++a) y.v()(a, Eigen::Index(i)) = b[D + a];
+    const std::size_t fields = y.layout().fields.size();
+    for (std::size_t f = 0; f < fields; ++f) y.field(f)[i] = b[2 * D + f];
+    p.id[i] = std::int64_t(b[2 * D + fields]);
+    p.group[i] = std::uint8_t(b[2 * D + fields + 1]);
+  }
+  // The particles `keep` of y, in that order, then `extra` zeroed ones; the globals kept.
+  static State<D> select(const State<D>& y, const std::vector<std::size_t>& keep, std::size_t extra = 0) {
+    State<D> out(keep.size() + extra, y.layout());
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+      out.x().col(Eigen::Index(k)) = y.x().col(Eigen::Index(keep[k]));
+      out.v().col(Eigen::Index(k)) = y.v().col(Eigen::Index(keep[k]));
+      for (std::size_t f = 0; f < y.layout().fields.size(); ++f) out.field(f)[k] = y.field(f)[keep[k]];
+    }
+    std::copy(y.globals().begin(), y.globals().end(), out.globals().begin());
+    return out;
+  }
+  static Particles select(const Particles& p, const std::vector<std::size_t>& keep, std::size_t extra = 0) {
+    Particles out;
+    out.group_names = p.group_names;
+    out.id.resize(keep.size() + extra);
+    out.group.resize(keep.size() + extra);
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+      out.id[k] = p.id[keep[k]];
+      out.group[k] = p.group[keep[k]];
+    }
+    return out;
+  }
+
+  std::shared_ptr<Communicator> comm_;
+  int axis_;
+  bool periodic_;
+  double length_, halo_;
+  std::vector<double> cuts_;  // rank r owns [cuts_[r], cuts_[r + 1]) on the cut axis
+  int down_ = -1, up_ = -1;   // the ranks below and above (-1: none, an open axis's end)
+  std::size_t owned_ = 0, ghosts_ = 0;
+  std::vector<std::size_t> send_;  // the owned particles that are the rank below's ghosts, in its order
+  double send_shift_ = 0.0;        // their shift on the cut axis (a period where the face is the box's)
+  std::vector<double> buffer_, incoming_;
+  double imbalance_ = 1.0, worst_imbalance_ = 1.0;
+  std::size_t rebalances_ = 0;
+};
+
+}  // namespace spam
