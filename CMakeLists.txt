@@ -20,6 +20,9 @@ pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus>=3.3)
 find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOCore IOXML IOXMLParser)
 find_package(CGAL 5.5 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS unit_test_framework)
+# MPI (Debian's OpenMPI) where it is installed: spam-run under mpirun then decomposes the domain
+# (core/domain.hpp); without it spam-run runs in one process only.
+find_package(MPI COMPONENTS CXX)
 
 # AddressSanitizer + UndefinedBehaviorSanitizer for every target (the "sanitize" preset).
 option(SPAM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

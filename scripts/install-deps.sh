@@ -13,6 +13,7 @@ packages=(
   libcli11-dev         # CLI11: command line
   libfmt-dev           # fmt: formatting
   libbenchmark-dev     # Google Benchmark: benchmarks/
+  libopenmpi-dev openmpi-bin   # Open MPI 4.1: spam-run under mpirun (a decomposed domain)
   python3-numpy python3-matplotlib python3-vtk9   # postproc/ scripts
   xvfb                 # xvfb-run: headless X for ParaView's pvpython (postproc/render_collapse.py)
   # python3-paraview (pvpython) is not listed: it conflicts with python3-vtk9, which libvtk9-dev

@@ -205,6 +205,19 @@ add_test(NAME spam_run_restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/restart_test.sh $<TARGET_FILE:spam-run> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/restart)
 
+# The domain decomposition: 1-4 ranks under mpirun against one process, and the refusals; where
+# MPI was found (scripts/install-deps.sh installs it). Open MPI's own allocations at start-up
+# are not spam's leaks.
+if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE AND EXISTS /usr/bin/python3)
+  add_test(NAME spam_run_mpi
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:spam-run> ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi)
+  set_tests_properties(spam_run_mpi PROPERTIES PROCESSORS 2)
+else()
+  add_test(NAME spam_run_mpi COMMAND ${CMAKE_COMMAND} -E echo "no MPI or no /usr/bin/python3: the decomposition test cannot run")
+  set_tests_properties(spam_run_mpi PROPERTIES DISABLED TRUE)
+endif()
+
 # spam-shape: its command line on a text file and a short SPAM run; bad input exits 2.
 add_test(NAME spam_shape_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shape_cli_test.sh $<TARGET_FILE:spam-shape> $<TARGET_FILE:spam-run>
@@ -245,3 +258,6 @@ endif()
 get_property(all_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${all_tests} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=PASSIVE")
 set_tests_properties(test_threads PROPERTIES PROCESSORS 2)
+if(SPAM_SANITIZE AND MPI_CXX_FOUND)
+  set_tests_properties(spam_run_mpi PROPERTIES ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=set:detect_leaks=0")
+endif()

@@ -1,8 +1,10 @@
 // spam-run: runs a case directory (or case.toml) and writes particles.pvd, thermo.csv, run.json.
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,7 @@
 #include <unistd.h>
 
 #include "spam/app/case_loader.hpp"
+#include "spam/app/mpi.hpp"
 #include "spam/app/output.hpp"
 #include "spam/app/run_case.hpp"
 #include "spam/core/archive.hpp"
@@ -21,11 +24,15 @@ namespace {
 volatile std::sig_atomic_t interrupt_requested = 0;
 extern "C" void request_interrupt(int) { interrupt_requested = 1; }
 // The exit status for a run's exit reason: 0 if it completed, 1 if it stopped.
-int finish(const std::string& exit) {
+int finish(const std::string& exit, bool speaks) {
   if (exit == "completed") return 0;
-  fmt::print(stderr, "spam-run: stopped: {} (see run.json for the hint)\n", exit);
+  if (speaks) fmt::print(stderr, "spam-run: stopped: {} (see run.json for the hint)\n", exit);
   return 1;
 }
+// Runs spam-run's work; under MPI, a failure on any rank ends every rank (one rank cannot go on
+// alone: the others would wait for it), with the message from the rank that failed, or from
+// rank 0 where all did.
+int run_ranks(int argc, char** argv);
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -36,6 +43,26 @@ int main(int argc, char** argv) {
   // measurable. libgomp reads the variable when it loads, before main, so it is set and the
   // program started again.
   if (!std::getenv("OMP_WAIT_POLICY") && ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1) == 0) ::execv("/proc/self/exe", argv);
+  return run_ranks(argc, argv);
+}
+
+namespace {
+int run_ranks(int argc, char** argv) {
+  std::shared_ptr<spam::Communicator> comm;
+  try {
+    comm = spam::app::start_mpi(argc, argv);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "spam-run: {}\n", e.what());
+    return 2;
+  }
+  const bool several = comm && comm->size() > 1;
+  const bool speaks = !comm || comm->rank() == 0;
+  const auto fail = [&](int status, const std::string& message) {
+    if (speaks || several) fmt::print(stderr, "spam-run{}: {}\n", several ? fmt::format(" (rank {})", comm->rank()) : "", message);
+    if (several) spam::app::abort_mpi(status);
+    spam::app::finish_mpi();
+    return status;
+  };
   std::signal(SIGINT, request_interrupt);
   std::signal(SIGTERM, request_interrupt);
   CLI::App cli{"spam-run: smooth-particle (SPAM) and molecular-dynamics scenes from a case file"};
@@ -65,17 +92,22 @@ int main(int argc, char** argv) {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help prints and exits 0; a bad option is a usage error, exit status 2 as for a bad case.
-    return cli.exit(e) == 0 ? 0 : 2;
+    const int status = speaks ? cli.exit(e) : (e.get_exit_code() == 0 ? 0 : 2);
+    spam::app::finish_mpi();
+    return status == 0 ? 0 : 2;
   }
 
-  if (threads > 0) omp_set_num_threads(threads);
-  if (restart.empty() && case_path.empty()) {
-    fmt::print(stderr, "spam-run: give a case to run, or --restart OUT\n{}", cli.help());
-    return 2;
+  if (threads > 0) {
+    omp_set_num_threads(threads);
+  } else if (several && !std::getenv("OMP_NUM_THREADS")) {
+    // Ranks times threads no more than the cores: the host's cores shared among its ranks.
+    const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+    const int here = local ? std::max(1, std::atoi(local)) : 1;
+    omp_set_num_threads(std::max(1, omp_get_num_procs() / here));
   }
+  if (restart.empty() && case_path.empty()) return fail(2, "give a case to run, or --restart OUT\n" + cli.help());
   if (!restart.empty() && (!out.empty() || !sets.empty() || check || force)) {
-    fmt::print(stderr, "spam-run: --restart goes on with the case and overrides kept in the checkpoint; it takes no -o, --set, --check or --force\n");
-    return 2;
+    return fail(2, "--restart goes on with the case and overrides kept in the checkpoint; it takes no -o, --set, --check or --force");
   }
   spam::app::RunOptions options;
   options.progress = !quiet && ::isatty(STDERR_FILENO);
@@ -83,29 +115,35 @@ int main(int argc, char** argv) {
   options.force = force;
   if (checkpoint_minutes >= 0.0) options.checkpoint_minutes = checkpoint_minutes;
   options.interrupt = &interrupt_requested;
+  options.comm = comm;
+  options.quiet = quiet || !speaks;
+  options.progress = options.progress && speaks;
   try {
-    if (!restart.empty()) return finish(spam::app::restart_case(restart, options));
-    const auto file = spam::app::case_file(case_path);
-    const spam::CaseDocument doc = spam::app::load_case(file, sets);
-    if (check) {
-      spam::app::check_case(doc);
-      if (!quiet) fmt::print("{}: ok\n", file.string());
-      return 0;
+    int status = 0;
+    if (!restart.empty()) {
+      status = finish(spam::app::restart_case(restart, options), speaks);
+    } else {
+      const auto file = spam::app::case_file(case_path);
+      const spam::CaseDocument doc = spam::app::load_case(file, sets);
+      if (check) {
+        spam::app::check_case(doc);
+        if (!options.quiet) fmt::print("{}: ok\n", file.string());
+      } else {
+        const auto info = spam::app::read_case_info(doc.root());
+        options.out = out.empty() ? std::filesystem::path("out") / info.name : std::filesystem::path(out);
+        status = finish(spam::app::run_case(doc, options), speaks);
+      }
     }
-    const auto info = spam::app::read_case_info(doc.root());
-    options.out = out.empty() ? std::filesystem::path("out") / info.name : std::filesystem::path(out);
-    return finish(spam::app::run_case(doc, options));
+    spam::app::finish_mpi();
+    return status;
   } catch (const spam::CheckpointError& e) {
-    fmt::print(stderr, "spam-run: {}\n", e.what());
-    return 2;
+    return fail(2, e.what());
   } catch (const spam::ConfigError& e) {
-    fmt::print(stderr, "spam-run: {}\n", e.what());
-    return 2;
+    return fail(2, e.what());
   } catch (const spam::app::OutputError& e) {
-    fmt::print(stderr, "spam-run: stopped: {}; the files written before it are whole, and spam-run --restart goes on from the last checkpoint\n", e.what());
-    return 3;
+    return fail(3, fmt::format("stopped: {}; the files written before it are whole, and spam-run --restart goes on from the last checkpoint", e.what()));
   } catch (const std::exception& e) {
-    fmt::print(stderr, "spam-run: error: {}\n", e.what());
-    return 3;
+    return fail(3, fmt::format("error: {}", e.what()));
   }
 }
+}  // namespace

@@ -288,14 +288,16 @@ class OutputObserver final : public Observer<D> {
   }
 
   void frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
-    if (choices_.frames) {
-      Frame f = make_frame(s, y, step, time, diagnostics_);
-      if (choices_.arrays) f.arrays = chosen(std::move(f.arrays), *choices_.arrays, choices_.arrays_key);
-      frames_.write(f);
-    }
+    if (choices_.frames) write_frame(make_frame(s, y, step, time, diagnostics_));
     if (fields_) field_frames_->write(make_fields(s, y, *fields_, time, diagnostics_));
     thermo_->flush();
   }
+  /// A particle frame made elsewhere (gathered from the ranks), written as the case chose.
+  void write_frame(Frame f) {
+    if (choices_.arrays) f.arrays = chosen(std::move(f.arrays), *choices_.arrays, choices_.arrays_key);
+    frames_.write(f);
+  }
+  bool frames_wanted() const { return choices_.frames; }
 
   void progress(double fraction, double steps_per_second) override {
     if (!progress_) return;
@@ -355,6 +357,97 @@ class OutputObserver final : public Observer<D> {
   bool have_first_ = false;
   double max_drift_ = 0.0, scale_ = 0.0;
 };
+
+// A frame of one rank's own particles (the first Domain::owned of its state), gathered in rank
+// order at rank 0, which alone returns it whole.
+template <int D>
+std::optional<Frame> gather_frame(Frame f, std::size_t owned, Communicator& comm) {
+  const auto gather = [&](auto& values, std::size_t per) {
+    values.resize(per * owned);
+    const std::vector<double> mine(values.begin(), values.end());
+    const std::vector<double> all = comm.gather(mine, 0);
+    values.assign(all.size(), {});
+    for (std::size_t k = 0; k < all.size(); ++k) values[k] = static_cast<std::remove_reference_t<decltype(values[k])>>(all[k]);
+  };
+  gather(f.points, 3);
+  gather(f.id, 1);  // exact as doubles: ids stay far below 2^53
+  gather(f.group, 1);
+  for (PointArray& a : f.arrays) gather(a.values, std::size_t(a.components));
+  if (comm.rank() != 0) return std::nullopt;
+  return f;
+}
+
+// The observer of an MPI run: rank 0 writes thermo.csv and the frames (gathered from every rank);
+// the other ranks only take part in the gathers. A decomposed run writes no checkpoint yet.
+template <int D>
+class RankObserver final : public Observer<D> {
+ public:
+  RankObserver(OutputObserver<D>* root, Communicator& comm, const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics,
+               const volatile std::sig_atomic_t* interrupt)
+      : root_(root), comm_(comm), diagnostics_(diagnostics), interrupt_(interrupt) {}
+  void columns(const std::vector<std::string>& c) override {
+    if (root_) root_->columns(c);
+  }
+  void thermo(const ThermoRow& r) override {
+    if (root_) root_->thermo(r);
+  }
+  void frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
+    // Every rank makes its part, so that all take part in the gather whatever rank 0 decides.
+    std::optional<Frame> f = gather_frame<D>(make_frame(s, y, step, time, diagnostics_), s.owned(y), comm_);
+    if (root_ && root_->frames_wanted()) root_->write_frame(std::move(*f));
+  }
+  void progress(double fraction, double steps_per_second) override {
+    if (root_) root_->progress(fraction, steps_per_second);
+  }
+  bool interrupted() const override { return interrupt_ && *interrupt_; }
+  void checkpoint(const Simulation<D>&, const ResumePoint&) override {
+    if (root_) root_->finish();
+  }
+
+ private:
+  OutputObserver<D>* root_;  // rank 0's writer; null elsewhere
+  Communicator& comm_;
+  const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics_;
+  const volatile std::sig_atomic_t* interrupt_;
+};
+
+// Under mpirun: refuses what a decomposed run cannot do yet, naming it, and cuts the box into
+// one slab a rank (core/domain.hpp). Every rank built the whole case the same way; each keeps
+// its slab's particles.
+template <int D>
+void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm) {
+  const auto refuse = [&](const std::string& what) {
+    throw ConfigError(fmt::format("mpirun -np {}: {} is not distributed over ranks yet; run this case in one process (without mpirun)",
+                                  comm->size(), what));
+  };
+  if (sim.integrator->name() != "verlet") refuse(fmt::format("integrator {} (a decomposed run takes verlet)", sim.integrator->name()));
+  if (!sim.stage_methods.empty()) refuse("a minimize stage");
+  for (const Stage& stage : sim.stages)
+    if (!stage.periodic.empty()) refuse(fmt::format("stage {}'s change of the box's periodicity", stage.name));
+  for (const Term<D>* t : sim.system.terms())
+    if (!t->traits().distributed) refuse(fmt::format("term {}", t->name()));
+  if (!sim.operations.empty()) refuse("an [[operations]] entry");
+  if (!sim.diagnostics.empty()) refuse("a [[diagnostics]] entry");
+  if (sim.fields) refuse("[fields]");
+  if (sim.output.lammps_data) refuse("output.lammps_data");
+  if (!sim.system.particles().mass.empty()) refuse("particles of unequal masses");
+  const NeighbourList<D>* list = sim.system.neighbours();
+  if (!list) refuse("a model without pair forces (nothing to decompose)");
+  const Box<D>& box = sim.system.box();
+  const auto x = sim.state.x();
+  const Vec<D> lo = x.rowwise().minCoeff(), hi = x.rowwise().maxCoeff();
+  const int axis = Domain<D>::choose_axis(box, hi - lo);
+  const double from = box.periodic[axis] ? box.lo[axis] : lo[axis], to = box.periodic[axis] ? box.hi[axis] : hi[axis];
+  std::shared_ptr<Domain<D>> domain;
+  try {
+    domain = std::make_shared<Domain<D>>(comm, box, axis, from, to, list->list_radius());
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(fmt::format("mpirun -np {}: {}", comm->size(), e.what()));
+  }
+  sim.system.decompose(std::move(domain), sim.state);
+  sim.checkpoint_every = 0;
+  sim.checkpoint_seconds = 0.0;
+}
 
 // The state as a LAMMPS data file (`write_data`, atom style atomic), which read_data and spam's
 // own reader take: ids from 1 in spam's id order, a type per group (type k + 1 is group k, its
@@ -434,6 +527,13 @@ template <int D>
 std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const RunOptions& o, ArchiveReader* checkpoint = nullptr) {
   Simulation<D> sim = build_simulation<D>(doc.root());
   if (o.checkpoint_minutes) sim.checkpoint_seconds = 60.0 * *o.checkpoint_minutes;
+  const bool distributed = o.comm && o.comm->size() > 1;
+  const bool root = !distributed || o.comm->rank() == 0;  // the rank that writes
+  const std::size_t initial_particles = sim.state.particles();
+  if (distributed) {
+    if (checkpoint) throw CheckpointError(fmt::format("mpirun -np {}: a restart is not distributed over ranks yet; run spam-run --restart without mpirun", o.comm->size()));
+    decompose(sim, o.comm);
+  }
   std::optional<ResumePoint> resume;
   std::optional<OutputState> output;
   bool finished = false;  // restored from the final checkpoint of a run that completed
@@ -448,8 +548,18 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
       if (!o.quiet) fmt::print("{}: the run in {} completed at step {}; nothing to restart\n", info.name, o.out.string(), sim.step);
       return "completed";
     }
-  } else {
+  } else if (!distributed) {
     claim_output(o.out, info.name, o.force);
+  } else {  // rank 0 claims the directory; every rank stops if it could not
+    std::string refused;
+    if (root) {
+      try {
+        claim_output(o.out, info.name, o.force);
+      } catch (const ConfigError& e) {
+        refused = e.what();
+      }
+    }
+    if (o.comm->any(!refused.empty())) throw ConfigError(root ? refused : "rank 0 could not claim the output directory");
   }
   const Stage& first_stage = sim.stages.front();
   JsonObject head;
@@ -457,21 +567,27 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
       .add("version", kVersion)
       .add("case_file", doc.file())
       .add("dimension", D)
-      .add("particles", std::uint64_t(sim.state.particles()))
+      .add("particles", std::uint64_t(initial_particles))
       .add("integrator", std::string(sim.integrator->name()))
       .add("dt", first_stage.dt);
   if (resume) head.add("restarted_at_step", sim.step);
-  write_atomically(o.out / "run.json", JsonObject(head).add("exit", "running").str() + "\n");
+  if (distributed) {
+    JsonObject ranks;
+    ranks.add("ranks", std::uint64_t(o.comm->size())).add("axis", std::string(1, "xyz"[sim.system.domain()->axis()]));
+    head.add("decomposition", ranks);
+  }
+  if (root) write_atomically(o.out / "run.json", JsonObject(head).add("exit", "running").str() + "\n");
 
   ArchiveWriter case_head;
   save_case(case_head, doc, info);
   OutputObserver<D> observer(o.out, o, sim.fields, sim.output, case_head.bytes(), sim.diagnostics);
   if (output) observer.restore(std::move(*output));
-  const std::size_t initial_particles = sim.state.particles();
+  std::optional<RankObserver<D>> ranks;
+  if (distributed) ranks.emplace(root ? &observer : nullptr, *o.comm, sim.diagnostics, o.interrupt);
   RunResult r;
   r.steps = sim.step;
   try {
-    if (!finished) r = run(sim, observer, resume);
+    if (!finished) r = ranks ? run(sim, *ranks, resume) : run(sim, observer, resume);
   } catch (const OutputError& e) {
     // A write failed (a full disk, a removed directory): what was written before stays whole,
     // and run.json says why the run stopped, where it still can be written.
@@ -490,9 +606,12 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   }
   observer.finish();
   if (sim.output.lammps_data && r.exit == "completed") write_atomically(o.out / "final.data", lammps_data(sim, info.name));
+  const std::size_t final_particles =
+      distributed ? std::size_t(o.comm->sum(double(sim.system.owned(sim.state)))) : sim.state.particles();
+  if (!root) return r.exit;
 
   // Particle-steps with the mean of the first and last counts (they differ after rezoning).
-  const double particle_steps = double(r.steps) * 0.5 * double(initial_particles + sim.state.particles());
+  const double particle_steps = double(r.steps) * 0.5 * double(initial_particles + final_particles);
   JsonObject energy;
   energy.add("initial_total", observer.first().total())
       .add("final_total", observer.last().total())
@@ -511,6 +630,14 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
       .add("neighbour_sorts", std::uint64_t(sim.system.sorts()))
       .add("frames", std::uint64_t(observer.frames()))
       .add("energy", energy);
+  if (const Domain<D>* domain = sim.system.domain()) {  // how evenly the ranks shared the particles, at the rebuilds
+    JsonObject balance;
+    balance.add("imbalance", domain->imbalance())
+        .add("largest_imbalance", domain->worst_imbalance())
+        .add("threshold", Domain<D>::kRebalance)
+        .add("rebalances", std::uint64_t(domain->rebalances()));
+    result.add("balance", balance);
+  }
   if (!sim.stage_methods.empty()) {  // each minimize stage's outcome, under its name
     JsonObject stages;
     for (const auto& [index, m] : sim.stage_methods) {
@@ -536,7 +663,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
     fmt::print("{}: {} after {} steps to t = {:.6g} in {:.3g} s ({:.3g} particle-steps/s)\n", info.name, r.exit, r.steps,
                sim.time, r.wall_seconds, particle_steps / std::max(r.wall_seconds, 1e-9));
     fmt::print("  particles {} -> {}; conserved energy {:.12g} -> {:.12g} (max relative drift {:.3g})\n",
-               initial_particles, sim.state.particles(), observer.conserved(observer.first()),
+               initial_particles, final_particles, observer.conserved(observer.first()),
                observer.conserved(observer.last()), observer.max_drift());
     fmt::print("  output in {}\n", o.out.string());
   }

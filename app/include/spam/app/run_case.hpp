@@ -2,10 +2,12 @@
 // Runs a loaded case and writes its outputs: the body of spam-run, callable from tests.
 #include <csignal>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 
+#include "spam/core/communicator.hpp"
 #include "spam/core/config.hpp"
 
 namespace spam::app {
@@ -19,6 +21,8 @@ struct RunOptions {
   std::optional<double> checkpoint_minutes;
   /// Set (by a signal handler) to stop the run cleanly after the current step.
   const volatile std::sig_atomic_t* interrupt = nullptr;
+  /// The ranks of an MPI run (app/mpi.hpp); null or one rank: the whole case in this process.
+  std::shared_ptr<Communicator> comm;
 };
 
 /// Makes `out` this case's output directory. Refuses (ConfigError) a non-empty directory that

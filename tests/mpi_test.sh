@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# The domain decomposition (core/domain.hpp) against one process: spam-run under mpirun with 1, 2,
+# 3 and 4 ranks (oversubscribed where they outnumber the cores) must give the trajectory of a run
+# without mpirun to round-off, on a periodic 2D scene, a periodic 3D Lennard-Jones fluid and an
+# open 2D box under gravity, whose particles cross the slabs; and a case that a decomposed run
+# cannot do yet is refused, naming what.
+# Usage: mpi_test.sh SPAM_RUN MPIEXEC SOURCE_DIR WORK_DIR
+set -euo pipefail
+spam=$1 mpiexec=$2 src=$3 work=$4
+python=/usr/bin/python3
+rm -rf "$work"
+mkdir -p "$work"
+# Open MPI refuses to start as root unless told; CI machines run as root.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+# A single-host run needs no network transport; this keeps Open MPI from probing for one.
+export OMPI_MCA_btl=self,vader
+mpi() { local n=$1; shift; "$mpiexec" -np "$n" "$spam" "$@"; }
+
+check() { # check TAG PERIODS CASE [--set ...]: one process, then 1-4 ranks, compared
+  local tag=$1 periods=$2 case=$3
+  shift 3
+  "$spam" "$case" -o "$work/$tag-serial" -q --threads 1 "$@"
+  for n in 1 2 3 4; do
+    mpi "$n" "$case" -o "$work/$tag-$n" -q --threads 1 "$@"
+    "$python" - "$work/$tag-serial" "$work/$tag-$n" "$n" "$periods" <<'PY'
+import json, sys
+import numpy as np
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+
+def frame(path):
+    r = vtkXMLPolyDataReader()
+    r.SetFileName(path)
+    r.Update()
+    p = r.GetOutput()
+    ids = vtk_to_numpy(p.GetPointData().GetArray("id"))
+    order = np.argsort(ids)
+    return ids[order], vtk_to_numpy(p.GetPoints().GetData())[order], vtk_to_numpy(p.GetPointData().GetArray("velocity"))[order]
+
+def thermo(out):
+    return np.loadtxt(out + "/thermo.csv", delimiter=",", skiprows=1)
+
+serial, ranks, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+periods = np.array([eval(p) for p in sys.argv[4].split(",")] + [0.0] * 2)[:3]  # the box's periods, 0 on open axes
+# Round-off only: the ranks sum each particle's forces in another order, and a chaotic
+# trajectory grows that difference (about 1e-12 in positions after 500 steps here, 1e-14 of the
+# box). A pair missed for one step, a ghost force lost or counted twice changes forces by 1e-3 or
+# more, and positions by more than 1e-6 within a few steps; 1e-8 separates the two.
+a, b = thermo(serial), thermo(ranks)
+assert a.shape == b.shape, f"{ranks}: {b.shape[0]} thermo rows, the serial run {a.shape[0]}"
+scale = np.abs(a[:, 2:5]).max()
+energy = np.abs(a[:, 2:5] - b[:, 2:5]).max() / scale
+ia, xa, va = frame(serial + "/frames/particles_000001.vtp")
+ib, xb, vb = frame(ranks + "/frames/particles_000001.vtp")
+assert len(ia) == len(ib) and (ia == ib).all(), f"{ranks}: the final frame holds other particles than the serial run's"
+d = xa - xb  # a particle wrapped into the box in one run may not yet be in the other
+d -= np.where(periods > 0, periods * np.round(d / np.where(periods > 0, periods, 1.0)), 0.0)
+dx, dv = np.abs(d).max(), np.abs(va - vb).max()
+run = json.load(open(ranks + "/run.json"))
+want = n if n > 1 else None
+got = run.get("decomposition", {}).get("ranks")
+assert got == want, f"{ranks}: run.json's decomposition says {got} ranks, not {want}"
+print(f"{ranks}: {len(ia)} particles, energies {energy:.2e} of their scale, positions {dx:.2e}, velocities {dv:.2e} off the serial run")
+assert energy < 1e-10 and dx < 1e-8 and dv < 1e-8, f"{ranks}: not the serial trajectory"
+PY
+  done
+}
+
+check periodic-2d 50,86.60254037844386 "$src/benchmarks/lammps/hoover2d.toml" --set stages.0.duration=5 --set stages.0.thermo_interval=0.5
+check lj-3d "10*(4/0.8442)**(1/3),10*(4/0.8442)**(1/3),10*(4/0.8442)**(1/3)" "$src/benchmarks/lammps/lj3d.toml" --set particles.cells=[10,10,10] --set stages.0.duration=1
+# Rebalancing: 10 fcc cells cut into 4 slabs of 2.5 cells give one rank 6 of the 20 atom planes
+# (imbalance 1.2), above the threshold; the cuts then move to the quantiles, and the trajectory
+# above stayed the serial one through it.
+"$python" - "$work/lj-3d-4/run.json" <<'PY'
+import json, sys
+b = json.load(open(sys.argv[1]))["balance"]
+assert b["largest_imbalance"] > b["threshold"] and b["rebalances"] >= 1, f"no rebalance: {b}"
+assert b["imbalance"] < b["threshold"], f"still unbalanced after rebalancing: {b}"
+print(f"lj-3d-4: imbalance {b['largest_imbalance']:.3f} -> {b['imbalance']:.3f} after {b['rebalances']} rebalances")
+PY
+check open-2d 0,0 "$src/tests/mpi/open-box.toml"
+
+# Refusals: every rank stops with the same message, exit status 2 (no rank hangs).
+set +e
+msg=$(mpi 2 "$src/cases/free-expansion-md" -o "$work/refused" -q 2>&1)
+status=$?
+set -e
+echo "$msg" | grep -q "integrator rk4 (a decomposed run takes verlet) is not distributed over ranks yet" ||
+  { echo "the rk4 case was not refused as it should be: $msg"; exit 1; }
+[[ $status -ne 0 ]] || { echo "a refused case exited 0"; exit 1; }
+set +e
+msg=$(mpi 4 "$src/benchmarks/lammps/lj3d.toml" --set particles.cells=[5,5,5] -o "$work/narrow" -q 2>&1)
+status=$?
+set -e
+echo "$msg" | grep -q "narrower than cutoff + skin" || { echo "too many ranks for the box were not refused: $msg"; exit 1; }
+[[ $status -ne 0 ]] || { echo "a refused case exited 0"; exit 1; }
+echo "mpi_test: all passed"
