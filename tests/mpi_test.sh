@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The domain decomposition (core/domain.hpp) against one process: spam-run under mpirun with 1, 2,
-# 3 and 4 ranks (oversubscribed where they outnumber the cores) must give the trajectory of a run
-# without mpirun to round-off, on a periodic 2D scene, a periodic 3D Lennard-Jones fluid and an
-# open 2D box under gravity, whose particles cross the slabs; and a case that a decomposed run
-# cannot do yet is refused, naming what.
+# 3 and 4 ranks (oversubscribed where they outnumber the cores) must give the trajectory and the
+# thermo columns of a run without mpirun to round-off, on a periodic 2D scene, a periodic 3D
+# Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures, and
+# an open 2D box under gravity whose particles cross the slabs, integrated by verlet, leapfrog
+# and rk4; and a case that a decomposed run cannot do yet is refused, naming what.
 # Usage: mpi_test.sh SPAM_RUN MPIEXEC SOURCE_DIR WORK_DIR
 set -euo pipefail
 spam=$1 mpiexec=$2 src=$3 work=$4
@@ -26,10 +27,18 @@ check() { # check TAG PERIODS CASE [--set ...]: one process, then 1-4 ranks, com
 import json, sys
 import numpy as np
 from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+import os
+from vtkmodules.vtkIOXML import vtkXMLPolyDataReader, vtkXMLPPolyDataReader
 
-def frame(path):
-    r = vtkXMLPolyDataReader()
+def frame(out, ranks):
+    # One process writes a .vtp a frame; n ranks a piece each and a .pvtp that lists them.
+    path = out + "/frames/particles_000001." + ("pvtp" if ranks > 1 else "vtp")
+    assert os.path.exists(path), f"no {path}"
+    if ranks > 1:
+        pieces = open(path).read().count("<Piece ")
+        assert pieces == ranks, f"{path} lists {pieces} pieces, not {ranks}"
+        assert os.path.basename(path) in open(out + "/particles.pvd").read(), f"{out}/particles.pvd does not list {path}"
+    r = vtkXMLPPolyDataReader() if ranks > 1 else vtkXMLPolyDataReader()
     r.SetFileName(path)
     r.Update()
     p = r.GetOutput()
@@ -48,10 +57,12 @@ periods = np.array([eval(p) for p in sys.argv[4].split(",")] + [0.0] * 2)[:3]  #
 # more, and positions by more than 1e-6 within a few steps; 1e-8 separates the two.
 a, b = thermo(serial), thermo(ranks)
 assert a.shape == b.shape, f"{ranks}: {b.shape[0]} thermo rows, the serial run {a.shape[0]}"
-scale = np.abs(a[:, 2:5]).max()
-energy = np.abs(a[:, 2:5] - b[:, 2:5]).max() / scale
-ia, xa, va = frame(serial + "/frames/particles_000001.vtp")
-ib, xb, vb = frame(ranks + "/frames/particles_000001.vtp")
+# Every column (energies, and where the case has them pressures and temperatures), each against
+# its own scale.
+scale = np.maximum(np.abs(a[:, 2:]).max(axis=0), 1e-300)
+energy = (np.abs(a[:, 2:] - b[:, 2:]).max(axis=0) / scale).max()
+ia, xa, va = frame(serial, 1)
+ib, xb, vb = frame(ranks, n)
 assert len(ia) == len(ib) and (ia == ib).all(), f"{ranks}: the final frame holds other particles than the serial run's"
 d = xa - xb  # a particle wrapped into the box in one run may not yet be in the other
 d -= np.where(periods > 0, periods * np.round(d / np.where(periods > 0, periods, 1.0)), 0.0)
@@ -60,7 +71,7 @@ run = json.load(open(ranks + "/run.json"))
 want = n if n > 1 else None
 got = run.get("decomposition", {}).get("ranks")
 assert got == want, f"{ranks}: run.json's decomposition says {got} ranks, not {want}"
-print(f"{ranks}: {len(ia)} particles, energies {energy:.2e} of their scale, positions {dx:.2e}, velocities {dv:.2e} off the serial run")
+print(f"{ranks}: {len(ia)} particles, thermo columns {energy:.2e} of their scale, positions {dx:.2e}, velocities {dv:.2e} off the serial run")
 assert energy < 1e-10 and dx < 1e-8 and dv < 1e-8, f"{ranks}: not the serial trajectory"
 PY
   done
@@ -78,15 +89,27 @@ assert b["largest_imbalance"] > b["threshold"] and b["rebalances"] >= 1, f"no re
 assert b["imbalance"] < b["threshold"], f"still unbalanced after rebalancing: {b}"
 print(f"lj-3d-4: imbalance {b['largest_imbalance']:.3f} -> {b['imbalance']:.3f} after {b['rebalances']} rebalances")
 PY
+lj=$(awk 'BEGIN { printf "%.17g", 8 * (4 / 0.8) ^ (1 / 3) }')
+check lj-thermo "$lj,$lj,$lj" "$src/tests/mpi/lj-thermo.toml"
 check open-2d 0,0 "$src/tests/mpi/open-box.toml"
+# Methods that may rebuild the list within a step (on each rank alone, with a skin more of ghosts).
+check open-2d-leapfrog 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=leapfrog
+check open-2d-rk4 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=rk4 --set stages.0.duration=2
 
 # Refusals: every rank stops with the same message, exit status 2 (no rank hangs).
 set +e
 msg=$(mpi 2 "$src/cases/free-expansion-md" -o "$work/refused" -q 2>&1)
 status=$?
 set -e
-echo "$msg" | grep -q "integrator rk4 (a decomposed run takes verlet) is not distributed over ranks yet" ||
-  { echo "the rk4 case was not refused as it should be: $msg"; exit 1; }
+echo "$msg" | grep -q "diagnostic expansion_entropy is not distributed over ranks yet" ||
+  { echo "the free expansion's entropy was not refused as it should be: $msg"; exit 1; }
+[[ $status -ne 0 ]] || { echo "a refused case exited 0"; exit 1; }
+set +e
+msg=$(mpi 2 "$src/tests/mpi/open-box.toml" --set integrator.type=gear -o "$work/gear" -q 2>&1)
+status=$?
+set -e
+echo "$msg" | grep -q "integrator gear (its Nordsieck history does not migrate" ||
+  { echo "gear was not refused as it should be: $msg"; exit 1; }
 [[ $status -ne 0 ]] || { echo "a refused case exited 0"; exit 1; }
 set +e
 msg=$(mpi 4 "$src/benchmarks/lammps/lj3d.toml" --set particles.cells=[5,5,5] -o "$work/narrow" -q 2>&1)

@@ -222,6 +222,26 @@ void FrameSeries::write(const Frame& frame) {
   add(frame.time, file);
 }
 
+void FrameSeries::write_piece(const Frame& piece, int rank, int ranks, const std::function<void()>& all_written) {
+  const fs::path whole = fs::path(name(entries_.size())).replace_extension(".pvtp");
+  const std::string stem = whole.stem().string();
+  write_vtp(dir_ / whole.parent_path() / fmt::format("{}_p{}.vtp", stem, rank), piece);
+  all_written();
+  entries_.emplace_back(piece.time, whole.string());
+  if (rank != 0) return;
+  // The arrays as write_vtp writes them: id Int64, group Int32, the rest Float64.
+  std::string t = "<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+                  "  <PPolyData GhostLevel=\"0\">\n    <PPointData>\n"
+                  "      <PDataArray type=\"Int64\" Name=\"id\"/>\n      <PDataArray type=\"Int32\" Name=\"group\"/>\n";
+  for (const PointArray& a : piece.arrays)
+    t += fmt::format("      <PDataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"{}\"/>\n", a.name, a.components);
+  t += "    </PPointData>\n    <PPoints>\n      <PDataArray type=\"Float64\" NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+  for (int r = 0; r < ranks; ++r) t += fmt::format("    <Piece Source=\"{}_p{}.vtp\"/>\n", stem, r);
+  t += "  </PPolyData>\n</VTKFile>\n";
+  write_atomically(dir_ / whole, t);
+  write_collection();
+}
+
 void write_xyz(const fs::path& path, const Frame& f) {
   const std::size_t n = f.id.size();
   std::string t = fmt::format("{}\nLattice=\"{:.17g} 0 0 0 {:.17g} 0 0 0 {:.17g}\" Origin=\"{:.17g} {:.17g} {:.17g}\" pbc=\"{} {} {}\" Time={:.17g} "

@@ -288,16 +288,21 @@ class OutputObserver final : public Observer<D> {
   }
 
   void frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
-    if (choices_.frames) write_frame(make_frame(s, y, step, time, diagnostics_));
+    if (choices_.frames) {
+      Frame f = make_frame(s, y, step, time, diagnostics_);
+      if (choices_.arrays) f.arrays = chosen(std::move(f.arrays), *choices_.arrays, choices_.arrays_key);
+      frames_.write(f);
+    }
     if (fields_) field_frames_->write(make_fields(s, y, *fields_, time, diagnostics_));
     thermo_->flush();
   }
-  /// A particle frame made elsewhere (gathered from the ranks), written as the case chose.
-  void write_frame(Frame f) {
+  /// An MPI run's frame: this rank's piece, with the arrays the case chose (RankObserver).
+  void write_piece(Frame f, Communicator& comm) {
+    if (!choices_.frames) return;
     if (choices_.arrays) f.arrays = chosen(std::move(f.arrays), *choices_.arrays, choices_.arrays_key);
-    frames_.write(f);
+    frames_.write_piece(f, comm.rank(), comm.size(), [&] { comm.sum(0.0); });
+    if (thermo_) thermo_->flush();
   }
-  bool frames_wanted() const { return choices_.frames; }
 
   void progress(double fraction, double steps_per_second) override {
     if (!progress_) return;
@@ -358,54 +363,41 @@ class OutputObserver final : public Observer<D> {
   double max_drift_ = 0.0, scale_ = 0.0;
 };
 
-// A frame of one rank's own particles (the first Domain::owned of its state), gathered in rank
-// order at rank 0, which alone returns it whole.
-template <int D>
-std::optional<Frame> gather_frame(Frame f, std::size_t owned, Communicator& comm) {
-  const auto gather = [&](auto& values, std::size_t per) {
-    values.resize(per * owned);
-    const std::vector<double> mine(values.begin(), values.end());
-    const std::vector<double> all = comm.gather(mine, 0);
-    values.assign(all.size(), {});
-    for (std::size_t k = 0; k < all.size(); ++k) values[k] = static_cast<std::remove_reference_t<decltype(values[k])>>(all[k]);
-  };
-  gather(f.points, 3);
-  gather(f.id, 1);  // exact as doubles: ids stay far below 2^53
-  gather(f.group, 1);
-  for (PointArray& a : f.arrays) gather(a.values, std::size_t(a.components));
-  if (comm.rank() != 0) return std::nullopt;
-  return f;
-}
-
-// The observer of an MPI run: rank 0 writes thermo.csv and the frames (gathered from every rank);
-// the other ranks only take part in the gathers. A decomposed run writes no checkpoint yet.
+// The observer of an MPI run: every rank writes its piece of each frame (its own particles, the
+// first Domain::owned of its state), rank 0 the frame's .pvtp, thermo.csv and the rest. A
+// decomposed run writes no checkpoint yet.
 template <int D>
 class RankObserver final : public Observer<D> {
  public:
-  RankObserver(OutputObserver<D>* root, Communicator& comm, const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics,
+  RankObserver(OutputObserver<D>& local, Communicator& comm, const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics,
                const volatile std::sig_atomic_t* interrupt)
-      : root_(root), comm_(comm), diagnostics_(diagnostics), interrupt_(interrupt) {}
+      : local_(local), root_(comm.rank() == 0), comm_(comm), diagnostics_(diagnostics), interrupt_(interrupt) {}
   void columns(const std::vector<std::string>& c) override {
-    if (root_) root_->columns(c);
+    if (root_) local_.columns(c);
   }
   void thermo(const ThermoRow& r) override {
-    if (root_) root_->thermo(r);
+    if (root_) local_.thermo(r);
   }
   void frame(System<D>& s, const State<D>& y, std::uint64_t step, double time) override {
-    // Every rank makes its part, so that all take part in the gather whatever rank 0 decides.
-    std::optional<Frame> f = gather_frame<D>(make_frame(s, y, step, time, diagnostics_), s.owned(y), comm_);
-    if (root_ && root_->frames_wanted()) root_->write_frame(std::move(*f));
+    Frame f = make_frame(s, y, step, time, diagnostics_);  // (every rank: it evaluates the terms on all)
+    const std::size_t n = s.owned(y);
+    f.points.resize(3 * n);
+    f.id.resize(n);
+    f.group.resize(n);
+    for (PointArray& a : f.arrays) a.values.resize(std::size_t(a.components) * n);
+    local_.write_piece(std::move(f), comm_);
   }
   void progress(double fraction, double steps_per_second) override {
-    if (root_) root_->progress(fraction, steps_per_second);
+    if (root_) local_.progress(fraction, steps_per_second);
   }
   bool interrupted() const override { return interrupt_ && *interrupt_; }
   void checkpoint(const Simulation<D>&, const ResumePoint&) override {
-    if (root_) root_->finish();
+    if (root_) local_.finish();
   }
 
  private:
-  OutputObserver<D>* root_;  // rank 0's writer; null elsewhere
+  OutputObserver<D>& local_;  // this rank's writer: rank 0's writes every file, the others' their pieces
+  bool root_;
   Communicator& comm_;
   const std::vector<std::unique_ptr<Diagnostic<D>>>& diagnostics_;
   const volatile std::sig_atomic_t* interrupt_;
@@ -420,27 +412,34 @@ void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm) {
     throw ConfigError(fmt::format("mpirun -np {}: {} is not distributed over ranks yet; run this case in one process (without mpirun)",
                                   comm->size(), what));
   };
-  if (sim.integrator->name() != "verlet") refuse(fmt::format("integrator {} (a decomposed run takes verlet)", sim.integrator->name()));
+  const std::string method(sim.integrator->name());
+  if (method == "gear") refuse("integrator gear (its Nordsieck history does not migrate; verlet, leapfrog or rk4 do)");
   if (!sim.stage_methods.empty()) refuse("a minimize stage");
   for (const Stage& stage : sim.stages)
     if (!stage.periodic.empty()) refuse(fmt::format("stage {}'s change of the box's periodicity", stage.name));
   for (const Term<D>* t : sim.system.terms())
     if (!t->traits().distributed) refuse(fmt::format("term {}", t->name()));
-  if (!sim.operations.empty()) refuse("an [[operations]] entry");
-  if (!sim.diagnostics.empty()) refuse("a [[diagnostics]] entry");
+  for (const auto& o : sim.operations)
+    if (!o.op->distributed()) refuse(fmt::format("operation {}", o.op->name()));
+  for (const auto& d : sim.diagnostics)
+    if (!d->distributed()) refuse(fmt::format("diagnostic {}", d->name()));
   if (sim.fields) refuse("[fields]");
   if (sim.output.lammps_data) refuse("output.lammps_data");
+  if (sim.output.xyz) refuse("extended XYZ frames (output.formats \"xyz\"; the .vtp pieces are written)");
   if (!sim.system.particles().mass.empty()) refuse("particles of unequal masses");
   const NeighbourList<D>* list = sim.system.neighbours();
   if (!list) refuse("a model without pair forces (nothing to decompose)");
   const Box<D>& box = sim.system.box();
   const auto x = sim.state.x();
   const Vec<D> lo = x.rowwise().minCoeff(), hi = x.rowwise().maxCoeff();
-  const int axis = Domain<D>::choose_axis(box, hi - lo);
+  const int axis = Domain<D>::choose_axis(box, hi - lo, comm->size() * (list->list_radius() + list->skin()));
   const double from = box.periodic[axis] ? box.lo[axis] : lo[axis], to = box.periodic[axis] ? box.hi[axis] : hi[axis];
   std::shared_ptr<Domain<D>> domain;
   try {
-    domain = std::make_shared<Domain<D>>(comm, box, axis, from, to, list->list_radius());
+    // Verlet rebuilds only at a step's start; a method that may rebuild within a step has the
+    // ghosts of one more skin, for the list it rebuilds there (Domain::coverage).
+    const double halo = list->list_radius() + (method == "verlet" ? 0.0 : list->skin());
+    domain = std::make_shared<Domain<D>>(comm, box, axis, from, to, list->cutoff(), halo);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(fmt::format("mpirun -np {}: {}", comm->size(), e.what()));
   }
@@ -583,7 +582,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   OutputObserver<D> observer(o.out, o, sim.fields, sim.output, case_head.bytes(), sim.diagnostics);
   if (output) observer.restore(std::move(*output));
   std::optional<RankObserver<D>> ranks;
-  if (distributed) ranks.emplace(root ? &observer : nullptr, *o.comm, sim.diagnostics, o.interrupt);
+  if (distributed) ranks.emplace(observer, *o.comm, sim.diagnostics, o.interrupt);
   RunResult r;
   r.steps = sim.step;
   try {
@@ -608,6 +607,9 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   if (sim.output.lammps_data && r.exit == "completed") write_atomically(o.out / "final.data", lammps_data(sim, info.name));
   const std::size_t final_particles =
       distributed ? std::size_t(o.comm->sum(double(sim.system.owned(sim.state)))) : sim.state.particles();
+  // The ghosts of every rank at the last rebuild, and the most on one (the halo's volume).
+  const double ghosts = distributed ? o.comm->sum(double(sim.system.domain()->ghosts())) : 0.0;
+  const double most_ghosts = distributed ? o.comm->max(double(sim.system.domain()->ghosts())) : 0.0;
   if (!root) return r.exit;
 
   // Particle-steps with the mean of the first and last counts (they differ after rezoning).
@@ -635,7 +637,9 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
     balance.add("imbalance", domain->imbalance())
         .add("largest_imbalance", domain->worst_imbalance())
         .add("threshold", Domain<D>::kRebalance)
-        .add("rebalances", std::uint64_t(domain->rebalances()));
+        .add("rebalances", std::uint64_t(domain->rebalances()))
+        .add("ghosts", std::uint64_t(ghosts))
+        .add("most_ghosts_on_a_rank", std::uint64_t(most_ghosts));
     result.add("balance", balance);
   }
   if (!sim.stage_methods.empty()) {  // each minimize stage's outcome, under its name

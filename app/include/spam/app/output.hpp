@@ -82,6 +82,11 @@ class FrameSeries {
   /// same, so that a checkpoint's entries mean the same whichever are written).
   void formats(bool vtk, bool xyz) { vtk_ = vtk, xyz_ = xyz; }
   void write(const Frame& frame);       ///< .vtp and/or .xyz
+  /// One rank's piece of a frame of `ranks` (an MPI run): frames/STEM_NNNNNN_pR.vtp. Once
+  /// `all_written` returns (every rank has written its piece), rank 0 writes the frame's
+  /// .pvtp, which lists the pieces, and the collection, which lists the .pvtp: ParaView opens
+  /// the frame as one dataset.
+  void write_piece(const Frame& piece, int rank, int ranks, const std::function<void()>& all_written);
   void write(const ImageFrame& frame);  ///< .vti
   std::size_t count() const { return entries_.size(); }
   /// The collection's entries (time, file name relative to the output directory).

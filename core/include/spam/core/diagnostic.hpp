@@ -32,6 +32,9 @@ class Diagnostic {
  public:
   virtual ~Diagnostic() = default;
   virtual std::string_view name() const = 0;
+  /// Right on one rank's share of a decomposed domain (core/domain.hpp): it measures the rank's
+  /// own particles (System::owned) and sums over ranks what it sums.
+  virtual bool distributed() const { return false; }
   /// At the start of every stage.
   virtual void start(System<D>&, const State<D>&, double /*t*/, double /*dt*/) {}
   /// After every step and its step operations; y is the state at time t.

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -34,9 +35,11 @@ class Domain {
  public:
   /// Slabs along `axis` of equal width between lo and hi (the box's bounds on a periodic axis;
   /// on an open one the particles' extent, the outer slabs then reaching to infinity), each at
-  /// least `halo` wide. Throws std::invalid_argument if the ranks are too many for that.
-  Domain(std::shared_ptr<Communicator> comm, const Box<D>& box, int axis, double lo, double hi, double halo)
-      : comm_(std::move(comm)), axis_(axis), periodic_(box.periodic[axis]), length_(box.hi[axis] - box.lo[axis]), halo_(halo) {
+  /// least `halo` wide. The halo is the pair cutoff plus a margin: at least the skin, and more
+  /// where the list may be rebuilt within a step (coverage()). Throws std::invalid_argument if
+  /// the ranks are too many for the box.
+  Domain(std::shared_ptr<Communicator> comm, const Box<D>& box, int axis, double lo, double hi, double cutoff, double halo)
+      : comm_(std::move(comm)), axis_(axis), periodic_(box.periodic[axis]), length_(box.hi[axis] - box.lo[axis]), cutoff_(cutoff), halo_(halo) {
     const int p = comm_->size();
     const double width = (hi - lo) / p;
     if (!(width >= halo)) {
@@ -56,16 +59,19 @@ class Domain {
     up_ = r + 1 < p ? r + 1 : periodic_ ? 0 : -1;
   }
 
-  /// The axis the slabs cut: the longest periodic one, else the longest extent of the particles.
-  static int choose_axis(const Box<D>& box, const Vec<D>& extent) {
-    int best = -1;
-    for (int a = 0; a < D; ++a)
-      if (box.periodic[a] && (best < 0 || box.length()[a] > box.length()[best])) best = a;
-    if (best >= 0) return best;
-    best = 0;
+  /// The axis the slabs cut: the longest periodic one, else the longest extent of the particles;
+  /// the highest axis where it is at least half as long (the most significant in the neighbour
+  /// list's cell order: the ghosts then follow the rank's own particles in that order, and the
+  /// list is built on its quickest path, NeighbourList::split_at).
+  /// `needed`: the length the slabs need (ranks times the halo width).
+  static int choose_axis(const Box<D>& box, const Vec<D>& extent, double needed) {
+    bool periodic = false;
+    for (int a = 0; a < D; ++a) periodic = periodic || box.periodic[a];
+    const auto length = [&](int a) { return periodic ? (box.periodic[a] ? box.length()[a] : 0.0) : extent[a]; };
+    int best = 0;
     for (int a = 1; a < D; ++a)
-      if (extent[a] > extent[best]) best = a;
-    return best;
+      if (length(a) > length(best)) best = a;
+    return length(D - 1) >= 0.5 * length(best) && length(D - 1) >= needed ? D - 1 : best;
   }
 
   Communicator& comm() const { return *comm_; }
@@ -160,6 +166,7 @@ class Domain {
     owned_ = y.particles();
     ghosts_ = 0;
     send_.clear();
+    ghost_.clear();
   }
 
   /// At a rebuild: drops the ghosts, wraps the positions into the box, and sends each particle
@@ -193,6 +200,7 @@ class Domain {
     owned_ = y.particles();
     ghosts_ = 0;
     send_.clear();
+    ghost_.clear();
   }
 
   /// After migrate() and any reordering of the owned particles: appends the ghosts, the
@@ -218,10 +226,80 @@ class Domain {
     for (std::size_t i = 0; i < owned_; ++i) all[i] = i;
     State<D> next = select(y, all, ghosts_);
     Particles q = select(p, all, ghosts_);
-    for (std::size_t k = 0; k < ghosts_; ++k) unpack(in.data() + k * record, next, q, owned_ + k);
+    ghost_.resize(ghosts_);
+    for (std::size_t k = 0; k < ghosts_; ++k) {
+      unpack(in.data() + k * record, next, q, owned_ + k);
+      ghost_[k] = owned_ + k;
+    }
     y = std::move(next);
     p = std::move(q);
     send_shift_ = shift;
+  }
+
+  /// Once the own particles are in their final order at a rebuild: their positions, from which
+  /// face_displacement() measures.
+  void mark_positions(const State<D>& y) {
+    x_at_ghosts_.assign(y.x().data(), y.x().data() + D * owned_);
+  }
+
+  /// The face above this rank's slab on the cut axis (infinite for the last slab of an open axis):
+  /// its ghosts lie at or above it, its own particles below it at a rebuild.
+  double upper_face() const { return cuts_[std::size_t(comm_->rank()) + 1]; }
+  /// The local particles were reordered (new k = old perm[k]).
+  void reorder(std::span<const std::size_t> perm) {
+    inverse_.resize(perm.size());
+    for (std::size_t k = 0; k < perm.size(); ++k) inverse_[perm[k]] = k;
+    for (std::size_t& i : send_) i = inverse_[i];
+    for (std::size_t& i : ghost_) i = inverse_[i];
+  }
+  /// Whether the ghosts are the last particles, [owned, owned + ghosts), as the rest of the
+  /// engine takes them to be.
+  bool ghosts_last() const {
+    return std::all_of(ghost_.begin(), ghost_.end(), [&](std::size_t i) { return i >= owned_; });
+  }
+  /// The permutation (new k = old perm[k]) that puts the own particles first and the ghosts after
+  /// them, each in their present order.
+  std::vector<std::size_t> own_first(std::size_t n) const {
+    std::vector<bool> ghost(n, false);
+    for (const std::size_t i : ghost_) ghost[i] = true;
+    std::vector<std::size_t> perm;
+    perm.reserve(n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!ghost[i]) perm.push_back(i);
+    for (std::size_t i = 0; i < n; ++i)
+      if (ghost[i]) perm.push_back(i);
+    return perm;
+  }
+
+  /// How far a particle near a face may move between rebuilds of the ghosts: half the halo's
+  /// margin over the cutoff. A pair across a face within the cutoff then has both particles
+  /// within cutoff + coverage() of it, and the one above was within the halo at the rebuild.
+  double coverage() const { return 0.5 * (halo_ - cutoff_); }
+  /// The largest displacement since the ghosts were made (mark_positions()) of the own particles
+  /// now within cutoff + coverage() of a face between slabs, now and after a drift to
+  /// x + dt (v + dt/2 a) (a, v may be null: none). The neighbour criterion that lets one particle
+  /// pass half the skin while no pair it left out closed in (NeighbourList::staleness) sees only
+  /// this rank's particles; near a face it is not enough, since a particle beyond the halo of
+  /// the rank across may have come near. This, at most coverage(), and the criterion on each
+  /// rank together keep every pair listed.
+  std::array<double, 2> face_displacement(const double* x, const double* v, const double* a, double dt) const {
+    const double* const built = x_at_ghosts_.data();
+    const double lower = cuts_[std::size_t(comm_->rank())], upper = upper_face(), band = cutoff_ + coverage();
+    std::array<double, 2> most{0.0, 0.0};
+    for (std::size_t i = 0; i < owned_; ++i) {
+      const double q = x[D * i + axis_];
+      if (!(std::abs(q - lower) <= band || std::abs(q - upper) <= band)) continue;
+      double now = 0.0, ahead = 0.0;
+      for (int k = 0; k < D; ++k) {
+        const std::size_t c = D * i + std::size_t(k);
+        const double d = x[c] - built[c];
+        const double next = v ? (x[c] + dt * (v[c] + 0.5 * dt * a[c])) - built[c] : d;
+        now += d * d;
+        ahead += next * next;
+      }
+      most = {std::max(most[0], now), std::max(most[1], ahead)};
+    }
+    return {std::sqrt(most[0]), std::sqrt(most[1])};
   }
 
   /// Before a rate evaluation: the ghosts' positions, velocities and fields from their owners.
@@ -244,7 +322,7 @@ class Domain {
     comm_->shift(down_, buffer_, up_, incoming_);
     double* const t = y.data().data();
     for (std::size_t k = 0; k < ghosts_; ++k) {
-      const std::size_t i = owned_ + k;
+      const std::size_t i = ghost_[k];
       const double* const b = incoming_.data() + k * record;
       for (int a = 0; a < D; ++a) {
         t[D * i + a] = b[a];
@@ -261,7 +339,7 @@ class Domain {
     double* const r = dydt.data().data();
     buffer_.resize(ghosts_ * record);
     for (std::size_t k = 0; k < ghosts_; ++k) {
-      const std::size_t i = owned_ + k;
+      const std::size_t i = ghost_[k];
       double* const b = buffer_.data() + k * record;
       for (int a = 0; a < D; ++a) {
         b[a] = r[D * n + D * i + a];
@@ -285,8 +363,11 @@ class Domain {
 
   /// The same for one value a particle (the Laplacians of the configurational temperature).
   void reverse(std::span<double> values) {
-    buffer_.assign(values.begin() + std::ptrdiff_t(owned_), values.begin() + std::ptrdiff_t(owned_ + ghosts_));
-    std::fill(values.begin() + std::ptrdiff_t(owned_), values.begin() + std::ptrdiff_t(owned_ + ghosts_), 0.0);
+    buffer_.resize(ghosts_);
+    for (std::size_t k = 0; k < ghosts_; ++k) {
+      buffer_[k] = values[ghost_[k]];
+      values[ghost_[k]] = 0.0;
+    }
     incoming_.resize(send_.size());
     comm_->shift(up_, buffer_, down_, incoming_);
     for (std::size_t k = 0; k < send_.size(); ++k) values[send_[k]] += incoming_[k];
@@ -335,11 +416,14 @@ class Domain {
   std::shared_ptr<Communicator> comm_;
   int axis_;
   bool periodic_;
-  double length_, halo_;
+  double length_, cutoff_, halo_;
   std::vector<double> cuts_;  // rank r owns [cuts_[r], cuts_[r + 1]) on the cut axis
   int down_ = -1, up_ = -1;   // the ranks below and above (-1: none, an open axis's end)
   std::size_t owned_ = 0, ghosts_ = 0;
-  std::vector<std::size_t> send_;  // the owned particles that are the rank below's ghosts, in its order
+  std::vector<std::size_t> send_;   // the owned particles that are the rank below's ghosts, in its order
+  std::vector<std::size_t> ghost_;  // where each ghost is, in the order the rank above sent them
+  std::vector<std::size_t> inverse_;  // reorder()'s scratch
+  std::vector<double> x_at_ghosts_;   // the own particles' positions when the ghosts were made
   double send_shift_ = 0.0;        // their shift on the cut axis (a period where the face is the box's)
   std::vector<double> buffer_, incoming_;
   double imbalance_ = 1.0, worst_imbalance_ = 1.0;

@@ -15,6 +15,7 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -57,6 +58,7 @@ class NeighbourList {
     check_box(box);
     const std::size_t n = std::size_t(x.cols());
     const Grid grid = make_grid(box, x);
+    split_.reset();
     // Counting sort of particles into cells (the buffers are kept from build to build).
     cell_.resize(n);
     cell_start_.assign(grid.cells + 1, 0);
@@ -90,6 +92,7 @@ class NeighbourList {
     check_box(box);
     const std::size_t n = std::size_t(x.cols());
     const Grid grid = make_grid(box, x);
+    split_.reset();
     const bool inside = sort_into_cells(box, x, grid);
     if (!inside) {  // the general path's members: in cell order, the identity
       members_.resize(n);
@@ -453,6 +456,12 @@ class NeighbourList {
     builds_ = builds;
   }
 
+  /// For the next build only: on open axis `axis`, a face between cells at coordinate `at`, so
+  /// that no cell holds particles from both sides (a decomposed domain's own particles below,
+  /// its ghosts above: on the highest axis, the most significant in cell order, the ghosts then
+  /// follow every own particle in cell order).
+  void split_at(int axis, double at) { split_ = Split{axis, at}; }
+
   /// Empties the rows of particles `first` and above (a decomposed domain's ghosts, whose pairs
   /// among themselves the ranks that own them list); their pairs with lower rows stay.
   void keep_rows(std::size_t first) {
@@ -688,10 +697,17 @@ class NeighbourList {
         lo = x.cols() ? x.row(a).minCoeff() : 0.0;
         extent = x.cols() ? x.row(a).maxCoeff() - lo : 0.0;
       }
-      const double cells = std::clamp(std::floor(extent / r), 1.0, box.periodic[a] ? 1e6 : max_cells_per_axis);
+      double cells = std::clamp(std::floor(extent / r), 1.0, box.periodic[a] ? 1e6 : max_cells_per_axis);
+      g.inverse_size[a] = extent > 0.0 ? cells / extent : 0.0;
+      if (split_ && split_->axis == a && !box.periodic[a] && split_->at > lo) {
+        // Cells of one side s >= r below the face, as many above as cover the rest.
+        const double below = split_->at - lo, n = std::clamp(std::floor(below / r), 1.0, max_cells_per_axis);
+        const double side = below / n, above = lo + extent - split_->at;
+        cells = n + (above >= 0.0 ? std::max(1.0, std::ceil(above / side)) : 0.0);
+        g.inverse_size[a] = 1.0 / side;
+      }
       g.n[a] = std::uint32_t(cells);
       g.origin[a] = lo;
-      g.inverse_size[a] = extent > 0.0 ? cells / extent : 0.0;
       g.cells *= g.n[a];
     }
     return g;
@@ -874,6 +890,11 @@ class NeighbourList {
   std::vector<std::size_t> bounds_;  // the threads' shares of the particles (share_threads)
   LargeVector<std::size_t> perm_;  // sort_and_build()'s permutation
   LargeVector<double> x_at_build_;  // the positions of the last build, D a particle
+  struct Split {
+    int axis;
+    double at;
+  };
+  std::optional<Split> split_;  // split_at(), for the next build
   Grid grid_;            // the cells of the last build, cell_ and cell_start_ their members
   bool direct_ = false;  // the last build's particles in cell order: a cell's members are its index range
   bool inside_ = false;  // the last build's positions all inside the box on its periodic axes

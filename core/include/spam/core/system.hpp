@@ -88,8 +88,8 @@ class System {
 
  private:
   void evaluate(double t, const State<D>& y, State<D>& dydt, bool cleared, bool constraints) {
-    refresh_neighbours(y);
     refresh_ghosts(y);
+    refresh_neighbours(y);
     if (!cleared) {
       const std::span<double> after_dx = dydt.data().subspan(std::size_t(D) * y.particles());
       parallel_for(after_dx.size(), [=](std::size_t k) { after_dx[k] = 0.0; });
@@ -118,8 +118,8 @@ class System {
  public:
   /// The conservative forces F = -grad Phi and Laplacians grad_i^2 Phi at y (Eq. 5's ingredients).
   void configurational(double t, const State<D>& y, Columns<D>& forces, std::vector<double>& laplacian) {
-    refresh_neighbours(y);
     refresh_ghosts(y);
+    refresh_neighbours(y);
     State<D> dydt(y.particles(), y.layout());
     const Context<D> c = context(t);
     laplacian.assign(y.particles(), 0.0);
@@ -139,6 +139,7 @@ class System {
   double potential_energy(double t, const State<D>& y) { return sum_over_terms(t, y, &Term<D>::potential_energy); }
   /// The active terms' virial at y (Term::add_virial).
   void virial(double t, const State<D>& y, Virial<D>& w) {
+    refresh_ghosts(y);  // (the last evaluation may have been at another state: RK4's stages)
     refresh_neighbours(y);
     const Context<D> c = context(t);
     for (const Entry& e : terms_) {
@@ -186,11 +187,24 @@ class System {
   bool any(bool b) const { return domain_ ? domain_->comm().any(b) : b; }
   /// The largest of v over the ranks.
   double max_over_ranks(double v) const { return domain_ ? domain_->comm().max(v) : v; }
-  /// Whether the neighbour list may go on past half the skin while no pair it left out can have
-  /// closed in (NeighbourList::staleness). Not under a domain: a rank sees the particles near
-  /// its slab only as far as the halo reaches, so that the halo holds only while no particle
-  /// has moved half the skin (LAMMPS's criterion).
-  bool pair_criterion() const { return !domain_; }
+  /// Every rank's values summed, in place (unchanged without a domain).
+  void sum_over_ranks(std::span<double> values) const {
+    if (domain_) domain_->comm().sum(values);
+  }
+  /// The particles of every rank.
+  std::size_t total_particles(const State<D>& y) const {
+    return domain_ ? std::size_t(domain_->comm().sum(double(domain_->owned()))) : y.particles();
+  }
+  /// Under a domain, where some displacement has passed half the skin: raises `now` and `ahead`
+  /// (the neighbour criterion's, now and after the next drift) to the displacement of the own
+  /// particles near a face (Domain::face_displacement), which the criterion alone does not see
+  /// across the face. v and a may be null (no drift ahead).
+  void face_displacement(const double* x, const double* v, const double* a, double dt, double& now, double& ahead) const {
+    if (!domain_) return;
+    const auto f = domain_->face_displacement(x, v, a, dt);
+    now = std::max(now, f[0]);
+    ahead = std::max(ahead, f[1]);
+  }
   /// Since the last call: the particles changed ranks (a rebuild under a domain), so that an
   /// integrator's per-particle history must be made anew.
   bool take_migrated() { return std::exchange(migrated_, false); }
@@ -228,6 +242,7 @@ class System {
 
   /// The largest signal rate of any active term (Term::signal_rate) and where it is reached.
   std::pair<double, long> signal_rate(double t, const State<D>& y) {
+    refresh_ghosts(y);
     refresh_neighbours(y);
     const Context<D> c = context(t);
     std::pair<double, long> best{0.0, -1};
@@ -239,6 +254,7 @@ class System {
 
   /// Every active term's per-particle arrays for a frame (Term::particle_arrays).
   std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(double t, const State<D>& y) {
+    refresh_ghosts(y);
     refresh_neighbours(y);
     const Context<D> c = context(t);
     std::vector<std::pair<std::string, std::vector<double>>> out;
@@ -251,6 +267,7 @@ class System {
 
   /// Every active term's observables (Term::observables).
   std::vector<std::pair<std::string, double>> observables(double t, const State<D>& y) {
+    refresh_ghosts(y);
     refresh_neighbours(y);
     const Context<D> c = context(t);
     std::vector<std::pair<std::string, double>> out;
@@ -477,12 +494,32 @@ class System {
     list_box_ = domain_->list_box(box_);
     domain_->balance(y, box_);
     domain_->migrate(y, particles_, box_);
-    const std::vector<std::size_t> perm = neighbours_->cell_order(list_box_, std::as_const(y).x());
-    y.permute(perm);
-    particles_.permute(perm);
-    domain_->add_ghosts(y, particles_);
-    neighbours_->build(list_box_, std::as_const(y).x());
+    const auto reorder = [&](std::span<const std::size_t> p) {
+      y.permute(p);
+      particles_.permute(p);
+      domain_->reorder(p);
+    };
+    const double face = domain_->upper_face();
+    if (domain_->axis() == D - 1 && std::isfinite(face)) {
+      // Cut on the highest axis with a cell face at the slab's: in cell order the ghosts follow
+      // the own particles, and the list is built sorted, on its quick path.
+      domain_->add_ghosts(y, particles_);
+      neighbours_->split_at(D - 1, face);
+      neighbours_->sort_and_build(list_box_, std::as_const(y).x(), [&](std::span<const std::size_t> p) {
+        reorder(p);
+        return std::as_const(y).x();
+      });
+      if (!domain_->ghosts_last()) {  // a ghost in an own particle's cell (round-off at the face)
+        reorder(domain_->own_first(y.particles()));
+        neighbours_->build(list_box_, std::as_const(y).x());
+      }
+    } else {  // the own particles in cell order, the ghosts after them
+      reorder(neighbours_->cell_order(list_box_, std::as_const(y).x()));
+      domain_->add_ghosts(y, particles_);
+      neighbours_->build(list_box_, std::as_const(y).x());
+    }
     neighbours_->keep_rows(domain_->owned());
+    domain_->mark_positions(y);
     last_displacement_ = 0.0;
     at_begin_ = 0.0;
     unsorted_rebuild_ = false;
@@ -507,6 +544,7 @@ class System {
     names.push_back(v);
   }
   double sum_over_terms(double t, const State<D>& y, double (Term<D>::*f)(const Context<D>&, const State<D>&) const) {
+    refresh_ghosts(y);
     refresh_neighbours(y);
     const Context<D> c = context(t);
     double u = 0.0;
@@ -520,11 +558,20 @@ class System {
     if (!neighbours_) return;
     const std::optional<double> bound = std::exchange(bound_, std::nullopt);
     if (domain_) {
-      // A rebuild within a step would need a migration there; the integrators allowed under a
-      // domain (Verlet) rebuild only at a step's start.
-      const bool stale = !(bound && *bound <= 0.5 * neighbours_->skin()) && neighbours_->max_displacement(y.x()) > 0.5 * neighbours_->skin();
-      if (domain_->comm().any(stale)) {
-        throw std::runtime_error("the neighbour list went stale within a step, which a decomposed domain cannot rebuild; use integrator verlet");
+      // Within a step the list is rebuilt on this rank alone, with the ghosts it has, while they
+      // still cover every pair across the face (Domain::coverage: the halo has a skin to spare
+      // for the methods that may rebuild within a step); Verlet never needs to.
+      const bool bounded = bound && *bound <= 0.5 * neighbours_->skin();
+      const bool stale = !bounded && neighbours_->needs_rebuild(y.x());
+      double face = 0.0, ahead = 0.0;
+      if (!bounded) face_displacement(y.x().data(), nullptr, nullptr, 0.0, face, ahead);
+      if (domain_->comm().any(face > domain_->coverage())) {
+        throw std::runtime_error("a particle near a face between ranks moved further within one step than the ghosts cover; reduce the time step");
+      }
+      if (stale) {
+        neighbours_->build(list_box_, y.x());
+        neighbours_->keep_rows(domain_->owned());
+        unsorted_rebuild_ = true;  // and the ghosts made anew at the next step's start
       }
       return;
     }

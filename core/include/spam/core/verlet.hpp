@@ -77,7 +77,7 @@ class VelocityVerlet final : public Integrator<D> {
     if (built) {
       double now = std::sqrt(measure.now2), ahead = std::sqrt(measure.ahead2);
       last_ahead_ = ahead;
-      if (ahead > half && s.pair_criterion()) {
+      if (ahead > half) {
         // The fastest particle would pass half the skin: the pair criterion decides instead
         // (on the particles above the floors, found here or, not collected, by a pass).
         const auto vectors = [=](std::size_t i) { return displaced(x, v, a, built, i, dt); };
@@ -86,6 +86,7 @@ class VelocityVerlet final : public Integrator<D> {
                                                    : list.template staleness<2>({now, ahead}, {low, half}, vectors);
         now = both[0];
         ahead = both[1];
+        s.face_displacement(x, v, a, dt, now, ahead);  // under a decomposed domain
       }
       s.measured_displacement(now, ahead);
     }

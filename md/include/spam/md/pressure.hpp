@@ -29,6 +29,8 @@ class PressureTensor final : public Diagnostic<D> {
                                   " has none in this model (the pair forms of viscosity, artificial viscosity and artificial stress)");
   }
   std::string_view name() const override { return "pressure"; }
+  // (Not its per-particle shares: a pair's half on a ghost would have to go back to its owner.)
+  bool distributed() const override { return !per_particle_; }
 
   std::vector<std::string> columns() const override {
     std::vector<std::string> c{"pressure"};
@@ -60,10 +62,11 @@ class PressureTensor final : public Diagnostic<D> {
     w.per_particle = per_particle;
     s.virial(t, y, w);
     const auto v = y.v();
-    for (std::size_t i = 0; i < y.particles(); ++i) {
+    for (std::size_t i = 0; i < s.owned(y); ++i) {
       const Vec<D> vi = v.col(Eigen::Index(i));
       w.add_particle(i, s.mass(i) * vi * vi.transpose());
     }
+    s.sum_over_ranks(std::span<double>(w.total.data(), D * D));  // each pair's share is on one rank alone
     return w.total;
   }
 
