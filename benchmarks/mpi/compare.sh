@@ -52,6 +52,12 @@ spam_line "spam 2 ranks" "$mpirun" -np 2 -x OMP_NUM_THREADS=1
 spam_line "spam 2 threads" env OMP_NUM_THREADS=2
 awk -v a="$(cat "$out/spam 1 rank.rate")" -v b="$(cat "$out/spam 2 ranks.rate")" -v c="$(cat "$out/spam 2 threads.rate")" \
   'BEGIN { printf "spam: 2 ranks / 1 rank = %.3f (target >= 1.85), 2 threads / 1 = %.3f\n", b / a, c / a }'
+# The halo against its model: each rank's ghosts are the particles of the rank above within
+# cutoff + skin of the face between them, density (2/sqrt 3 on the triangular lattice of spacing
+# 1) times the face's length (1000: the cut is along y) times sqrt 2 + 0.3; each step sends a
+# ghost's x and v (4 doubles) down and its force (2) back up.
+awk -v g="$(json "$out/spam 2 ranks/run.json" ghosts)" 'BEGIN { m = 2 * (2 / sqrt(3)) * 1000 * (sqrt(2) + 0.3);
+  printf "halo: %d ghosts on the 2 ranks, model %.0f (%+.1f%%); %.0f kB a step for each rank, out and back\n", g, m, 100 * (g - m) / m, g / 2 * 6 * 8 / 1000 }'
 
 if command -v "$lmp" > /dev/null 2>&1; then
   "$here/../lammps/make_table.sh" "$out/hoover.table" 10000
