@@ -117,4 +117,29 @@ status=$?
 set -e
 echo "$msg" | grep -q "narrower than cutoff + skin" || { echo "too many ranks for the box were not refused: $msg"; exit 1; }
 [[ $status -ne 0 ]] || { echo "a refused case exited 0"; exit 1; }
+# SIGINT to mpirun reaches every rank; all stop at the same step, with complete outputs: the
+# last frame's pieces, its .pvtp in the collection, run.json saying so.
+# (mpirun itself in the background, not a function's subshell, so that the signal goes to it.)
+"$mpiexec" -np 2 "$spam" "$src/benchmarks/lammps/hoover2d.toml" -o "$work/interrupted" -q --threads 1 \
+    --set stages.0.duration=100000 --set stages.0.frame_interval=20 &
+launcher=$!
+trap 'kill -KILL "$launcher" 2> /dev/null || true' EXIT  # never left running, whatever fails
+for _ in $(seq 100); do [[ -e "$work/interrupted/frames/particles_000001.pvtp" ]] && break; sleep 0.1; done
+kill -INT "$launcher"
+set +e
+wait "$launcher"
+status=$?
+set -e
+[[ $status -eq 1 ]] || { echo "an interrupted run exited $status, not 1"; exit 1; }
+"$python" - "$work/interrupted" <<'PY'
+import json, os, re, sys
+out = sys.argv[1]
+run = json.load(open(out + "/run.json"))
+assert run["exit"].startswith("interrupted at step"), run["exit"]
+assert "no checkpoint" in run["stop"]["hint"], run["stop"]["hint"]
+last = re.findall(r'file="([^"]+)"', open(out + "/particles.pvd").read())[-1]
+pieces = re.findall(r'Source="([^"]+)"', open(os.path.join(out, last)).read())
+assert len(pieces) == 2 and all(os.path.exists(os.path.join(out, "frames", p)) for p in pieces), (last, pieces)
+print(f"interrupted: {run['exit']}, last frame {last} with its {len(pieces)} pieces")
+PY
 echo "mpi_test: all passed"

@@ -444,6 +444,8 @@ void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm) {
     throw ConfigError(fmt::format("mpirun -np {}: {}", comm->size(), e.what()));
   }
   sim.system.decompose(std::move(domain), sim.state);
+  if (sim.checkpoint_every > 0 && comm->rank() == 0)
+    fmt::print(stderr, "spam-run: [checkpoint] interval_steps is not kept: a decomposed run writes no checkpoint yet\n");
   sim.checkpoint_every = 0;
   sim.checkpoint_seconds = 0.0;
 }
@@ -572,7 +574,9 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   if (resume) head.add("restarted_at_step", sim.step);
   if (distributed) {
     JsonObject ranks;
-    ranks.add("ranks", std::uint64_t(o.comm->size())).add("axis", std::string(1, "xyz"[sim.system.domain()->axis()]));
+    ranks.add("ranks", std::uint64_t(o.comm->size()))
+        .add("axis", std::string(1, "xyz"[sim.system.domain()->axis()]))
+        .add("checkpoints", "none: a decomposed run writes no checkpoint yet");
     head.add("decomposition", ranks);
   }
   if (root) write_atomically(o.out / "run.json", JsonObject(head).add("exit", "running").str() + "\n");
@@ -657,7 +661,12 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   }
   if (r.stop) {
     JsonObject stop;
-    stop.add("reason", r.stop->reason).add("step", r.stop->step).add("hint", r.stop->hint);
+    // (A decomposed run has no checkpoint to go on from.)
+    const std::string hint = distributed && r.stop->reason == "interrupted"
+                                 ? "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete, but a decomposed run "
+                                   "writes no checkpoint yet: run it again to go further"
+                                 : r.stop->hint;
+    stop.add("reason", r.stop->reason).add("step", r.stop->step).add("hint", hint);
     if (r.stop->particle >= 0) stop.add("particle", std::uint64_t(r.stop->particle));
     result.add("stop", stop);
   }
