@@ -96,27 +96,21 @@ check open-2d 0,0 "$src/tests/mpi/open-box.toml"
 check open-2d-leapfrog 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=leapfrog
 check open-2d-rk4 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=rk4 --set stages.0.duration=2
 
-# Refusals: every rank stops with the same message, exit status 2 (no rank hangs).
-set +e
-msg=$(mpi 2 "$src/cases/free-expansion-md" -o "$work/refused" -q 2>&1)
-status=$?
-set -e
-echo "$msg" | grep -q "diagnostic expansion_entropy is not distributed over ranks yet" ||
-  { echo "the free expansion's entropy was not refused as it should be: $msg"; exit 1; }
-[[ $status -ne 0 ]] || { echo "a refused case exited 0"; exit 1; }
-set +e
-msg=$(mpi 2 "$src/tests/mpi/open-box.toml" --set integrator.type=gear -o "$work/gear" -q 2>&1)
-status=$?
-set -e
-echo "$msg" | grep -q "integrator gear (its Nordsieck history does not migrate" ||
-  { echo "gear was not refused as it should be: $msg"; exit 1; }
-[[ $status -ne 0 ]] || { echo "a refused case exited 0"; exit 1; }
-set +e
-msg=$(mpi 4 "$src/benchmarks/lammps/lj3d.toml" --set particles.cells=[5,5,5] -o "$work/narrow" -q 2>&1)
-status=$?
-set -e
-echo "$msg" | grep -q "narrower than cutoff + skin" || { echo "too many ranks for the box were not refused: $msg"; exit 1; }
-[[ $status -ne 0 ]] || { echo "a refused case exited 0"; exit 1; }
+# Refusals: every rank stops with the same message (no rank hangs), exit status 2 as for any
+# bad case (mpirun passes on the status the ranks ended with).
+refused() { # refused RANKS EXPECTED CASE [ARGS...]
+  local n=$1 expected=$2 case=$3 msg status
+  shift 3
+  set +e
+  msg=$(mpi "$n" "$case" -o "$work/refused" -q "$@" 2>&1)
+  status=$?
+  set -e
+  echo "$msg" | grep -qF "$expected" || { echo "not refused with \"$expected\": $msg"; exit 1; }
+  [[ $status -eq 2 ]] || { echo "a refused case exited $status, not 2"; exit 1; }
+}
+refused 2 "diagnostic expansion_entropy is not distributed over ranks yet" "$src/cases/free-expansion-md"
+refused 2 "integrator gear (its Nordsieck history does not migrate" "$src/tests/mpi/open-box.toml" --set integrator.type=gear
+refused 4 "narrower than cutoff + skin" "$src/benchmarks/lammps/lj3d.toml" --set "particles.cells=[5,5,5]"
 # SIGINT to mpirun reaches every rank; all stop at the same step, with complete outputs: the
 # last frame's pieces, its .pvtp in the collection, run.json saying so.
 # (mpirun itself in the background, not a function's subshell, so that the signal goes to it.)

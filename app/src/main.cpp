@@ -29,9 +29,9 @@ int finish(const std::string& exit, bool speaks) {
   if (speaks) fmt::print(stderr, "spam-run: stopped: {} (see run.json for the hint)\n", exit);
   return 1;
 }
-// Runs spam-run's work; under MPI, a failure on any rank ends every rank (one rank cannot go on
-// alone: the others would wait for it), with the message from the rank that failed, or from
-// rank 0 where all did.
+// Runs spam-run's work. Under MPI, rank 0 alone prints what one process would; a failure ends
+// every rank (one rank cannot go on alone: the others would wait for it), each failing rank
+// printing its message with its rank.
 int run_ranks(int argc, char** argv);
 }  // namespace
 
