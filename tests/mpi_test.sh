@@ -4,7 +4,8 @@
 # thermo columns of a run without mpirun to round-off, on a periodic 2D scene, a periodic 3D
 # Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures, and
 # an open 2D box under gravity whose particles cross the slabs, integrated by verlet, leapfrog
-# and rk4; and a case that a decomposed run cannot do yet is refused, naming what.
+# and rk4, and a walled box with friction, a reflecting wall and its shape's quantiles; and a
+# case that a decomposed run cannot do yet is refused, naming what.
 # Usage: mpi_test.sh SPAM_RUN MPIEXEC SOURCE_DIR WORK_DIR
 set -euo pipefail
 spam=$1 mpiexec=$2 src=$3 work=$4
@@ -92,6 +93,11 @@ PY
 lj=$(awk 'BEGIN { printf "%.17g", 8 * (4 / 0.8) ^ (1 / 3) }')
 check lj-thermo "$lj,$lj,$lj" "$src/tests/mpi/lj-thermo.toml"
 check open-2d 0,0 "$src/tests/mpi/open-box.toml"
+# One-body terms (a wall, friction), a reflecting wall and quantile diagnostics. On RK4: leapfrog
+# keeps the rates of the last step's end, evaluated at its predicted velocity, and after a
+# migration evaluates them anew at the velocity itself, which with friction departs from the
+# one-process run by the method's own error, not by round-off.
+check walled-2d 40,0 "$src/tests/mpi/walled-box.toml" --set integrator.type=rk4
 # Methods that may rebuild the list within a step (on each rank alone, with a skin more of ghosts).
 check open-2d-leapfrog 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=leapfrog
 check open-2d-rk4 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=rk4 --set stages.0.duration=2

@@ -24,36 +24,37 @@ class WallPotential final : public Term<D> {
   WallPotential(int axis, double position, Side side, double stiffness, double max_depth = 1.0)
       : axis_(axis), position_(position), side_(side), k_(stiffness), max_depth_(max_depth) {}
   std::string_view name() const override { return "wall"; }
-  TermTraits traits() const override { return {.conservative = true, .unequal_masses = true}; }
+  TermTraits traits() const override { return {.conservative = true, .unequal_masses = true, .distributed = true}; }
 
+  // (Each sum over a rank's own particles, Context::owned: a ghost's rates go to its owner.)
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
     const auto x = y.x();
     auto a = dydt.v();
     const double sign = side_ == Side::lower ? 1.0 : -1.0;
-    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    for (Eigen::Index i = 0; i < Eigen::Index(c.owned_count()); ++i) {
       const double d = depth(x(axis_, i), position_, side_);
       if (d > 0.0) a(axis_, i) += sign * 4.0 * k_ * d * d * d / c.mass_of(std::size_t(i));
     }
   }
-  double potential_energy(const Context<D>&, const State<D>& y) const override {
+  double potential_energy(const Context<D>& c, const State<D>& y) const override {
     double u = 0.0;
     const auto x = y.x();
-    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    for (Eigen::Index i = 0; i < Eigen::Index(c.owned_count()); ++i) {
       const double d = depth(x(axis_, i), position_, side_);
       if (d > 0.0) u += k_ * d * d * d * d;
     }
     return u;
   }
-  void add_laplacian(const Context<D>&, const State<D>& y, std::span<double> lap) const override {
+  void add_laplacian(const Context<D>& c, const State<D>& y, std::span<double> lap) const override {
     const auto x = y.x();
-    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    for (Eigen::Index i = 0; i < Eigen::Index(c.owned_count()); ++i) {
       const double d = depth(x(axis_, i), position_, side_);
       if (d > 0.0) lap[std::size_t(i)] += 12.0 * k_ * d * d;
     }
   }
-  std::optional<std::pair<std::size_t, std::string>> violation(const Context<D>&, const State<D>& y) const override {
+  std::optional<std::pair<std::size_t, std::string>> violation(const Context<D>& c, const State<D>& y) const override {
     const auto x = y.x();
-    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    for (Eigen::Index i = 0; i < Eigen::Index(c.owned_count()); ++i) {
       const double d = depth(x(axis_, i), position_, side_);
       if (d > max_depth_) return std::pair{std::size_t(i), fmt::format("a particle is {:.3g} inside the wall at x_{} = {}, past its limit {}", d, axis_, position_, max_depth_)};
     }
@@ -75,19 +76,21 @@ class ReflectingWall final : public StepOperation<D> {
  public:
   ReflectingWall(int axis, double position, Side side) : axis_(axis), position_(position), side_(side) {}
   std::string_view name() const override { return "reflect"; }
+  bool distributed() const override { return true; }
 
-  bool apply(System<D>&, State<D>& y, double) override {
+  // On a rank's own particles; whether any changed is the ranks' common answer (System::any).
+  bool apply(System<D>& s, State<D>& y, double) override {
     auto x = y.x();
     auto v = y.v();
     bool changed = false;
-    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    for (Eigen::Index i = 0; i < Eigen::Index(s.owned(y)); ++i) {
       if (depth(x(axis_, i), position_, side_) > 0.0) {
         x(axis_, i) = 2.0 * position_ - x(axis_, i);
         v(axis_, i) = -v(axis_, i);
         changed = true;
       }
     }
-    return changed;
+    return s.any(changed);
   }
 
  private:

@@ -191,6 +191,13 @@ class System {
   void sum_over_ranks(std::span<double> values) const {
     if (domain_) domain_->comm().sum(values);
   }
+  /// Every rank's values, one after another, at rank 0, which writes the thermo rows (the other
+  /// ranks get theirs back, for a value no one reads); unchanged without a domain.
+  std::vector<double> gather_at_root(std::vector<double> mine) const {
+    if (!domain_) return mine;
+    std::vector<double> all = domain_->comm().gather(mine, 0);
+    return domain_->comm().rank() == 0 ? all : mine;
+  }
   /// The particles of every rank.
   std::size_t total_particles(const State<D>& y) const {
     return domain_ ? std::size_t(domain_->comm().sum(double(domain_->owned()))) : y.particles();

@@ -31,14 +31,15 @@ class ColumnShape final : public Diagnostic<D> {
   explicit ColumnShape(double centre) : centre_(centre) {}
   std::string_view name() const override { return "column"; }
   std::vector<std::string> columns() const override { return {"column_height", "front_position"}; }
-  void values(System<D>&, const State<D>& y, double, std::vector<double>& out) override {
-    std::vector<double> h(y.particles()), w(y.particles());
-    for (std::size_t i = 0; i < y.particles(); ++i) {
+  bool distributed() const override { return true; }  // (the quantiles of every rank's particles, at rank 0)
+  void values(System<D>& s, const State<D>& y, double, std::vector<double>& out) override {
+    std::vector<double> h(s.owned(y)), w(s.owned(y));
+    for (std::size_t i = 0; i < h.size(); ++i) {
       h[i] = y.x()(D - 1, Eigen::Index(i));
       w[i] = std::abs(y.x()(0, Eigen::Index(i)) - centre_);
     }
-    out.push_back(quantile(std::move(h), 0.99));
-    out.push_back(quantile(std::move(w), 0.99));
+    out.push_back(quantile(s.gather_at_root(std::move(h)), 0.99));
+    out.push_back(quantile(s.gather_at_root(std::move(w)), 0.99));
   }
 
  private:
@@ -57,11 +58,13 @@ class Front final : public Diagnostic<D> {
       : name_(std::move(name)), axis_(axis), direction_(direction), q_(q), groups_(std::move(groups)) {}
   std::string_view name() const override { return "front"; }
   std::vector<std::string> columns() const override { return {name_}; }
+  bool distributed() const override { return true; }  // (the quantile of every rank's particles, at rank 0)
   void values(System<D>& s, const State<D>& y, double, std::vector<double>& out) override {
     std::vector<double> x;
-    x.reserve(y.particles());
-    for (std::size_t i = 0; i < y.particles(); ++i)
+    x.reserve(s.owned(y));
+    for (std::size_t i = 0; i < s.owned(y); ++i)
       if (groups_(s.particles().group[i])) x.push_back(direction_ * y.x()(axis_, Eigen::Index(i)));
+    x = s.gather_at_root(std::move(x));
     out.push_back(x.empty() ? 0.0 : direction_ * quantile(std::move(x), q_));
   }
 

@@ -27,11 +27,11 @@ class Friction final : public Term<D> {
  public:
   Friction(double tau, GroupSelector groups) : tau_(tau), groups_(std::move(groups)) {}
   std::string_view name() const override { return "friction"; }
-  TermTraits traits() const override { return {.velocity_dependent = true}; }
+  TermTraits traits() const override { return {.velocity_dependent = true, .distributed = true}; }
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
     auto a = dydt.v();
     const auto v = y.v();
-    for (std::size_t i = 0; i < y.particles(); ++i) {
+    for (std::size_t i = 0; i < c.owned_count(); ++i) {  // (a ghost's rates go to its owner)
       if (groups_(c.particles.group[i])) a.col(Eigen::Index(i)) -= v.col(Eigen::Index(i)) / tau_;
     }
   }
