@@ -93,11 +93,11 @@ PY
 lj=$(awk 'BEGIN { printf "%.17g", 8 * (4 / 0.8) ^ (1 / 3) }')
 check lj-thermo "$lj,$lj,$lj" "$src/tests/mpi/lj-thermo.toml"
 check open-2d 0,0 "$src/tests/mpi/open-box.toml"
-# One-body terms (a wall, friction), a reflecting wall and quantile diagnostics. On RK4: leapfrog
-# keeps the rates of the last step's end, evaluated at its predicted velocity, and after a
-# migration evaluates them anew at the velocity itself, which with friction departs from the
-# one-process run by the method's own error, not by round-off.
-check walled-2d 40,0 "$src/tests/mpi/walled-box.toml" --set integrator.type=rk4
+# One-body terms (a wall, friction), a reflecting wall and quantile diagnostics, on leapfrog: its
+# rates of the last step's end (at the predicted velocity, with friction) migrate with the
+# particles; evaluated anew at the velocity itself, they had departed from the one-process run by
+# the method's own error (3e-4 in positions), not by round-off.
+check walled-2d 40,0 "$src/tests/mpi/walled-box.toml"
 # Methods that may rebuild the list within a step (on each rank alone, with a skin more of ghosts).
 check open-2d-leapfrog 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=leapfrog
 check open-2d-rk4 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=rk4 --set stages.0.duration=2

@@ -8,9 +8,9 @@
 // rank also rebuilds its ghosts; in between, each rate evaluation refreshes the ghosts from their
 // owners (forward) and adds the ghosts' rates to their owners' (reverse).
 //
-// Why the halo suffices: a rebuild is due before any particle has moved half the skin, so a pair
-// within the cutoff now was within cutoff + skin at the build, when the particle above the face
-// was within the halo of it.
+// Why the halo suffices: the ghosts are made anew before any particle near a face has moved
+// coverage() (half the halo's margin over the cutoff; face_displacement() watches it), so a pair
+// across a face within the cutoff now had its particle above the face within the halo then.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -170,10 +170,11 @@ class Domain {
   }
 
   /// At a rebuild: drops the ghosts, wraps the positions into the box, and sends each particle
-  /// that has left the slab to the rank that now owns it (which appends it to its own).
-  void migrate(State<D>& y, Particles& p, const Box<D>& box) {
+  /// that has left the slab to the rank that now owns it (which appends it to its own), with its
+  /// rows of the `companions` (states of y's shape: an integrator's per-particle history).
+  void migrate(State<D>& y, Particles& p, const Box<D>& box, std::span<State<D>* const> companions = {}) {
     const int ranks = comm_->size(), me = comm_->rank();
-    const std::size_t fields = y.layout().fields.size(), record = 2 * D + fields + 2;
+    const std::size_t fields = y.layout().fields.size(), row = 2 * D + fields, record = row + 2 + companions.size() * row;
     std::vector<std::vector<double>> out;
     out.resize(std::size_t(ranks));
     std::vector<std::size_t> stay;
@@ -186,17 +187,25 @@ class Domain {
         continue;
       }
       pack(y, p, i, 0.0, out[std::size_t(to)]);
+      for (const State<D>* c : companions) pack_row(*c, i, out[std::size_t(to)]);
     }
     const std::vector<std::vector<double>> in = comm_->all_to_all(out);
     std::size_t arriving = 0;
     for (const auto& v : in) arriving += v.size() / record;
     State<D> next = select(y, stay, arriving);
     Particles q = select(p, stay, arriving);
+    std::vector<State<D>> kept;
+    for (const State<D>* c : companions) kept.push_back(select(*c, stay, arriving));
     std::size_t k = stay.size();
-    for (const auto& v : in)
-      for (std::size_t at = 0; at < v.size(); at += record) unpack(v.data() + at, next, q, k++);
+    for (const auto& v : in) {
+      for (std::size_t at = 0; at < v.size(); at += record, ++k) {
+        unpack(v.data() + at, next, q, k);
+        for (std::size_t c = 0; c < kept.size(); ++c) unpack_row(v.data() + at + row + 2 + c * row, kept[c], k);
+      }
+    }
     y = std::move(next);
     p = std::move(q);
+    for (std::size_t c = 0; c < kept.size(); ++c) *companions[c] = std::move(kept[c]);
     owned_ = y.particles();
     ghosts_ = 0;
     send_.clear();
@@ -206,7 +215,8 @@ class Domain {
   /// After migrate() and any reordering of the owned particles: appends the ghosts, the
   /// particles of the rank above within the halo width of its lower face (shifted by a period
   /// where that face is the box's), and notes which of this rank's own it sends below.
-  void add_ghosts(State<D>& y, Particles& p) {
+  /// The companions get zero rows for the ghosts (whose history their owners keep).
+  void add_ghosts(State<D>& y, Particles& p, std::span<State<D>* const> companions = {}) {
     const double face = cuts_[std::size_t(comm_->rank())];
     const double shift = comm_->rank() == 0 && periodic_ ? length_ : 0.0;  // seen from the last rank, above it
     send_.clear();
@@ -226,6 +236,7 @@ class Domain {
     for (std::size_t i = 0; i < owned_; ++i) all[i] = i;
     State<D> next = select(y, all, ghosts_);
     Particles q = select(p, all, ghosts_);
+    for (State<D>* c : companions) *c = select(*c, all, ghosts_);
     ghost_.resize(ghosts_);
     for (std::size_t k = 0; k < ghosts_; ++k) {
       unpack(in.data() + k * record, next, q, owned_ + k);
@@ -381,6 +392,17 @@ class Domain {
     for (std::size_t f = 0; f < y.layout().fields.size(); ++f) out.push_back(y.field(f)[i]);
     out.push_back(double(p.id[i]));  // exact: ids stay far below 2^53
     out.push_back(double(p.group[i]));
+  }
+  // Particle i's row of a companion state (x, v, fields) as doubles, and back.
+  static void pack_row(const State<D>& c, std::size_t i, std::vector<double>& out) {
+    for (int a = 0; a < D; ++a) out.push_back(c.x()(a, Eigen::Index(i)));
+    for (int a = 0; a < D; ++a) out.push_back(c.v()(a, Eigen::Index(i)));
+    for (std::size_t f = 0; f < c.layout().fields.size(); ++f) out.push_back(c.field(f)[i]);
+  }
+  static void unpack_row(const double* b, State<D>& c, std::size_t i) {
+    for (int a = 0; a < D; ++a) c.x()(a, Eigen::Index(i)) = b[a];
+    for (int a = 0; a < D; ++a) c.v()(a, Eigen::Index(i)) = b[D + a];
+    for (std::size_t f = 0; f < c.layout().fields.size(); ++f) c.field(f)[i] = b[2 * D + f];
   }
   static void unpack(const double* b, State<D>& y, Particles& p, std::size_t i) {
     for (int a = 0; a < D; ++a) y.x()(a, Eigen::Index(i)) = b[a];

@@ -55,6 +55,10 @@ class Integrator {
   virtual std::vector<std::pair<std::string, double>> results() const { return {}; }
   /// Particles were reordered (new k = old perm[k]): reorder any per-particle history.
   virtual void permute(std::span<const std::size_t>) {}
+  /// The per-particle history of a step, as states of y's shape, for a decomposed domain to
+  /// migrate with the particles (System::begin_step); empty where there is none, or none yet for
+  /// y (then the method evaluates its history anew after a migration, sync).
+  virtual std::vector<State<D>*> history(const State<D>&) { return {}; }
   /// A step operation changed y between steps; `rates_changed` is false when f is known to be
   /// unchanged (e.g. a periodic wrap).
   virtual void sync(System<D>&, const State<D>&, double /*t*/, bool /*rates_changed*/) {}

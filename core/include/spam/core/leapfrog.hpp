@@ -58,6 +58,10 @@ class Leapfrog final : public Integrator<D> {
       valid_ = false;  // a rezoning changed the particle count: the next sync evaluates
     }
   }
+  std::vector<State<D>*> history(const State<D>& y) override {
+    if (!valid_ || !f_.same_shape(y)) return {};
+    return {&f_};
+  }
   /// A step operation changed y: f^n is evaluated anew where the rates may have changed.
   void sync(System<D>& s, const State<D>& y, double t, bool rates_changed) override {
     if (rates_changed || !valid_ || !f_.same_shape(y)) evaluate(s, y, t);

@@ -342,11 +342,12 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       if (o.runs_in(stage.name)) o.op->start(sim.time, stage.dt);
     if (result.start_seconds == 0.0) result.start_seconds = seconds();
     for (std::uint64_t k = at.done + 1; k <= stage.steps; ++k) {
-      if (const auto perm = sim.system.begin_step(sim.state); !perm.empty()) {
+      const std::vector<State<D>*> history = method.history(sim.state);  // migrated with the particles, under a domain
+      if (const auto perm = sim.system.begin_step(sim.state, history); !perm.empty()) {
         detail::permute_all(sim, perm);
         method.sync(sim.system, sim.state, sim.time, false);
       }
-      // Particles changed ranks: the method's history (Verlet's accelerations) is made anew.
+      // Particles changed ranks without their history (a method that keeps none for them): it is made anew.
       if (sim.system.take_migrated()) method.sync(sim.system, sim.state, sim.time, true);
       const bool finite = method.advance(sim.system, sim.state, good, sim.time, stage.dt);
       ++sim.step;

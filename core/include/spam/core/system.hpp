@@ -307,13 +307,15 @@ class System {
   /// skin; where one does not, the list is rebuilt mid-step without reordering, and the
   /// particles are re-sorted at the next rebuild due here (cell order only serves the memory
   /// locality, never the correctness of the list).
-  std::span<const std::size_t> begin_step(State<D>& y) {
+  /// Under a domain, `companions` (states of y's shape: the method's per-particle history,
+  /// Integrator::history) migrate and are reordered with the particles.
+  std::span<const std::size_t> begin_step(State<D>& y, std::span<State<D>* const> companions = {}) {
     if (!neighbours_) return {};
     const std::optional<Displacement> measured = std::exchange(measured_, std::nullopt);
     const double d = measured ? measured->now : neighbours_->max_displacement(std::as_const(y).x());
     const double growth = std::isfinite(d) ? std::max(d - last_displacement_, 0.0) : 0.0;
     const double ahead = measured ? measured->ahead : d + growth;
-    if (domain_) return begin_distributed_step(y, d, unsorted_rebuild_ || !(ahead <= 0.5 * neighbours_->skin()));
+    if (domain_) return begin_distributed_step(y, d, unsorted_rebuild_ || !(ahead <= 0.5 * neighbours_->skin()), companions);
     if (!unsorted_rebuild_ && ahead <= 0.5 * neighbours_->skin()) {
       last_displacement_ = d;
       at_begin_ = d;
@@ -492,7 +494,7 @@ class System {
   // begin_step() under a domain: the ranks rebuild together, where any of them must. A rebuild
   // migrates the particles, puts each rank's own in cell order, appends the ghosts and builds
   // the list on all, the ghosts' rows emptied (Domain).
-  std::span<const std::size_t> begin_distributed_step(State<D>& y, double d, bool due) {
+  std::span<const std::size_t> begin_distributed_step(State<D>& y, double d, bool due, std::span<State<D>* const> companions) {
     if (!domain_->comm().any(due)) {
       last_displacement_ = d;
       at_begin_ = d;
@@ -500,9 +502,10 @@ class System {
     }
     list_box_ = domain_->list_box(box_);
     domain_->balance(y, box_);
-    domain_->migrate(y, particles_, box_);
+    domain_->migrate(y, particles_, box_, companions);
     const auto reorder = [&](std::span<const std::size_t> p) {
       y.permute(p);
+      for (State<D>* c : companions) c->permute(p);
       particles_.permute(p);
       domain_->reorder(p);
     };
@@ -510,7 +513,7 @@ class System {
     if (domain_->axis() == D - 1 && std::isfinite(face)) {
       // Cut on the highest axis with a cell face at the slab's: in cell order the ghosts follow
       // the own particles, and the list is built sorted, on its quick path.
-      domain_->add_ghosts(y, particles_);
+      domain_->add_ghosts(y, particles_, companions);
       neighbours_->split_at(D - 1, face);
       neighbours_->sort_and_build(list_box_, std::as_const(y).x(), [&](std::span<const std::size_t> p) {
         reorder(p);
@@ -522,7 +525,7 @@ class System {
       }
     } else {  // the own particles in cell order, the ghosts after them
       reorder(neighbours_->cell_order(list_box_, std::as_const(y).x()));
-      domain_->add_ghosts(y, particles_);
+      domain_->add_ghosts(y, particles_, companions);
       neighbours_->build(list_box_, std::as_const(y).x());
     }
     neighbours_->keep_rows(domain_->owned());
@@ -530,7 +533,7 @@ class System {
     last_displacement_ = 0.0;
     at_begin_ = 0.0;
     unsorted_rebuild_ = false;
-    migrated_ = true;
+    migrated_ = companions.empty();  // without them, the method makes its history anew
     ++sorts_;
     return {};
   }

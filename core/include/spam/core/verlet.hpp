@@ -94,6 +94,10 @@ class VelocityVerlet final : public Integrator<D> {
   }
 
   void permute(std::span<const std::size_t> perm) override { a_.permute(perm); }
+  std::vector<State<D>*> history(const State<D>& y) override {
+    if (!a_.same_shape(y)) return {};
+    return {&a_};
+  }
 
   void sync(System<D>& s, const State<D>& y, double t, bool rates_changed) override {
     if (!rates_changed) return;
