@@ -346,6 +346,17 @@ Simulation<D> build_simulation(const ConfigTable& root) {
                                                    t.number_or("transient", 0.0, Range::non_negative()));
     });
     for (const ConfigTable& t : root.tables("diagnostics")) sim.diagnostics.push_back(diagnostics.make(t, scene));
+    // Each thermo column once: thermo.csv's readers find a column by its name.
+    std::vector<std::string> seen{"time", "kinetic_energy", "potential_energy", "total_energy", "conserved_energy"};
+    for (std::size_t k = 0; k < sim.diagnostics.size(); ++k) {
+      for (const std::string& c : sim.diagnostics[k]->columns()) {
+        if (std::find(seen.begin(), seen.end(), c) != seen.end()) {
+          root.tables("diagnostics")[k].fail("type", fmt::format("its thermo column \"{}\" is already another column's; thermo.csv needs each name "
+                                                                 "once (front: set column; temperature: its groups name it)", c));
+        }
+        seen.push_back(c);
+      }
+    }
   }
 
   if (const auto l = root.optional_table("limits")) {

@@ -342,7 +342,8 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       if (o.runs_in(stage.name)) o.op->start(sim.time, stage.dt);
     if (result.start_seconds == 0.0) result.start_seconds = seconds();
     for (std::uint64_t k = at.done + 1; k <= stage.steps; ++k) {
-      const std::vector<State<D>*> history = method.history(sim.state);  // migrated with the particles, under a domain
+      // Under a domain, the method's history migrates with the particles.
+      const std::vector<State<D>*> history = sim.system.domain() ? method.history(sim.state) : std::vector<State<D>*>{};
       if (const auto perm = sim.system.begin_step(sim.state, history); !perm.empty()) {
         detail::permute_all(sim, perm);
         method.sync(sim.system, sim.state, sim.time, false);
