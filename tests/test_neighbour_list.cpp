@@ -287,6 +287,42 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(pair_criterion_periodic, T, Dims) {
   check_pair_criterion<T::value>(T::value == 1 ? 40.0 : T::value == 2 ? 20.0 : 14.0, true, 6);
 }
 
+// A decomposed domain's build (core/domain.hpp): with a cell face at q on the open highest axis
+// (NeighbourList::split_at), the sort puts every particle below q before every one above it (the
+// ghosts then follow a rank's own particles), the list is still brute force's, and with the rows
+// from the first particle above q emptied (keep_rows) it holds exactly the pairs with a particle
+// below q: each pair among those above is another rank's.
+BOOST_AUTO_TEST_CASE_TEMPLATE(split_build_puts_the_far_side_last, T, Dims) {
+  constexpr int D = T::value;
+  const double cutoff = 1.3, skin = 0.4, length = D == 1 ? 40.0 : D == 2 ? 20.0 : 10.0;
+  Box<D> box = make_box<D>(length, true);
+  box.periodic[D - 1] = false;
+  std::mt19937_64 rng(9);
+  const Columns<D> x = random_positions<D>(length, rng);
+  for (const double q : {0.1 * length, -0.13 * length}) {  // two faces, neither a face of the grid without the split
+    NeighbourList<D> nl(cutoff, skin);
+    nl.split_at(D - 1, q);
+    Columns<D> sorted = x;
+    nl.sort_and_build(box, ConstColumnsMap<D>(x.data(), D, x.cols()), [&](std::span<const std::size_t> perm) {
+      for (std::size_t k = 0; k < perm.size(); ++k) sorted.col(Eigen::Index(k)) = x.col(Eigen::Index(perm[k]));
+      return ConstColumnsMap<D>(sorted.data(), D, sorted.cols());
+    });
+    std::size_t below = 0;
+    while (below < std::size_t(sorted.cols()) && sorted(D - 1, Eigen::Index(below)) < q) ++below;
+    for (std::size_t k = below; k < std::size_t(sorted.cols()); ++k) BOOST_REQUIRE(sorted(D - 1, Eigen::Index(k)) >= q);
+    BOOST_TEST(below > 0u);
+    BOOST_TEST(below < std::size_t(sorted.cols()));
+    const Pairs all = brute_force<D>(box, sorted, cutoff + skin);
+    BOOST_TEST(listed<D>(nl, box, sorted, cutoff + skin) == all);
+    nl.keep_rows(below);
+    Pairs mine;
+    for (const auto& [i, j] : all)
+      if (i < below) mine.emplace(i, j);
+    BOOST_TEST(listed<D>(nl, box, sorted, cutoff + skin) == mine);
+    BOOST_TEST(mine.size() < all.size());  // some pairs lie wholly above q: the emptying is seen
+  }
+}
+
 BOOST_AUTO_TEST_CASE_TEMPLATE(small_periodic_boxes, T, Dims) {
   check_against_brute_force<T::value>(2.0 * 1.7 + 0.01, true, 3);
   check_against_brute_force<T::value>(3.0 * 1.7 + 0.01, true, 4);
