@@ -299,7 +299,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(split_build_puts_the_far_side_last, T, Dims) {
   box.periodic[D - 1] = false;
   std::mt19937_64 rng(9);
   const Columns<D> x = random_positions<D>(length, rng);
-  for (const double q : {0.1 * length, -0.13 * length}) {  // two faces, neither a face of the grid without the split
+  for (const double q : {0.1 * length, -0.13 * length}) {  // two faces; without the split, cells straddle them
     NeighbourList<D> nl(cutoff, skin);
     nl.split_at(D - 1, q);
     Columns<D> sorted = x;
