@@ -4,8 +4,10 @@
 # thermo columns of a run without mpirun to round-off, on a periodic 2D scene, a periodic 3D
 # Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures, and
 # an open 2D box under gravity whose particles cross the slabs, integrated by verlet, leapfrog
-# and rk4, and a walled box with friction, a reflecting wall and its shape's quantiles; and a
-# case that a decomposed run cannot do yet is refused, naming what.
+# and rk4, and a walled box with friction, a reflecting wall and its shape's quantiles; the SPAM
+# term on nine scenes (a gas, the Taylor-Green vortices, the dam break, Sod's tube in 1D,
+# Rayleigh-Benard, a yielding and failing solid, a tank of wall particles, a fluid in tension, a
+# column under gravity); and a case that a decomposed run cannot do yet is refused, naming what.
 # Usage: mpi_test.sh SPAM_RUN MPIEXEC SOURCE_DIR WORK_DIR
 set -euo pipefail
 spam=$1 mpiexec=$2 src=$3 work=$4
@@ -59,8 +61,10 @@ periods = np.array([eval(p) for p in sys.argv[4].split(",")] + [0.0] * 2)[:3]  #
 a, b = thermo(serial), thermo(ranks)
 assert a.shape == b.shape, f"{ranks}: {b.shape[0]} thermo rows, the serial run {a.shape[0]}"
 # Every column (energies, and where the case has them pressures and temperatures), each against
-# its own scale.
-scale = np.maximum(np.abs(a[:, 2:]).max(axis=0), 1e-300)
+# its own scale; a column that is zero to round-off in the serial run (a conserved momentum)
+# against the largest column's, so that it must stay as near zero.
+column = np.abs(a[:, 2:]).max(axis=0)
+scale = np.where(column < 1e-9 * column.max(), column.max(), column)
 energy = (np.abs(a[:, 2:] - b[:, 2:]).max(axis=0) / scale).max()
 ia, xa, va = frame(serial, 1)
 ib, xb, vb = frame(ranks, n)
@@ -101,6 +105,57 @@ check walled-2d 40,0 "$src/tests/mpi/walled-box.toml"
 # Methods that may rebuild the list within a step (on each rank alone, with a skin more of ghosts).
 check open-2d-leapfrog 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=leapfrog
 check open-2d-rk4 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=rk4 --set stages.0.duration=2
+
+# The SPAM term (spam/sph/fluid.hpp), whose later passes read what its first summed over pairs:
+# the summation density, the velocity gradient, a wall particle's extrapolation, the surface
+# energy's density gradient are completed on their owners and copied to the ghosts between the
+# passes (complete_pair_sums). A sum left incomplete at a face misses the shares of the partners
+# across it (a density near the face short by a few percent a partner), far beyond round-off.
+# The pressure-only loop (Lucy's kernel, summation density), the tension and momentum diagnostics.
+check spam-gas 64,64 "$src/tests/mpi/spam-gas.toml"
+# XSPH (Eq. 34): a ghost's drift beyond its velocity goes to its owner.
+check spam-gas-xsph 64,64 "$src/tests/mpi/spam-gas.toml" --set terms.0.xsph.epsilon=0.5
+# Continuity density, the pair viscosity, delta-SPH's diffusion and shifting at the fastest speed
+# (a maximum over the ranks), on leapfrog.
+check spam-taylor-green 100,100 "$src/cases/taylor-green" --set stages.0.duration=1.0 --set stages.0.thermo_interval=0.2
+# Mirror walls with their corner images and gravity's hydrostatic images, the artificial
+# viscosity, reflecting walls and the front.
+check spam-dam-break 0,0 "$src/cases/dam-break" --set stages.0.duration=4.0 --set stages.0.thermo_interval=0.5 --set stages.0.frame_interval=4.0
+# One dimension, particles of two masses (which migrate with them), the ideal gas's energy
+# equation, artificial viscosity and conductivity.
+check spam-sod 0 "$src/cases/sod-shock-tube" --set stages.0.duration=0.02 --set stages.0.thermo_interval=0.005 --set stages.0.frame_interval=0.02
+# Heated mirrors, the tensor viscosity (the velocity-gradient pass), conduction, the walls' heat
+# flows and the Nusselt number (sums over the ranks).
+check spam-rayleigh-benard 40,0 "$src/cases/rayleigh-benard/small.toml" --set stages.0.duration=10 --set stages.0.thermo_interval=2 --set stages.0.frame_interval=10
+# The elastic-plastic solid (the velocity gradient, the deviator's Jaumann rate on the own
+# particles, the radial return and failure after each step; its energies and damaged fraction
+# summed over the ranks), struck hard enough to yield and fail: 7.5% of the mass has failed at
+# the end.
+check spam-solid 40,10 "$src/cases/elastic-wave" --set 'initial.0.value=[0.05, 0.0]' --set terms.0.solid.yield_stress=0.01 \
+    --set 'terms.0.solid.failure={criterion = "strain", threshold = 0.02}' --set stages.0.duration=10 --set stages.0.thermo_interval=2 \
+    --set stages.0.frame_interval=10
+# Wall particles (Adami et al.'s extrapolation), held by `fixed`, and friction.
+check spam-tank 0,0 "$src/cases/hydrostatic-tank/wall-particles.toml" --set stages.0.duration=4 --set stages.0.frame_interval=4 \
+    --set stages.0.thermo_interval=1 --set stages.1.duration=1 --set stages.1.thermo_interval=1 --set stages.1.frame_interval=1
+# The surface energy (Eq. 44) and the core pair force beside the SPAM term, the close pairs.
+check spam-tension 21.081851067789195,18.257418583505538 "$src/cases/column-spam-collapse/tension.toml" --set stages.0.duration=5 --set stages.0.thermo_interval=1 --set stages.0.frame_interval=5
+# Gravity, friction, the reflecting floor and the density profile summed over the ranks: the
+# profile table too is the serial run's.
+# (Twice as wide, 1000 particles, so that four slabs are each wider than the halo.)
+check spam-column 16,0 "$src/cases/column-spam-equilibrium/small.toml" --set particles.columns=20 --set 'box.hi=[16.0, 60.0]' \
+    --set stages.0.duration=10 --set stages.0.thermo_interval=2 --set stages.0.frame_interval=10 --set diagnostics.0.start=0.0
+for n in 2 3 4; do
+  "$python" - "$work/spam-column-serial/profile.csv" "$work/spam-column-$n/profile.csv" <<'PY'
+import sys
+import numpy as np
+a, b = (np.loadtxt(f, delimiter=",", skiprows=1) for f in sys.argv[1:])
+# The same bins, counts and averages to round-off (the sums go over the ranks in another order).
+assert a.shape == b.shape and (a[:, 2] == b[:, 2]).all(), f"{sys.argv[2]}: other bins or counts than the serial run's"
+d = np.abs(a[:, 1] - b[:, 1]).max() / np.abs(a[:, 1]).max()
+print(f"{sys.argv[2]}: profile {d:.2e} off the serial run")
+assert d < 1e-10
+PY
+done
 
 # Refusals: every rank stops with the same message (no rank hangs), exit status 2 as for any
 # bad case (mpirun passes on the status the ranks ended with).

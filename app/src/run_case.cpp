@@ -426,7 +426,6 @@ void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm) {
   if (sim.fields) refuse("[fields]");
   if (sim.output.lammps_data) refuse("output.lammps_data");
   if (sim.output.xyz) refuse("extended XYZ frames (output.formats \"xyz\"; the .vtp pieces are written)");
-  if (!sim.system.particles().mass.empty()) refuse("particles of unequal masses");
   const NeighbourList<D>* list = sim.system.neighbours();
   if (!list) refuse("a model without pair forces (nothing to decompose)");
   const Box<D>& box = sim.system.box();

@@ -2,18 +2,22 @@
 # spam's domain decomposition against one process and against LAMMPS with MPI, on the 2D scene of
 # benchmarks/lammps/hoover2d.toml at 10^6 particles (1000 columns x 1000 rows of Eq. 27
 # particles, kT = 0.5, velocity Verlet dt = 0.01, skin 0.3): one rank, two ranks of one thread,
-# one process of two threads; LAMMPS with one and two ranks (in.hoover2d, the same scene). Each
-# line gives atom-steps/s of the stepping (spam's loop_seconds, LAMMPS's Loop time) and of the
-# whole run, and the speed-up over one rank of the same code.
+# one process of two threads; LAMMPS with one and two ranks (in.hoover2d, the same scene). Then
+# SPAM: cases/taylor-green at 10^6 particles (1000 x 1000, the same 10 x 10 vortices of
+# wavelength 100; continuity density, pair viscosity, density diffusion, shifting, leapfrog) on
+# one rank, two ranks and two threads. Each line gives particle-steps/s of the stepping (spam's
+# loop_seconds, LAMMPS's Loop time) and of the whole run, and the speed-up over one rank of the
+# same code.
 # With LOAD=2, two busy processes share the machine while it measures (a loaded machine).
 #
-# Usage: benchmarks/mpi/compare.sh [STEPS (200)]
+# Usage: benchmarks/mpi/compare.sh [STEPS (200)] [SPAM_STEPS (20)]
 # Environment: SPAM_RUN (default build/bin/spam-run), MPIRUN (default mpirun), LMP (default lmp;
 # skipped where absent), OUT (default a mktemp dir), LOAD (default 0).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 steps=${1:-200}
+spam_steps=${2:-20}
 spam=${SPAM_RUN:-$root/build/bin/spam-run}
 mpirun=${MPIRUN:-mpirun}
 lmp=${LMP:-lmp}
@@ -35,11 +39,11 @@ fi
 echo "# spam MPI, $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, $load busy processes beside, load: $(cut -d' ' -f1-3 /proc/loadavg)"
 grep -m1 'model name' /proc/cpuinfo | sed 's/.*: /# /'
 echo "## hoover2d, 10^6 particles, $steps steps"
-spam_line() { # spam_line TAG LAUNCH... : runs spam-run as LAUNCH says, prints its rates
+scene=("$here/../lammps/hoover2d.toml" "${size[@]}" --set "stages.0.duration=$duration" --set "stages.0.thermo_interval=$duration")
+spam_line() { # spam_line TAG LAUNCH... : runs spam-run on "${scene[@]}" as LAUNCH says, prints its rates
   local tag=$1
   shift
-  "$@" "$spam" "$here/../lammps/hoover2d.toml" -o "$out/$tag" --force -q "${size[@]}" \
-      --set "stages.0.duration=$duration" --set "stages.0.thermo_interval=$duration" > "$out/$tag.out" 2>&1
+  "$@" "$spam" "${scene[@]}" -o "$out/$tag" --force -q > "$out/$tag.out" 2>&1
   local j=$out/$tag/run.json
   local loop whole
   loop=$(json "$j" loop_particle_steps_per_second)
@@ -77,4 +81,15 @@ if command -v "$lmp" > /dev/null 2>&1; then
 else
   echo "(no $lmp: the LAMMPS lines are left out; on Debian 12: apt-get install lammps)"
 fi
+
+# SPAM: the Taylor-Green vortices, dt = 0.04.
+tg=$(awk -v n="$spam_steps" 'BEGIN { printf "%.10g", n * 0.04 }')
+echo "## taylor-green (SPAM), 10^6 particles, $spam_steps steps"
+scene=("$root/cases/taylor-green" --set particles.columns=1000 --set particles.rows=1000 --set "box.hi=[1000.0, 1000.0]"
+       --set "stages.0.duration=$tg" --set "stages.0.thermo_interval=$tg")
+spam_line "spam-sph 1 rank" env OMP_NUM_THREADS=1
+spam_line "spam-sph 2 ranks" "$mpirun" -np 2 -x OMP_NUM_THREADS=1
+spam_line "spam-sph 2 threads" env OMP_NUM_THREADS=2
+awk -v a="$(cat "$out/spam-sph 1 rank.rate")" -v b="$(cat "$out/spam-sph 2 ranks.rate")" -v c="$(cat "$out/spam-sph 2 threads.rate")" \
+  'BEGIN { printf "spam SPAM: 2 ranks / 1 rank = %.3f (target >= 1.85), 2 threads / 1 = %.3f\n", b / a, c / a }'
 echo "outputs in $out"

@@ -13,7 +13,7 @@ class Fixed final : public Term<D> {
   explicit Fixed(GroupSelector groups) : groups_(std::move(groups)) {}
 
   std::string_view name() const override { return "fixed"; }
-  TermTraits traits() const override { return {.constraint = true, .unequal_masses = true}; }
+  TermTraits traits() const override { return {.constraint = true, .unequal_masses = true, .distributed = true}; }  // (a ghost held as its owner)
 
   void add_rates(const Context<D>& c, const State<D>&, State<D>& dydt) const override {
     auto dx = dydt.x();

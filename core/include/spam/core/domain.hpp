@@ -25,13 +25,14 @@
 
 #include "spam/core/box.hpp"
 #include "spam/core/communicator.hpp"
+#include "spam/core/halo.hpp"
 #include "spam/core/particles.hpp"
 #include "spam/core/state.hpp"
 
 namespace spam {
 
 template <int D>
-class Domain {
+class Domain final : public Halo {
  public:
   /// Slabs along `axis` of equal width between lo and hi (the box's bounds on a periodic axis;
   /// on an open one the particles' extent, the outer slabs then reaching to infinity), each at
@@ -174,7 +175,7 @@ class Domain {
   /// rows of the `companions` (states of y's shape: an integrator's per-particle history).
   void migrate(State<D>& y, Particles& p, const Box<D>& box, std::span<State<D>* const> companions = {}) {
     const int ranks = comm_->size(), me = comm_->rank();
-    const std::size_t fields = y.layout().fields.size(), row = 2 * D + fields, record = row + 2 + companions.size() * row;
+    const std::size_t fields = y.layout().fields.size(), row = 2 * D + fields, record = row + bookkeeping(p) + companions.size() * row;
     std::vector<std::vector<double>> out;
     out.resize(std::size_t(ranks));
     std::vector<std::size_t> stay;
@@ -200,7 +201,7 @@ class Domain {
     for (const auto& v : in) {
       for (std::size_t at = 0; at < v.size(); at += record, ++k) {
         unpack(v.data() + at, next, q, k);
-        for (std::size_t c = 0; c < kept.size(); ++c) unpack_row(v.data() + at + row + 2 + c * row, kept[c], k);
+        for (std::size_t c = 0; c < kept.size(); ++c) unpack_row(v.data() + at + row + bookkeeping(p) + c * row, kept[c], k);
       }
     }
     y = std::move(next);
@@ -230,7 +231,7 @@ class Domain {
     }
     std::vector<double> in;
     comm_->shift(down_, out, up_, in);
-    const std::size_t record = 2 * D + y.layout().fields.size() + 2;
+    const std::size_t record = 2 * D + y.layout().fields.size() + bookkeeping(p);
     ghosts_ = in.size() / record;
     std::vector<std::size_t> all(owned_);
     for (std::size_t i = 0; i < owned_; ++i) all[i] = i;
@@ -344,9 +345,10 @@ class Domain {
   }
 
   /// After a rate evaluation: adds the ghosts' accelerations and field rates to their owners'
-  /// and clears every ghost entry of dydt.
-  void reverse(State<D>& dydt) {
-    const std::size_t fields = dydt.layout().fields.size(), record = D + fields, n = dydt.particles();
+  /// and clears every ghost entry of dydt. Given the state y (a model whose dx/dt is not v alone:
+  /// XSPH, shifting), also each ghost's dx/dt - v, what the pairs added to its drift.
+  void reverse(State<D>& dydt, const State<D>* y = nullptr) {
+    const std::size_t fields = dydt.layout().fields.size(), drift = y ? D : 0, record = D + fields + drift, n = dydt.particles();
     double* const r = dydt.data().data();
     buffer_.resize(ghosts_ * record);
     for (std::size_t k = 0; k < ghosts_; ++k) {
@@ -354,6 +356,7 @@ class Domain {
       double* const b = buffer_.data() + k * record;
       for (int a = 0; a < D; ++a) {
         b[a] = r[D * n + D * i + a];
+        if (y) b[D + fields + a] = r[D * i + a] - y->v()(a, Eigen::Index(i));
         r[D * n + D * i + a] = 0.0;
         r[D * i + a] = 0.0;
       }
@@ -369,20 +372,36 @@ class Domain {
       const double* const b = incoming_.data() + k * record;
       for (int a = 0; a < D; ++a) r[D * n + D * i + a] += b[a];
       for (std::size_t f = 0; f < fields; ++f) dydt.field(f)[i] += b[D + f];
+      for (std::size_t a = 0; a < drift; ++a) r[D * i + a] += b[D + fields + a];
     }
   }
 
-  /// The same for one value a particle (the Laplacians of the configurational temperature).
-  void reverse(std::span<double> values) {
-    buffer_.resize(ghosts_);
-    for (std::size_t k = 0; k < ghosts_; ++k) {
-      buffer_[k] = values[ghost_[k]];
-      values[ghost_[k]] = 0.0;
-    }
-    incoming_.resize(send_.size());
+  /// Adds each ghost's `width` values to its owner's and clears the ghost's (the Laplacians of
+  /// the configurational temperature; a pair sum of a term's first pass).
+  void reverse(std::span<double> values, std::size_t width) override {
+    buffer_.resize(ghosts_ * width);
+    for (std::size_t k = 0; k < ghosts_; ++k)
+      for (std::size_t c = 0; c < width; ++c) {
+        buffer_[k * width + c] = values[ghost_[k] * width + c];
+        values[ghost_[k] * width + c] = 0.0;
+      }
+    incoming_.resize(send_.size() * width);
     comm_->shift(up_, buffer_, down_, incoming_);
-    for (std::size_t k = 0; k < send_.size(); ++k) values[send_[k]] += incoming_[k];
+    for (std::size_t k = 0; k < send_.size(); ++k)
+      for (std::size_t c = 0; c < width; ++c) values[send_[k] * width + c] += incoming_[k * width + c];
   }
+  /// Writes each ghost's `width` values from its owner's (a completed pair sum).
+  void forward(std::span<double> values, std::size_t width) override {
+    buffer_.resize(send_.size() * width);
+    for (std::size_t k = 0; k < send_.size(); ++k)
+      for (std::size_t c = 0; c < width; ++c) buffer_[k * width + c] = values[send_[k] * width + c];
+    incoming_.resize(ghosts_ * width);
+    comm_->shift(down_, buffer_, up_, incoming_);
+    for (std::size_t k = 0; k < ghosts_; ++k)
+      for (std::size_t c = 0; c < width; ++c) values[ghost_[k] * width + c] = incoming_[k * width + c];
+  }
+  double max(double v) override { return comm_->max(v); }
+  void sum(std::span<double> values) override { comm_->sum(values); }
 
  private:
   // One particle as doubles: x (shifted by `shift` on the cut axis), v, fields, id, group.
@@ -392,7 +411,11 @@ class Domain {
     for (std::size_t f = 0; f < y.layout().fields.size(); ++f) out.push_back(y.field(f)[i]);
     out.push_back(double(p.id[i]));  // exact: ids stay far below 2^53
     out.push_back(double(p.group[i]));
+    if (!p.mass.empty()) out.push_back(p.mass[i]);
   }
+  // The doubles of a particle's record after its state: id, group and, where masses differ, its
+  // mass (every rank holds masses or none, as every rank built the whole case).
+  static std::size_t bookkeeping(const Particles& p) { return p.mass.empty() ? 2 : 3; }
   // Particle i's row of a companion state (x, v, fields) as doubles, and back.
   static void pack_row(const State<D>& c, std::size_t i, std::vector<double>& out) {
     for (int a = 0; a < D; ++a) out.push_back(c.x()(a, Eigen::Index(i)));
@@ -411,6 +434,7 @@ class Domain {
     for (std::size_t f = 0; f < fields; ++f) y.field(f)[i] = b[2 * D + f];
     p.id[i] = std::int64_t(b[2 * D + fields]);
     p.group[i] = std::uint8_t(b[2 * D + fields + 1]);
+    if (!p.mass.empty()) p.mass[i] = b[2 * D + fields + 2];
   }
   // The particles `keep` of y, in that order, then `extra` zeroed ones; the globals kept.
   static State<D> select(const State<D>& y, const std::vector<std::size_t>& keep, std::size_t extra = 0) {
@@ -428,9 +452,11 @@ class Domain {
     out.group_names = p.group_names;
     out.id.resize(keep.size() + extra);
     out.group.resize(keep.size() + extra);
+    if (!p.mass.empty()) out.mass.resize(keep.size() + extra);
     for (std::size_t k = 0; k < keep.size(); ++k) {
       out.id[k] = p.id[keep[k]];
       out.group[k] = p.group[keep[k]];
+      if (!p.mass.empty()) out.mass[k] = p.mass[keep[k]];
     }
     return out;
   }

@@ -67,28 +67,30 @@ class System {
   }
 
   /// f(t, y): dx/dt = v, then every active term's contribution.
-  void rates(double t, const State<D>& y, State<D>& dydt) {
-    const std::size_t m = std::size_t(D) * y.particles();
-    parallel_copy(dydt.data().subspan(0, m), y.data().subspan(m, m));  // dx/dt = v
-    accelerations(t, y, dydt);
-  }
+  void rates(double t, const State<D>& y, State<D>& dydt) { evaluate(t, y, dydt, false, true, true); }
 
   /// rates() but for dx/dt, which is left as it was: for an integrator that uses only dv/dt (and
   /// so admits no term that changes dx/dt), the pass that copies v is saved. With `cleared`, the
   /// caller has set the rest of dydt to 0 itself (in a pass over it that it made anyway).
-  void accelerations(double t, const State<D>& y, State<D>& dydt, bool cleared = false) { evaluate(t, y, dydt, cleared, true); }
+  void accelerations(double t, const State<D>& y, State<D>& dydt, bool cleared = false) { evaluate(t, y, dydt, cleared, true, false); }
 
   /// The accelerations of every active term but the constraints (fixed, driven and moving
   /// particles), into a cleared dydt: the forces the rest of the model puts on particles whose
   /// motion the constraints prescribe (their loads).
   void unconstrained_accelerations(double t, const State<D>& y, State<D>& dydt) {
     parallel_for(dydt.data().size(), [&](std::size_t k) { dydt.data()[k] = 0.0; });
-    evaluate(t, y, dydt, true, false);
+    evaluate(t, y, dydt, true, false, false);
   }
 
  private:
-  void evaluate(double t, const State<D>& y, State<D>& dydt, bool cleared, bool constraints) {
+  // With `velocities`, dx/dt = v first (after the ghosts' refresh, so that a ghost's dx/dt - v is
+  // what the pairs added to it: Domain::reverse).
+  void evaluate(double t, const State<D>& y, State<D>& dydt, bool cleared, bool constraints, bool velocities) {
     refresh_ghosts(y);
+    if (velocities) {
+      const std::size_t m = std::size_t(D) * y.particles();
+      parallel_copy(dydt.data().subspan(0, m), y.data().subspan(m, m));
+    }
     refresh_neighbours(y);
     if (!cleared) {
       const std::span<double> after_dx = dydt.data().subspan(std::size_t(D) * y.particles());
@@ -111,7 +113,7 @@ class System {
     for (; e != terms_.end(); ++e) {
       if (e->active && (constraints || phase(*e->term) < 2)) e->term->add_rates(c, y, dydt);
     }
-    if (domain_) domain_->reverse(dydt);
+    if (domain_) domain_->reverse(dydt, term_changing_dxdt() ? &y : nullptr);
     ++evaluations_;
   }
 
@@ -130,7 +132,7 @@ class System {
     }
     if (domain_) {
       domain_->reverse(dydt);
-      domain_->reverse(std::span<double>(laplacian));
+      domain_->reverse(std::span<double>(laplacian), 1);
     }
     forces = dydt.v();
     for (std::size_t i = 0; i < y.particles(); ++i) forces.col(Eigen::Index(i)) *= mass(i);
@@ -190,6 +192,11 @@ class System {
   /// Every rank's values summed, in place (unchanged without a domain).
   void sum_over_ranks(std::span<double> values) const {
     if (domain_) domain_->comm().sum(values);
+  }
+  /// Adds each ghost's `width` values to its owner's and clears the ghost's (Domain::reverse): a
+  /// diagnostic's pair sum completed on the owners. Nothing without a domain.
+  void add_ghosts_to_owners(std::span<double> values, std::size_t width) {
+    if (domain_) domain_->reverse(values, width);
   }
   /// Every rank's values, one after another, at rank 0, which writes the thermo rows (the other
   /// ranks get theirs back, for a value no one reads); unchanged without a domain.
@@ -451,6 +458,7 @@ class System {
   /// The neighbour list, rebuilt first if it is stale for y (for diagnostics that walk it
   /// between steps). Null when no term has a cutoff.
   const NeighbourList<D>* neighbours_for(const State<D>& y) {
+    refresh_ghosts(y);  // (a diagnostic reads the ghosts' positions too)
     refresh_neighbours(y);
     return neighbours();
   }
@@ -488,7 +496,10 @@ class System {
 
   Context<D> context(double t) const {
     Context<D> c{domain_ ? list_box_ : box_, particles_, neighbours(), mass_, t};
-    if (domain_) c.owned = domain_->owned();
+    if (domain_) {
+      c.owned = domain_->owned();
+      c.halo = domain_.get();
+    }
     return c;
   }
   // begin_step() under a domain: the ranks rebuild together, where any of them must. A rebuild

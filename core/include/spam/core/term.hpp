@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "spam/core/box.hpp"
+#include "spam/core/halo.hpp"
 #include "spam/core/neighbour_list.hpp"
 #include "spam/core/particles.hpp"
 #include "spam/core/state.hpp"
@@ -33,6 +34,8 @@ struct Context {
   /// that sums over particles sums over these. Without a decomposition, every particle.
   std::size_t owned = std::size_t(-1);
   std::size_t owned_count() const { return std::min(owned, particles.size()); }
+  /// The decomposition's exchange between a term's passes (core/halo.hpp); null in one process.
+  Halo* halo = nullptr;
   /// Particle i's mass: `mass`, or its own where the masses differ (Particles::mass).
   double mass_of(std::size_t i) const { return particles.mass.empty() ? mass : particles.mass[i]; }
 };
@@ -144,6 +147,7 @@ class Term {
   /// body's load (the `load` diagnostic) leaves out; zero for other terms.
   virtual Vec<D> field_acceleration() const { return Vec<D>::Zero(); }
   /// Named scalars the term can report at a thermo row (a wall's heat flow), for diagnostics.
+  /// A distributed term's are its totals over every rank (Context::halo's sum).
   virtual std::vector<std::pair<std::string, double>> observables(const Context<D>&, const State<D>&) const { return {}; }
   /// Particles were reordered: new index k is old perm[k]. Update any stored particle indices.
   /// After rezoning perm is a parent map (indices may repeat or be missing, the count change),

@@ -5,6 +5,7 @@
 // column, and its angular frequency from the zero crossings of a(t) (found after every step,
 // located by linear interpolation): n crossings at t_1 < ... < t_n give omega = pi (n - 1) /
 // (t_n - t_1), written to run.json as mode_angular_frequency (with mode_crossings).
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -20,19 +21,20 @@ class VelocityMode final : public Diagnostic<D> {
   VelocityMode(Vec<D> k, int component) : k_(k), c_(component) {}
   std::string_view name() const override { return "velocity_mode"; }
   std::vector<std::string> columns() const override { return {"mode_amplitude"}; }
+  bool distributed() const override { return true; }
 
-  void start(System<D>&, const State<D>& y, double t, double) override {
-    if (!started_) last_ = {t, amplitude(y)}, started_ = true;
+  void start(System<D>& s, const State<D>& y, double t, double) override {
+    if (!started_) last_ = {t, amplitude(s, y)}, started_ = true;
   }
-  void after_step(System<D>&, const State<D>& y, double t, double) override {
-    const double a = amplitude(y);
+  void after_step(System<D>& s, const State<D>& y, double t, double) override {
+    const double a = amplitude(s, y);
     if ((a > 0.0) != (last_.second > 0.0) && a != last_.second) {
       latest_ = last_.first + (t - last_.first) * last_.second / (last_.second - a);
       if (crossings_++ == 0) first_ = latest_;
     }
     last_ = {t, a};
   }
-  void values(System<D>&, const State<D>& y, double, std::vector<double>& out) override { out.push_back(amplitude(y)); }
+  void values(System<D>& s, const State<D>& y, double, std::vector<double>& out) override { out.push_back(amplitude(s, y)); }
   std::vector<std::pair<std::string, double>> results() const override {
     const double omega = crossings_ > 1 ? std::numbers::pi * double(crossings_ - 1) / (latest_ - first_) : 0.0;
     return {{"mode_angular_frequency", omega}, {"mode_crossings", double(crossings_)}};
@@ -52,11 +54,13 @@ class VelocityMode final : public Diagnostic<D> {
   }
 
  private:
-  double amplitude(const State<D>& y) const {
-    double s = 0.0;
+  // Summed over the own particles, then over the ranks.
+  double amplitude(System<D>& s, const State<D>& y) const {
+    std::array<double, 2> sum{0.0, double(s.owned(y))};  // the sum, the particles
     const auto x = y.x(), v = y.v();
-    for (Eigen::Index i = 0; i < x.cols(); ++i) s += v(c_, i) * std::sin(k_.dot(x.col(i)));
-    return 2.0 * s / double(std::max<Eigen::Index>(x.cols(), 1));
+    for (Eigen::Index i = 0; i < Eigen::Index(s.owned(y)); ++i) sum[0] += v(c_, i) * std::sin(k_.dot(x.col(i)));
+    s.sum_over_ranks(sum);
+    return 2.0 * sum[0] / std::max(sum[1], 1.0);
   }
 
   Vec<D> k_;

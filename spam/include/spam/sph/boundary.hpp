@@ -55,6 +55,7 @@ void wall_sums(const K& w, const Context<D>& c, const State<D>& y, const std::ve
       }
     });
   }, c.neighbours->row_starts(), stride);
+  complete_pair_sums(c, std::span<double>(sums), stride);
 }
 
 /// The wall particles' pressure p_w (into p), density (into rho) and no-slip velocity v~_w (into

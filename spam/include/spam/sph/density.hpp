@@ -54,8 +54,8 @@ template <int D, class K>
 void summation_density(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, const State<D>& y, std::vector<double>& rho,
                        ScatterScratch& scratch) {
   const auto mass = masses(c);
-  rho.resize(y.particles());
-  for (std::size_t i = 0; i < rho.size(); ++i) rho[i] = mass(i) * w.value(0.0);
+  rho.assign(y.particles(), 0.0);
+  for (std::size_t i = 0; i < c.owned_count(); ++i) rho[i] = mass(i) * w.value(0.0);
   scatter_add(y.particles(), std::span<double>(rho), scratch, [&](std::size_t begin, std::size_t end, std::span<double> out) {
     if (vector_rows<K>(c)) {
       detail::density_avx2(w, c, y, begin, end, out.data());
@@ -68,6 +68,7 @@ void summation_density(const K& w, const Mirrors<D>& mirrors, const Context<D>& 
     }
     for_images(w, mirrors, c, y, begin, end, [&](std::size_t i, std::size_t j, const auto&, const Vec<D>& r, double) { out[i] += mass(j) * w.value(r.norm()); });
   }, c.neighbours->row_starts(), 1);  // rows (and images) write to i and j > i
+  complete_pair_sums(c, std::span<double>(rho), 1);
 }
 
 }  // namespace spam::sph

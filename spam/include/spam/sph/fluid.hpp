@@ -47,6 +47,7 @@
 // conservative. With P = rho^2 / 2, m = 1 and Lucy's kernel it is MD with the pair potential w
 // (Eq. 33).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -95,6 +96,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     t.projects = bool(m_.solid);
     t.unequal_masses = true;
     t.interparticle = true;
+    t.distributed = true;  // its pair sums completed between the passes (complete_pair_sums), its sums over the own particles
     t.changes_dxdt = m_.xsph || m_.shifting;
     // The artificial stress depends on the positions alone, but derives from no potential.
     t.conservative = !t.velocity_dependent && !m_.artificial_stress;
@@ -157,7 +159,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (pressure_only()) {
       signal_ = {0.0, -1};
       add_pressure_rates(w_, c, y, p_, at, dydt, scratch_);
-      if (!m_.gravity.empty()) dydt.v().colwise() += g_;
+      add_gravity(c, dydt);
       return;
     }
     // The general loop is dear enough that its sound speeds, for the run's CFL check after every
@@ -195,7 +197,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     const double kappa = m_.conduction ? m_.conduction->kappa : 0.0;
     // Shifting down the concentration gradient: pair by pair here, or without a free-surface
     // threshold after the loop (shifting.hpp).
-    if (m_.shifting) shift_scales(*m_.shifting, w_.range(), y, shift_scale_);
+    if (m_.shifting) shift_scales(*m_.shifting, w_.range(), c, y, shift_scale_);
     const bool pair_shifting = m_.shifting && !m_.shifting->surface;
     const bool walled = bool(m_.boundary);
     // v_o is the partner's velocity in the viscous terms, u_o in the continuity density and XSPH:
@@ -299,8 +301,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
     }, c.neighbours->row_starts());
     if (m_.shifting && m_.shifting->surface)
       add_shifting_off_the_surface(w_, mirrors_, *m_.shifting, c, y, rho_, shift_scale_, dydt, shift_sums_, shift_scratch_);
-    if (!m_.gravity.empty()) dydt.v().colwise() += g_;
-    if (m_.solid) solid_.add_rates(*m_.solid, y, gradv_, dydt);
+    add_gravity(c, dydt);
+    if (m_.solid) solid_.add_rates(*m_.solid, y, gradv_, c.owned_count(), dydt);
     if (walled) {
       // Wall particles get no rates from the fluid: they move as their own terms say (fixed,
       // moving), and their density is the extrapolated one.
@@ -342,18 +344,19 @@ class Fluid final : public Term<D>, public Continuum<D> {
     double u = 0.0;
     std::vector<char> walls;
     if (m_.boundary) mark_walls(c, *m_.boundary, walls);
+    const std::size_t n = c.owned_count();
     if (!m_.gravity.empty())
-      for (std::size_t i = 0; i < y.particles(); ++i)
+      for (std::size_t i = 0; i < n; ++i)
         if (walls.empty() || !walls[i]) u -= mass(i) * g_.dot(y.x().col(Eigen::Index(i)));
     if (m_.eos.thermal()) {
       const auto e = y.field(energy_field_);
-      for (std::size_t i = 0; i < e.size(); ++i) u += mass(i) * e[i];
+      for (std::size_t i = 0; i < n; ++i) u += mass(i) * e[i];
       return u;
     }
     std::vector<double> rho;
     densities(c, y, rho);
     if (!m_.solid) {
-      for (std::size_t i = 0; i < rho.size(); ++i)
+      for (std::size_t i = 0; i < n; ++i)
         if (walls.empty() || !walls[i]) u += mass(i) * m_.eos.energy(rho[i]);
       return u;
     }
@@ -402,8 +405,11 @@ class Fluid final : public Term<D>, public Continuum<D> {
       std::vector<double> rho;
       densities(c, y, rho);
       const auto s = solid_energies(c, y, rho);
-      return {{"volumetric_energy", s.volumetric}, {"shear_energy", s.shear},     {"plastic_work", s.plastic},
-              {"failure_energy", s.failure},       {"heat", s.heat},              {"damaged_fraction", solid_.damaged_fraction(y, masses(c))}};
+      const auto [damaged, total] = solid_.damaged_mass(y, c.owned_count(), masses(c));
+      std::array<double, 7> sums{s.volumetric, s.shear, s.plastic, s.failure, s.heat, damaged, total};
+      if (c.halo) c.halo->sum(sums);
+      return {{"volumetric_energy", sums[0]}, {"shear_energy", sums[1]}, {"plastic_work", sums[2]},
+              {"failure_energy", sums[3]},    {"heat", sums[4]},         {"damaged_fraction", sums[6] > 0.0 ? sums[5] / sums[6] : 0.0}};
     }
     if (!m_.conduction || m_.mirrors.empty()) return {};
     std::vector<double> rho, heat(m_.mirrors.size(), 0.0);
@@ -412,11 +418,14 @@ class Fluid final : public Term<D>, public Continuum<D> {
     const auto e = y.field(energy_field_);
     const double kappa = m_.conduction->kappa;
     // A corner image's heat is shared equally by its walls.
+    // (Under a decomposition each interaction of a particle with an image is found on one rank:
+    // a ghost's with the images of its own-particle neighbours on the rank below.)
     for_images(w_, mirrors_, c, y, [&](std::size_t i, std::size_t j, const auto& image, const Vec<D>&, double f) {
       const double Ti = m_.eos.temperature(e[i]), To = image.temperature(m_.eos.temperature(e[j]));
       const double q = mass(i) * brookshaw_heat(kappa * mass(j), Ti, To, f, rho[i], rho[j]);
       for (const std::size_t k : image.indices()) heat[k] += image.count() == 1 ? q : q / double(image.count());
     });
+    if (c.halo) c.halo->sum(heat);
     std::vector<std::pair<std::string, double>> out;
     for (std::size_t k = 0; k < m_.mirrors.size(); ++k)
       if (m_.mirrors[k].temperature) out.emplace_back("wall_heat_" + std::to_string(k), heat[k]);
@@ -438,7 +447,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     std::vector<Tensor> gradv;
     if (tensor_viscosity() || m_.solid) velocity_gradients(w_, mirrors_, c, y, rho, gradv, scratch_);
     const std::span<const double> e = m_.eos.thermal() ? y.field(energy_field_) : std::span<const double>{};
-    for (std::size_t i = 0; i < y.particles(); ++i) {
+    for (std::size_t i = 0; i < c.owned_count(); ++i) {
       const double p = pressure(y, i, rho[i], e.empty() ? 0.0 : e[i]) / (rho[i] * rho[i]);
       const Tensor s = stress(elastic_stress(y, i, p, rho[i]), rho[i], gradv.empty() ? Tensor::Zero() : gradv[i]);
       w.add_particle(i, c.mass_of(i) * rho[i] * s);
@@ -475,6 +484,10 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (!m_.continuity) return summation_density(c, y, rho);
     const auto f = y.field(density_field_);
     rho.assign(f.begin(), f.end());
+  }
+  // g on the own particles (a ghost's body force is its owner's).
+  void add_gravity(const Context<D>& c, State<D>& dydt) const {
+    if (!m_.gravity.empty()) dydt.v().leftCols(Eigen::Index(c.owned_count())).colwise() += g_;
   }
   std::optional<std::size_t> thermal_field() const { return m_.eos.thermal() ? std::optional(energy_field_) : std::nullopt; }
   std::optional<std::size_t> continuity_field() const { return m_.continuity ? std::optional(density_field_) : std::nullopt; }
@@ -521,7 +534,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     return with_viscous_stress<D>(*m_.viscosity, elastic, rho, G);
   }
   typename SolidFields<D>::Energies solid_energies(const Context<D>& c, const State<D>& y, const std::vector<double>& rho) const {
-    return solid_.energies(*m_.solid, y, rho, masses(c),
+    return solid_.energies(*m_.solid, y, rho, c.owned_count(), masses(c),
                            [&](std::size_t i, double r) { return solid_.damaged(y, i) ? failed_energy(r) : m_.eos.energy(r); });
   }
 

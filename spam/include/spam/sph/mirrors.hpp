@@ -171,7 +171,7 @@ void for_images(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, cons
     for (const MirrorImage<D>& corner : mirrors.corners) one(i, j, corner);
   };
   for (std::size_t i = begin; i < end; ++i) {
-    visit(i, i);
+    if (i < c.owned_count()) visit(i, i);  // (a ghost's own images are its owner's to visit)
     for (const std::uint32_t j : c.neighbours->neighbours(i)) {
       visit(i, j);
       visit(j, i);

@@ -74,6 +74,17 @@ void for_kernel_pairs(const K& w, const Context<D>& c, const State<D>& y, std::s
   });
 }
 
+/// Under a decomposition (Context::halo), completes a pair sum of `width` doubles a particle: the
+/// ghosts' shares are added to their owners', and the totals copied back to the ghosts, so that
+/// a pass after it reads every particle's whole sum, as in one process. A sum that starts from a
+/// per-particle part (the density's self term) starts it on the own particles alone.
+template <int D>
+void complete_pair_sums(const Context<D>& c, std::span<double> values, std::size_t width) {
+  if (!c.halo) return;
+  c.halo->reverse(values, width);
+  c.halo->forward(values, width);
+}
+
 /// Where a SPAM term's rates sit in dy/dt (offsets into its data), the same in every thread's copy
 /// of it (scatter_add): the acceleration, and the fields the model has.
 struct RateOffsets {

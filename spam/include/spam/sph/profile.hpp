@@ -6,6 +6,7 @@
 // <axis name>,<quantity>,samples (the particle-samples in the bin). The quantity is a state
 // field or an array a term publishes for frames (Term::particle_arrays: "density", "pressure").
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -37,15 +38,18 @@ class Tension final : public Diagnostic<D> {
  public:
   std::string_view name() const override { return "tension"; }
   std::vector<std::string> columns() const override { return {"tensile_fraction", "min_pressure"}; }
+  bool distributed() const override { return true; }
   void values(System<D>& s, const State<D>& y, double t, std::vector<double>& out) override {
     const std::vector<double> p = particle_values(s, y, t, "pressure");
-    double tensile = 0.0, low = 0.0;
-    for (const double v : p) {
-      tensile += v < 0.0;
-      low = std::min(low, v);
+    std::array<double, 2> counts{0.0, double(s.owned(y))};  // tensile, all (this rank's own particles)
+    double low = 0.0;
+    for (std::size_t i = 0; i < s.owned(y); ++i) {
+      counts[0] += p[i] < 0.0;
+      low = std::min(low, p[i]);
     }
-    out.push_back(p.empty() ? 0.0 : tensile / double(p.size()));
-    out.push_back(low);
+    s.sum_over_ranks(counts);
+    out.push_back(counts[1] > 0.0 ? counts[0] / counts[1] : 0.0);
+    out.push_back(-s.max_over_ranks(-low));
   }
 };
 
@@ -56,6 +60,7 @@ class Observables final : public Diagnostic<D> {
  public:
   Observables(std::vector<std::string> names, double start) : names_(std::move(names)), start_(start), sum_(names_.size(), 0.0) {}
   std::string_view name() const override { return "observables"; }
+  bool distributed() const override { return true; }  // (a term's observables are its sums over every rank: Term::observables)
   std::vector<std::string> columns() const override { return names_; }
   void values(System<D>& s, const State<D>& y, double t, std::vector<double>& out) override {
     const auto now = s.observables(t, y);
@@ -98,16 +103,26 @@ class AxisProfile final : public Diagnostic<D> {
       : quantity_(std::move(quantity)), axis_(axis), origin_(origin), width_(width), start_(start), every_(every),
         file_(std::move(file)), groups_(std::move(groups)), sum_(bins, 0.0), count_(bins, 0.0) {}
   std::string_view name() const override { return "profile"; }
+  bool distributed() const override { return true; }
 
+  /// A sample's bins are summed over the own particles, then over the ranks (every rank then
+  /// holds the whole profile).
   void after_step(System<D>& s, const State<D>& y, double t, double) override {
     if (t < start_ || ++step_ % every_ != 0) return;
     const std::vector<double> q = particle_values(s, y, t, quantity_);
-    for (std::size_t i = 0; i < y.particles(); ++i) {
+    const std::size_t bins = sum_.size();
+    sample_.assign(2 * bins, 0.0);  // sums, then counts
+    for (std::size_t i = 0; i < s.owned(y); ++i) {
       if (!groups_(s.particles().group[i])) continue;
       const double b = std::floor((y.x()(axis_, Eigen::Index(i)) - origin_) / width_);
-      if (b < 0.0 || b >= double(sum_.size())) continue;
-      sum_[std::size_t(b)] += q[i];
-      count_[std::size_t(b)] += 1.0;
+      if (b < 0.0 || b >= double(bins)) continue;
+      sample_[std::size_t(b)] += q[i];
+      sample_[bins + std::size_t(b)] += 1.0;
+    }
+    s.sum_over_ranks(sample_);
+    for (std::size_t b = 0; b < bins; ++b) {
+      sum_[b] += sample_[b];
+      count_[b] += sample_[bins + b];
     }
   }
   std::vector<Table> tables() const override {
@@ -135,7 +150,7 @@ class AxisProfile final : public Diagnostic<D> {
   std::uint64_t every_, step_ = 0;
   std::string file_;
   GroupSelector groups_;
-  std::vector<double> sum_, count_;
+  std::vector<double> sum_, count_, sample_;
 };
 
 }  // namespace spam::sph

@@ -56,15 +56,16 @@ class ShiftWeight {
 };
 
 /// Each particle's shift per unit of its concentration gradient, A h_s U (U the fastest speed or
-/// the particle's own), into `scale`.
+/// the particle's own), into `scale`; the fastest over every rank's particles.
 template <int D>
-void shift_scales(const Shifting& s, double h, const State<D>& y, std::vector<double>& scale) {
+void shift_scales(const Shifting& s, double h, const Context<D>& c, const State<D>& y, std::vector<double>& scale) {
   const auto v = y.v();
   const auto speed = [&](std::size_t i) { return v.col(Eigen::Index(i)).norm(); };
   const double a = s.coefficient * 0.5 * h;
   scale.resize(y.particles());
   if (s.fastest) {
-    const double fastest = parallel_max(y.particles(), [&](std::size_t begin, std::size_t end) { return max_over(begin, end, speed); });
+    double fastest = parallel_max(y.particles(), [&](std::size_t begin, std::size_t end) { return max_over(begin, end, speed); });
+    if (c.halo) fastest = c.halo->max(fastest);
     std::fill(scale.begin(), scale.end(), a * fastest);
   } else {
     parallel_for(y.particles(), [&](std::size_t i) { scale[i] = a * speed(i); });
@@ -98,8 +99,9 @@ void add_shifting_off_the_surface(const K& w, const Mirrors<D>& mirrors, const S
       add(i, mass(j) / rho[j], r, f, weight(w.value(r.norm())));
     });
   }, c.neighbours->row_starts(), D + 1);
+  complete_pair_sums(c, std::span<double>(sums), D + 1);
   auto dx = dydt.x();
-  parallel_for(n, [&](std::size_t i) {
+  parallel_for(c.owned_count(), [&](std::size_t i) {  // (a ghost's drift is its owner's)
     if (sums[(D + 1) * i + D] < *s.surface) return;
     for (int a = 0; a < D; ++a) dx(a, Eigen::Index(i)) -= scale[i] * sums[(D + 1) * i + std::size_t(a)];
   });

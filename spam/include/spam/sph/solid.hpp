@@ -57,23 +57,24 @@ class SolidFields {
     }
   }
   bool damaged(const State<D>& y, std::size_t i) const { return y.field(damage_)[i] > 0.0; }
-  /// The fraction of the mass that has failed.
+  /// The mass of the particles [0, owned) that has failed, and their whole mass.
   template <class Mass>
-  double damaged_fraction(const State<D>& y, Mass&& mass) const {
+  std::pair<double, double> damaged_mass(const State<D>& y, std::size_t owned, Mass&& mass) const {
     const auto damage = y.field(damage_);
     double damaged = 0.0, total = 0.0;
-    for (std::size_t i = 0; i < damage.size(); ++i) {
+    for (std::size_t i = 0; i < owned; ++i) {
       total += mass(i);
       if (damage[i] > 0.0) damaged += mass(i);
     }
-    return total > 0.0 ? damaged / total : 0.0;
+    return {damaged, total};
   }
 
   /// The Jaumann rate of S into dydt from L = (grad v)^T (G holds d v_b / d x_a at (a, b)); a
   /// damaged particle keeps S = 0.
-  void add_rates(const materials::ElasticPlastic& solid, const State<D>& y, const std::vector<Tensor>& G, State<D>& dydt) const {
+  /// Only the own particles [0, owned) get rates (a ghost's are its owner's).
+  void add_rates(const materials::ElasticPlastic& solid, const State<D>& y, const std::vector<Tensor>& G, std::size_t owned, State<D>& dydt) const {
     const auto damage = y.field(damage_);
-    parallel_for(y.particles(), [&](std::size_t i) {
+    parallel_for(owned, [&](std::size_t i) {
       if (damage[i] > 0.0) return;
       const Tensor rate = materials::jaumann_rate<D>(solid, deviator(y, i), G[i].transpose());
       for (std::size_t k = 0; k < components().size(); ++k) {
@@ -111,11 +112,11 @@ class SolidFields {
     double volumetric = 0.0, shear = 0.0, plastic = 0.0, failure = 0.0, heat = 0.0;
   };
   template <class Mass, class Volumetric>
-  Energies energies(const materials::ElasticPlastic& solid, const State<D>& y, const std::vector<double>& rho, Mass&& mass,
+  Energies energies(const materials::ElasticPlastic& solid, const State<D>& y, const std::vector<double>& rho, std::size_t owned, Mass&& mass,
                     Volumetric&& volumetric) const {
     Energies s;
     const auto work = y.field(plastic_work_), released = y.field(failure_);
-    for (std::size_t i = 0; i < y.particles(); ++i) {
+    for (std::size_t i = 0; i < owned; ++i) {
       s.volumetric += mass(i) * volumetric(i, rho[i]);
       s.shear += mass(i) * materials::shear_energy_density<D>(solid, deviator(y, i)) / rho[i];
       s.plastic += mass(i) * work[i];

@@ -6,6 +6,7 @@
 // Hessian of w, the force is
 //   F_k = -dPhi_s/dx_k = -2 c m sum_j H(x_k - x_j) (g_k - g_j),
 // antisymmetric pair by pair, so momentum is conserved. Two passes over the neighbour list.
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -18,7 +19,7 @@ class SurfaceEnergy final : public Term<D> {
  public:
   SurfaceEnergy(K kernel, double coefficient) : w_(kernel), c_(coefficient) {}
   std::string_view name() const override { return "surface_energy"; }
-  TermTraits traits() const override { return {.conservative = true, .interparticle = true}; }
+  TermTraits traits() const override { return {.conservative = true, .interparticle = true, .distributed = true}; }
   double cutoff() const override { return w_.range(); }
 
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
@@ -45,12 +46,13 @@ class SurfaceEnergy final : public Term<D> {
     std::vector<Vec<D>> g;
     gradients(c, y, g);
     double u = 0.0;
-    for (const auto& gi : g) u += c_ * gi.squaredNorm();
+    for (std::size_t i = 0; i < c.owned_count(); ++i) u += c_ * g[i].squaredNorm();
     return u;
   }
 
  private:
-  // g_i = sum_j m grad w(x_i - x_j), grad w(r) = -minus_derivative_over_r(|r|) r.
+  // g_i = sum_j m grad w(x_i - x_j), grad w(r) = -minus_derivative_over_r(|r|) r (completed over
+  // the ranks, for the force pass).
   void gradients(const Context<D>& c, const State<D>& y, std::vector<Vec<D>>& g) const {
     g.assign(y.particles(), Vec<D>::Zero());
     for_pairs(c, y, [&](std::size_t i, std::size_t j, const Vec<D>& r) {
@@ -58,6 +60,8 @@ class SurfaceEnergy final : public Term<D> {
       g[i] += d;
       g[j] -= d;
     });
+    static_assert(sizeof(Vec<D>) == D * sizeof(double), "gradients are exchanged as plain arrays of doubles");
+    complete_pair_sums(c, std::span<double>(reinterpret_cast<double*>(g.data()), D * g.size()), D);
     mass_ = c.mass;
   }
   // m H(r) u.

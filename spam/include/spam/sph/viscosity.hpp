@@ -59,6 +59,7 @@ void velocity_gradients(const K& w, const Mirrors<D>& mirrors, const Context<D>&
       Gi(i) += mass(j) * g * (image.velocity(v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
     });
   }, c.neighbours->row_starts(), D * D);
+  complete_pair_sums(c, std::span<double>(reinterpret_cast<double*>(G.data()), n * D * D), D * D);
   parallel_for(n, [&](std::size_t i) { G[i] /= rho[i]; });
 }
 
