@@ -2,12 +2,13 @@
 # The domain decomposition (core/domain.hpp) against one process: spam-run under mpirun with 1, 2,
 # 3 and 4 ranks (oversubscribed where they outnumber the cores) must give the trajectory and the
 # thermo columns of a run without mpirun to round-off, on a periodic 2D scene, a periodic 3D
-# Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures, and
-# an open 2D box under gravity whose particles cross the slabs, integrated by verlet, leapfrog
-# and rk4, and a walled box with friction, a reflecting wall and its shape's quantiles; the SPAM
-# term on nine scenes (a gas, the Taylor-Green vortices, the dam break, Sod's tube in 1D,
-# Rayleigh-Benard, a yielding and failing solid, a tank of wall particles, a fluid in tension, a
-# column under gravity); and a case that a decomposed run cannot do yet is refused, naming what.
+# Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures and
+# under a Nose-Hoover thermostat, an open 2D box under gravity whose particles cross the slabs,
+# integrated by verlet, leapfrog and rk4, and a walled box with friction, a reflecting wall and
+# its shape's quantiles; the SPAM term on ten scenes (a gas with and without XSPH, the
+# Taylor-Green vortices, the dam break, Sod's tube in 1D, Rayleigh-Benard, a yielding and failing
+# solid, a tank of wall particles, a fluid in tension, a column under gravity); and a case that a
+# decomposed run cannot do yet is refused, naming what.
 # Usage: mpi_test.sh SPAM_RUN MPIEXEC SOURCE_DIR WORK_DIR
 set -euo pipefail
 spam=$1 mpiexec=$2 src=$3 work=$4
@@ -96,6 +97,9 @@ print(f"lj-3d-4: imbalance {b['largest_imbalance']:.3f} -> {b['imbalance']:.3f} 
 PY
 lj=$(awk 'BEGIN { printf "%.17g", 8 * (4 / 0.8) ^ (1 / 3) }')
 check lj-thermo "$lj,$lj,$lj" "$src/tests/mpi/lj-thermo.toml"
+# A Nose-Hoover thermostat: its zeta, integrated alike on every rank, from sum m v^2 over all;
+# its reservoir energy (a thermo column) counted once, not once a rank.
+check lj-nose-hoover "$lj,$lj,$lj" "$src/tests/mpi/lj-nose-hoover.toml"
 check open-2d 0,0 "$src/tests/mpi/open-box.toml"
 # One-body terms (a wall, friction), a reflecting wall and quantile diagnostics, on leapfrog: its
 # rates of the last step's end (at the predicted velocity, with friction) migrate with the

@@ -156,7 +156,8 @@ class System {
     return {};
   }
   /// Energy stored in thermostat variables (total + reservoir is conserved by Nose-Hoover).
-  double reservoir_energy(double t, const State<D>& y) { return sum_over_terms(t, y, &Term<D>::reservoir_energy); }
+  /// (Of the terms' global variables, which every rank holds alike: not summed over the ranks.)
+  double reservoir_energy(double t, const State<D>& y) { return sum_over_terms(t, y, &Term<D>::reservoir_energy, false); }
   bool has_reservoir() const {
     return std::any_of(terms_.begin(), terms_.end(), [](const Entry& e) { return e.term->traits().reservoir; });
   }
@@ -564,7 +565,8 @@ class System {
     }
     names.push_back(v);
   }
-  double sum_over_terms(double t, const State<D>& y, double (Term<D>::*f)(const Context<D>&, const State<D>&) const) {
+  // The active terms' f, summed over the ranks unless `over_ranks` is false.
+  double sum_over_terms(double t, const State<D>& y, double (Term<D>::*f)(const Context<D>&, const State<D>&) const, bool over_ranks = true) {
     refresh_ghosts(y);
     refresh_neighbours(y);
     const Context<D> c = context(t);
@@ -572,7 +574,7 @@ class System {
     for (const Entry& e : terms_) {
       if (e.active) u += (e.term.get()->*f)(c, y);
     }
-    return domain_ ? domain_->comm().sum(u) : u;
+    return domain_ && over_ranks ? domain_->comm().sum(u) : u;
   }
   // Within a step (e.g. between RK4 stages) the list is rebuilt without reordering if needed.
   void refresh_neighbours(const State<D>& y) {

@@ -118,6 +118,7 @@ class Term {
   virtual double potential_energy(const Context<D>&, const State<D>&) const { return 0.0; }
   /// Energy held by a thermostat's own variables, such that the total energy plus every
   /// reservoir is a constant of the motion (Nose-Hoover); 0 for other terms.
+  /// (A function of the term's global variables, the same on every rank: it is not summed over them.)
   virtual double reservoir_energy(const Context<D>&, const State<D>&) const { return 0.0; }
   /// Conservative terms: adds grad_i^2 Phi (the Laplacian with respect to particle i's
   /// coordinates) to lap[i], for the configurational temperature (Eq. 5).

@@ -73,19 +73,22 @@ class NoseHoover final : public FeedbackThermostat<D> {
  public:
   using Base::Base;
   std::string_view name() const override { return "nose_hoover"; }
-  TermTraits traits() const override { return {.velocity_dependent = true, .reservoir = true}; }
+  TermTraits traits() const override { return {.velocity_dependent = true, .reservoir = true, .distributed = true}; }
   StateLayout variables() const override { return {{}, {var_, var_ + "_s"}}; }  // zeta, then s
 
+  /// Under a decomposition sum m v^2 is summed over every rank's own particles, so that each
+  /// rank integrates the same zeta.
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
     const double zeta = y.globals()[zeta_];
     auto a = dydt.v();
     const auto v = y.v();
     double mv2 = 0.0;
-    for (std::size_t i = 0; i < y.particles(); ++i) {
+    for (std::size_t i = 0; i < c.owned_count(); ++i) {  // (a ghost's rates go to its owner)
       if (!groups_(c.particles.group[i])) continue;
       a.col(Eigen::Index(i)) -= zeta * v.col(Eigen::Index(i));
       mv2 += c.mass * v.col(Eigen::Index(i)).squaredNorm();
     }
+    if (c.halo) c.halo->sum(std::span<double>(&mv2, 1));
     dydt.globals()[zeta_] = form_ == Feedback::scaled ? (mv2 / (n_ * kT_) - 1.0) / (tau_ * tau_) : (mv2 - n_ * kT_) / (n_ * tau_ * tau_);
     dydt.globals()[zeta_ + 1] = zeta;
   }
