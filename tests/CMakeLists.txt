@@ -212,7 +212,7 @@ if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE AND EXISTS /usr/bin/python3)
   add_test(NAME spam_run_mpi
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:spam-run> ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/mpi)
-  set_tests_properties(spam_run_mpi PROPERTIES PROCESSORS 2 TIMEOUT 900)  # (sanitized: about 4 minutes)
+  set_tests_properties(spam_run_mpi PROPERTIES PROCESSORS 2 TIMEOUT 900)  # (sanitized: about 8 minutes)
 else()
   add_test(NAME spam_run_mpi COMMAND ${CMAKE_COMMAND} -E echo "no MPI or no /usr/bin/python3: the decomposition test cannot run")
   set_tests_properties(spam_run_mpi PROPERTIES DISABLED TRUE)

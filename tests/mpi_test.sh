@@ -7,8 +7,9 @@
 # integrated by verlet, leapfrog and rk4, and a walled box with friction, a reflecting wall and
 # its shape's quantiles; the SPAM term on ten scenes (a gas with and without XSPH, the
 # Taylor-Green vortices, the dam break, Sod's tube in 1D, Rayleigh-Benard, a yielding and failing
-# solid, a tank of wall particles, a fluid in tension, a column under gravity); and a case that a
-# decomposed run cannot do yet is refused, naming what.
+# solid, a tank of wall particles, a fluid in tension, a column under gravity); checkpoints
+# restarted on the same number of ranks (byte for byte), on fewer and in one process (to
+# round-off); and a case that a decomposed run cannot do yet is refused, naming what.
 # Usage: mpi_test.sh SPAM_RUN MPIEXEC SOURCE_DIR WORK_DIR
 set -euo pipefail
 spam=$1 mpiexec=$2 src=$3 work=$4
@@ -161,6 +162,81 @@ assert d < 1e-10
 PY
 done
 
+# Checkpoints under mpirun hold the whole simulation in the one-process format (the ranks'
+# particles gathered in the order of their ids, with the method's history); after each, the run
+# is cut into its ranks anew, as a restart from the checkpoint is, so that a restart on the same
+# number of ranks gives the same outputs byte for byte, and one on another number (or in one
+# process) the same trajectory to round-off.
+# The open box four times as long, 4000 steps with a checkpoint every 200, so that the run is
+# caught at an early one.
+ckpt=(--set particles.columns=240 --set 'box.hi=[240.0, 20.0]' --set stages.0.duration=20
+      --set stages.0.thermo_interval=0.25 --set stages.0.frame_interval=0.5 --set checkpoint.interval_steps=200)
+copy_at_checkpoint() { # copy_at_checkpoint RANKS RUN COPY: runs the open box, copies RUN at its first checkpoint
+  local n=$1 run=$2 copy=$3
+  "$mpiexec" -np "$n" "$spam" "$src/tests/mpi/open-box.toml" -o "$run" -q --threads 1 "${ckpt[@]}" &
+  local launcher=$!
+  for _ in $(seq 400); do [[ -e "$run/checkpoint.bin" ]] && break; sleep 0.02; done
+  # Frozen while copied (its writes are atomic; a temporary file copied half-written is removed
+  # by the restart), then let finish.
+  pkill -STOP -f -- "-o $run" || true
+  cp -r "$run" "$copy"
+  pkill -CONT -f -- "-o $run" || true
+  wait "$launcher"
+  grep -q '"completed"' "$copy/run.json" && { echo "$copy: copied after the run completed, not at a checkpoint"; exit 1; }
+  return 0
+}
+copy_at_checkpoint 2 "$work/ckpt-2" "$work/ckpt-2-copy"
+cp -r "$work/ckpt-2-copy" "$work/ckpt-2-serial"
+mpi 2 --restart "$work/ckpt-2-copy" -q --threads 1
+"$python" - "$work/ckpt-2" "$work/ckpt-2-copy" <<'PY'
+import filecmp, glob, json, os, sys
+a, b = sys.argv[1:]
+restarted = json.load(open(b + "/run.json"))["restarted_at_step"]
+names = ["thermo.csv", "particles.pvd"] + [os.path.relpath(f, a) for f in sorted(glob.glob(a + "/frames/*"))]
+for f in names:
+    assert filecmp.cmp(os.path.join(a, f), os.path.join(b, f), shallow=False), f"{b}/{f} differs from the uninterrupted run's"
+print(f"{b}: restarted on 2 ranks at step {restarted}: {len(names)} files byte for byte the uninterrupted run's")
+PY
+# The same checkpoint in one process, and a 4-rank run's on 2 ranks: the trajectory to round-off.
+"$spam" --restart "$work/ckpt-2-serial" -q --threads 1
+copy_at_checkpoint 4 "$work/ckpt-4" "$work/ckpt-4-copy"
+mpi 2 --restart "$work/ckpt-4-copy" -q --threads 1
+for pair in "ckpt-2 ckpt-2-serial 2 1" "ckpt-4 ckpt-4-copy 4 2"; do
+  set -- $pair
+  "$python" - "$work/$1" "$work/$2" "$3" "$4" <<'PY'
+import json, re, sys
+import numpy as np
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkIOXML import vtkXMLPolyDataReader, vtkXMLPPolyDataReader
+a, b, na, nb = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+restarted = json.load(open(b + "/run.json"))["restarted_at_step"]
+t0 = restarted * 0.005  # the case's dt
+# The hot gas is chaotic: round-off grows in it by orders of magnitude a time unit. The
+# comparison is of the two time units after the restart, thermo rows and the first frame.
+def frame_after(out, ranks):
+    entries = re.findall(r'timestep="([^"]+)" part="0" file="([^"]+)"', open(out + "/particles.pvd").read())
+    name = next(f for t, f in entries if float(t) > t0 + 1e-9)
+    r = vtkXMLPPolyDataReader() if name.endswith(".pvtp") else vtkXMLPolyDataReader()
+    r.SetFileName(out + "/" + name)
+    r.Update()
+    p = r.GetOutput()
+    ids = vtk_to_numpy(p.GetPointData().GetArray("id"))
+    o = np.argsort(ids)
+    return ids[o], vtk_to_numpy(p.GetPoints().GetData())[o], vtk_to_numpy(p.GetPointData().GetArray("velocity"))[o]
+ta, tb = (np.loadtxt(f + "/thermo.csv", delimiter=",", skiprows=1) for f in (a, b))
+assert ta.shape == tb.shape, f"{b}: {tb.shape[0]} thermo rows, the uninterrupted run {ta.shape[0]}"
+window = (ta[:, 1] > t0 - 1e-9) & (ta[:, 1] <= t0 + 2.0 + 1e-9)
+# Round-off, as in check() above: another cut sums the forces in another order.
+energy = (np.abs(ta[window, 2:] - tb[window, 2:]).max(axis=0) / np.abs(ta[:, 2:]).max(axis=0)).max()
+ia, xa, va = frame_after(a, na)
+ib, xb, vb = frame_after(b, nb)
+assert (ia == ib).all()
+dx, dv = np.abs(xa - xb).max(), np.abs(va - vb).max()
+print(f"{b}: {na}-rank checkpoint at step {restarted} restarted on {nb}: thermo {energy:.2e}, positions {dx:.2e}, velocities {dv:.2e} off")
+assert energy < 1e-10 and dx < 1e-8 and dv < 1e-8
+PY
+done
+
 # Refusals: every rank stops with the same message (no rank hangs), exit status 2 as for any
 # bad case (mpirun passes on the status the ranks ended with).
 refused() { # refused RANKS EXPECTED CASE [ARGS...]
@@ -195,7 +271,8 @@ import json, os, re, sys
 out = sys.argv[1]
 run = json.load(open(out + "/run.json"))
 assert run["exit"].startswith("interrupted at step"), run["exit"]
-assert "no checkpoint" in run["stop"]["hint"], run["stop"]["hint"]
+assert "--restart" in run["stop"]["hint"], run["stop"]["hint"]
+assert os.path.exists(out + "/checkpoint.bin"), "no checkpoint written at the interrupt"
 last = re.findall(r'file="([^"]+)"', open(out + "/particles.pvd").read())[-1]
 pieces = re.findall(r'Source="([^"]+)"', open(os.path.join(out, last)).read())
 assert len(pieces) == 2 and all(os.path.exists(os.path.join(out, "frames", p)) for p in pieces), (last, pieces)

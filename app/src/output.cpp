@@ -280,20 +280,27 @@ void FrameSeries::write_collection() const {
   write_atomically(dir_ / (stem_ + ".pvd"), pvd);
 }
 
-void FrameSeries::restore(std::vector<std::pair<double, std::string>> entries) {
+void FrameSeries::restore(std::vector<std::pair<double, std::string>> entries, bool tidy) {
   for (std::size_t k = 0; k < entries.size(); ++k) {
-    if (entries[k].second != name(k)) throw CheckpointError(fmt::format("frame {} of {}.pvd is named {}, expected {}", k, stem_, entries[k].second, name(k)));
+    const std::string& file = entries[k].second;
+    const bool whole = extension_ == "vtp" && file == fs::path(name(k)).replace_extension(".pvtp").string();
+    if (file != name(k) && !whole) throw CheckpointError(fmt::format("frame {} of {}.pvd is named {}, expected {}", k, stem_, file, name(k)));
   }
   entries_ = std::move(entries);
+  if (!tidy) return;
+  // A frame's files: PREFIX + its index + "." + the extension, ".xyz", ".pvtp" or "_pR.vtp" (rank R's piece).
   const std::string prefix = stem_ + "_";
-  for (const std::string& suffix : {"." + extension_, std::string(".xyz")}) {
-    for (const auto& f : fs::directory_iterator(dir_ / "frames")) {
-      const std::string file = f.path().filename().string();
-      if (file.size() <= prefix.size() + suffix.size() || file.rfind(prefix, 0) != 0 || !file.ends_with(suffix)) continue;
-      const std::string digits = file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
-      if (digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
-      if (std::stoull(digits) >= entries_.size()) fs::remove(f.path());
-    }
+  const auto frame_file = [&](const std::string& rest) {
+    if (rest == "." + extension_ || rest == ".xyz" || rest == ".pvtp") return true;
+    return rest.size() > 6 && rest.starts_with("_p") && rest.ends_with(".vtp") &&
+           rest.find_first_not_of("0123456789", 2) == rest.size() - 4;
+  };
+  for (const auto& f : fs::directory_iterator(dir_ / "frames")) {
+    const std::string file = f.path().filename().string();
+    if (file.rfind(prefix, 0) != 0) continue;
+    const std::size_t end = file.find_first_not_of("0123456789", prefix.size());
+    if (end == std::string::npos || end == prefix.size() || end - prefix.size() > 18 || !frame_file(file.substr(end))) continue;
+    if (std::stoull(file.substr(prefix.size(), end - prefix.size())) >= entries_.size()) fs::remove(f.path());
   }
   if (vtk_) write_collection();
 }

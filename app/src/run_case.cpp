@@ -226,9 +226,10 @@ class OutputObserver final : public Observer<D> {
   }
 
   /// Goes on from a checkpoint's output state (before the run calls columns()).
-  void restore(OutputState s) {
-    if (choices_.frames) frames_.restore(std::move(s.particle_frames));
-    if (field_frames_) field_frames_->restore(std::move(s.field_frames));
+  /// (`root`: the writer of a decomposed run's rank 0, or of one process, which tidies the files.)
+  void restore(OutputState s, bool root) {
+    if (choices_.frames) frames_.restore(std::move(s.particle_frames), root);
+    if (field_frames_) field_frames_->restore(std::move(s.field_frames), root);
     else if (!s.field_frames.empty()) throw CheckpointError("the checkpoint has grid-field frames, the case has no [fields]");
     pending_thermo_ = std::move(s.thermo);
     first_ = s.first;
@@ -364,8 +365,8 @@ class OutputObserver final : public Observer<D> {
 };
 
 // The observer of an MPI run: every rank writes its piece of each frame (its own particles, the
-// first Domain::owned of its state), rank 0 the frame's .pvtp, thermo.csv and the rest. A
-// decomposed run writes no checkpoint yet.
+// first Domain::owned of its state), rank 0 the frame's .pvtp, thermo.csv, the checkpoints (of
+// the whole simulation, gathered by run() for it: Simulation::redecompose) and the rest.
 template <int D>
 class RankObserver final : public Observer<D> {
  public:
@@ -391,8 +392,8 @@ class RankObserver final : public Observer<D> {
     if (root_) local_.progress(fraction, steps_per_second);
   }
   bool interrupted() const override { return interrupt_ && *interrupt_; }
-  void checkpoint(const Simulation<D>&, const ResumePoint&) override {
-    if (root_) local_.finish();
+  void checkpoint(const Simulation<D>& sim, const ResumePoint& at) override {
+    if (root_) local_.checkpoint(sim, at);
   }
 
  private:
@@ -403,11 +404,38 @@ class RankObserver final : public Observer<D> {
   const volatile std::sig_atomic_t* interrupt_;
 };
 
-// Under mpirun: refuses what a decomposed run cannot do yet, naming it, and cuts the box into
-// one slab a rank (core/domain.hpp). Every rank built the whole case the same way; each keeps
-// its slab's particles.
+// Cuts the whole simulation, which every rank holds alike (built from the case, restored from a
+// checkpoint, or gathered at one), into one slab a rank (core/domain.hpp), along the axis and
+// at the cuts its particles ask for now; each rank keeps its slab's particles and their rows of
+// the method's history. With `rebuild` the ghosts and the neighbour list are made at once (a
+// checkpoint's run goes on from here, as a restart from it does), else at the first step.
 template <int D>
-void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm) {
+void cut(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bool rebuild) {
+  const NeighbourList<D>* list = sim.system.neighbours();
+  const Box<D>& box = sim.system.box();
+  const auto x = sim.state.x();
+  const Vec<D> lo = x.rowwise().minCoeff(), hi = x.rowwise().maxCoeff();
+  const int axis = Domain<D>::choose_axis(box, hi - lo, comm->size() * (list->list_radius() + list->skin()));
+  const double from = box.periodic[axis] ? box.lo[axis] : lo[axis], to = box.periodic[axis] ? box.hi[axis] : hi[axis];
+  std::shared_ptr<Domain<D>> domain;
+  try {
+    // Verlet rebuilds only at a step's start; a method that may rebuild within a step has the
+    // ghosts of one more skin, for the list it rebuilds there (Domain::coverage).
+    const double halo = list->list_radius() + (sim.integrator->name() == "verlet" ? 0.0 : list->skin());
+    domain = std::make_shared<Domain<D>>(comm, box, axis, from, to, list->cutoff(), halo);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(fmt::format("mpirun -np {}: {}", comm->size(), e.what()));
+  }
+  const std::vector<State<D>*> history = sim.integrator->history(sim.state);
+  sim.system.decompose(std::move(domain), sim.state, history);
+  if (rebuild) sim.system.begin_step(sim.state, history);
+}
+
+// Under mpirun: refuses what a decomposed run cannot do yet, naming it, and cuts the box into
+// one slab a rank (cut()). Every rank built the whole case the same way; each keeps its slab's
+// particles.
+template <int D>
+void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bool restored) {
   const auto refuse = [&](const std::string& what) {
     throw ConfigError(fmt::format("mpirun -np {}: {} is not distributed over ranks yet; run this case in one process (without mpirun)",
                                   comm->size(), what));
@@ -428,25 +456,8 @@ void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm) {
   if (sim.output.xyz) refuse("extended XYZ frames (output.formats \"xyz\"; the .vtp pieces are written)");
   const NeighbourList<D>* list = sim.system.neighbours();
   if (!list) refuse("a model without pair forces (nothing to decompose)");
-  const Box<D>& box = sim.system.box();
-  const auto x = sim.state.x();
-  const Vec<D> lo = x.rowwise().minCoeff(), hi = x.rowwise().maxCoeff();
-  const int axis = Domain<D>::choose_axis(box, hi - lo, comm->size() * (list->list_radius() + list->skin()));
-  const double from = box.periodic[axis] ? box.lo[axis] : lo[axis], to = box.periodic[axis] ? box.hi[axis] : hi[axis];
-  std::shared_ptr<Domain<D>> domain;
-  try {
-    // Verlet rebuilds only at a step's start; a method that may rebuild within a step has the
-    // ghosts of one more skin, for the list it rebuilds there (Domain::coverage).
-    const double halo = list->list_radius() + (method == "verlet" ? 0.0 : list->skin());
-    domain = std::make_shared<Domain<D>>(comm, box, axis, from, to, list->cutoff(), halo);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(fmt::format("mpirun -np {}: {}", comm->size(), e.what()));
-  }
-  sim.system.decompose(std::move(domain), sim.state);
-  if (sim.checkpoint_every > 0 && comm->rank() == 0)
-    fmt::print(stderr, "spam-run: [checkpoint] interval_steps is not kept: a decomposed run writes no checkpoint yet\n");
-  sim.checkpoint_every = 0;
-  sim.checkpoint_seconds = 0.0;
+  cut(sim, comm, restored);
+  sim.redecompose = [comm](Simulation<D>& s) { cut(s, comm, true); };
 }
 
 // The state as a LAMMPS data file (`write_data`, atom style atomic), which read_data and spam's
@@ -530,10 +541,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   const bool distributed = o.comm && o.comm->size() > 1;
   const bool root = !distributed || o.comm->rank() == 0;  // the rank that writes
   const std::size_t initial_particles = sim.state.particles();
-  if (distributed) {
-    if (checkpoint) throw CheckpointError(fmt::format("mpirun -np {}: a restart is not distributed over ranks yet; run spam-run --restart without mpirun", o.comm->size()));
-    decompose(sim, o.comm);
-  }
+  if (distributed && !checkpoint) decompose(sim, o.comm, false);
   std::optional<ResumePoint> resume;
   std::optional<OutputState> output;
   bool finished = false;  // restored from the final checkpoint of a run that completed
@@ -541,6 +549,9 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
     resume = restore(sim, *checkpoint);
     output = OutputState::load(*checkpoint);
     checkpoint->expect_end();
+    // A checkpoint holds the whole simulation, in the one-process format whatever wrote it:
+    // under mpirun it is cut into this run's ranks.
+    if (distributed) decompose(sim, o.comm, true);
     finished = resume->stage + 1 == sim.stages.size() && resume->done == sim.stages.back().steps;
     // The final checkpoint comes before the diagnostics' tables and run.json: a run killed
     // between them has its results written now; one whose run.json says so is left alone.
@@ -575,7 +586,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
     JsonObject ranks;
     ranks.add("ranks", std::uint64_t(o.comm->size()))
         .add("axis", std::string(1, "xyz"[sim.system.domain()->axis()]))
-        .add("checkpoints", "none: a decomposed run writes no checkpoint yet");
+        .add("checkpoints", "gathered: the whole simulation in the one-process format, cut anew after each");
     head.add("decomposition", ranks);
   }
   if (root) write_atomically(o.out / "run.json", JsonObject(head).add("exit", "running").str() + "\n");
@@ -583,7 +594,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   ArchiveWriter case_head;
   save_case(case_head, doc, info);
   OutputObserver<D> observer(o.out, o, sim.fields, sim.output, case_head.bytes(), sim.diagnostics);
-  if (output) observer.restore(std::move(*output));
+  if (output) observer.restore(std::move(*output), root);
   std::optional<RankObserver<D>> ranks;
   if (distributed) ranks.emplace(observer, *o.comm, sim.diagnostics, o.interrupt);
   RunResult r;
@@ -660,12 +671,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   }
   if (r.stop) {
     JsonObject stop;
-    // (A decomposed run has no checkpoint to go on from.)
-    const std::string hint = distributed && r.stop->reason == "interrupted"
-                                 ? "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete, but a decomposed run "
-                                   "writes no checkpoint yet: run it again to go further"
-                                 : r.stop->hint;
-    stop.add("reason", r.stop->reason).add("step", r.stop->step).add("hint", hint);
+    stop.add("reason", r.stop->reason).add("step", r.stop->step).add("hint", r.stop->hint);
     if (r.stop->particle >= 0) stop.add("particle", std::uint64_t(r.stop->particle));
     result.add("stop", stop);
   }
@@ -735,8 +741,12 @@ std::string restart_case(const fs::path& out, const RunOptions& options) {
                                       info.name, owner));
   }
   // Writes that a kill cut short left their temporary files; the run writes those files anew.
-  remove_temporaries(out);
-  remove_temporaries(out / "frames");
+  // (Under mpirun rank 0 removes them, and every rank waits for it.)
+  if (!options.comm || options.comm->rank() == 0) {
+    remove_temporaries(out);
+    remove_temporaries(out / "frames");
+  }
+  if (options.comm) options.comm->any(false);
   RunOptions o = options;
   o.out = out;
   switch (info.dimension) {

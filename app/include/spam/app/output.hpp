@@ -92,9 +92,11 @@ class FrameSeries {
   /// The collection's entries (time, file name relative to the output directory).
   const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
   /// Goes on from a checkpoint: takes its entries (each must be the name this series gives that
-  /// position), rewrites the .pvd, and removes this series' frame files past the last entry, so
-  /// that frames written after the checkpoint are neither listed twice nor left behind.
-  void restore(std::vector<std::pair<double, std::string>> entries);
+  /// position, or its .pvtp: a frame of a decomposed run), and with `tidy` rewrites the .pvd and
+  /// removes this series' frame files past the last entry (pieces and .pvtp too), so that frames
+  /// written after the checkpoint are neither listed twice nor left behind. (Under mpirun rank 0
+  /// tidies; the other ranks only take the entries, to name their pieces.)
+  void restore(std::vector<std::pair<double, std::string>> entries, bool tidy = true);
 
  private:
   std::string name(std::size_t index) const;

@@ -156,14 +156,21 @@ class Domain final : public Halo {
   double imbalance() const { return imbalance_; }
   double worst_imbalance() const { return worst_imbalance_; }
   std::size_t rebalances() const { return rebalances_; }
+  /// A domain cut anew from the whole simulation (at a checkpoint) goes on from `old`'s largest
+  /// imbalance and count of rebalances.
+  void carry_statistics(const Domain& old) {
+    worst_imbalance_ = std::max(worst_imbalance_, old.worst_imbalance_);
+    rebalances_ += old.rebalances_;
+  }
 
   /// From a state every rank holds whole (built the same on each): keeps this rank's particles.
-  void distribute(State<D>& y, Particles& p, const Box<D>& box) {
+  void distribute(State<D>& y, Particles& p, const Box<D>& box, std::span<State<D>* const> companions = {}) {
     std::vector<std::size_t> mine;
     for (std::size_t i = 0; i < y.particles(); ++i)
       if (owner(box.wrap(y.x().col(Eigen::Index(i)))[axis_]) == comm_->rank()) mine.push_back(i);
     y = select(y, mine);
     p = select(p, mine);
+    for (State<D>* c : companions) *c = select(*c, mine);
     owned_ = y.particles();
     ghosts_ = 0;
     send_.clear();

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -152,6 +153,11 @@ struct Simulation {
   /// Wall-clock seconds between checkpoints, beside the step interval (15 minutes unless the case
   /// or --checkpoint-minutes says otherwise); 0: none. A run killed outright loses at most this.
   double checkpoint_seconds = 900.0;
+  /// Under a decomposition: cuts the whole simulation (System::gather_whole) into the ranks'
+  /// parts anew, as a restart on any number of ranks does. A checkpoint gathers the ranks'
+  /// particles, is written in the one-process format and then calls this, so that the run goes
+  /// on exactly as a run restarted from it. Empty in one process.
+  std::function<void(Simulation&)> redecompose;
   double time = 0.0;
   std::uint64_t step = 0;
 
@@ -283,6 +289,14 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
     write();
     result.output_seconds += std::chrono::duration<double>(clock::now() - t1).count();
   };
+  // A checkpoint; under a decomposition of the whole simulation gathered (in the order of the
+  // ids, the method's history with it), then cut anew (Simulation::redecompose).
+  const auto checkpoint = [&](const ResumePoint& at) {
+    if (!sim.redecompose) return observer.checkpoint(sim, at);
+    sim.system.gather_whole(sim.state, sim.integrator->history(sim.state));
+    observer.checkpoint(sim, at);
+    sim.redecompose(sim);
+  };
 
   sim.integrator->check(sim.system);
   observer.columns(sim.thermo_columns());
@@ -401,14 +415,15 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       const bool framed = (stage.frame_every && k % stage.frame_every == 0) || last;
       if (framed) output([&] { observer.frame(sim.system, sim.state, sim.step, sim.time); });
       if (sim.system.any(observer.interrupted())) {
-        observer.checkpoint(sim, at);
+        checkpoint(at);
         return stop({"interrupted", sim.step, -1,
                      "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete, and spam-run --restart OUT goes on"},
                     framed ? nullptr : &sim.state);
       }
+      // (Under a decomposition the ranks' clocks agree to take it when any says: System::any.)
       if ((sim.checkpoint_every && sim.step % sim.checkpoint_every == 0) ||
-          (sim.checkpoint_seconds > 0.0 && std::chrono::duration<double>(clock::now() - last_checkpoint).count() >= sim.checkpoint_seconds)) {
-        output([&] { observer.checkpoint(sim, at); });
+          sim.system.any(sim.checkpoint_seconds > 0.0 && std::chrono::duration<double>(clock::now() - last_checkpoint).count() >= sim.checkpoint_seconds)) {
+        output([&] { checkpoint(at); });
         last_checkpoint = clock::now();
       }
       if (const auto now = clock::now(); now - last_progress > std::chrono::milliseconds(500)) {
@@ -418,7 +433,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       if (last) break;
     }
   }
-  output([&] { observer.checkpoint(sim, at); });
+  output([&] { checkpoint(at); });
   result.steps = sim.step;
   result.wall_seconds = seconds();
   observer.progress(1.0, double(sim.step) / std::max(result.wall_seconds, 1e-9));
