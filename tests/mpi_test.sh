@@ -107,6 +107,12 @@ check open-2d 0,0 "$src/tests/mpi/open-box.toml"
 # particles; evaluated anew at the velocity itself, they had departed from the one-process run by
 # the method's own error (3e-4 in positions), not by round-off.
 check walled-2d 40,0 "$src/tests/mpi/walled-box.toml"
+# A tall block, cut along y (the list's highest axis: split builds, outer slabs open to
+# infinity): a particle that enters a face's band within a step counts in the look-ahead
+# (Domain::face_displacement). Before it did, four ranks stopped within 50 steps ("moved further
+# within one step than the ghosts cover").
+check open-2d-tall 0,0 "$src/tests/mpi/open-box.toml" --set particles.columns=30 --set particles.rows=120 --set 'box.hi=[30.0, 104.0]' \
+    --set stages.0.duration=2
 # Methods that may rebuild the list within a step (on each rank alone, with a skin more of ghosts).
 check open-2d-leapfrog 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=leapfrog
 check open-2d-rk4 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=rk4 --set stages.0.duration=2

@@ -304,19 +304,23 @@ class Domain final : public Halo {
   std::array<double, 2> face_displacement(const double* x, const double* v, const double* a, double dt) const {
     const double* const built = x_at_ghosts_.data();
     const double lower = cuts_[std::size_t(comm_->rank())], upper = upper_face(), band = cutoff_ + coverage();
+    const auto near = [&](double q) { return std::abs(q - lower) <= band || std::abs(q - upper) <= band; };
     std::array<double, 2> most{0.0, 0.0};
     for (std::size_t i = 0; i < owned_; ++i) {
-      const double q = x[D * i + axis_];
-      if (!(std::abs(q - lower) <= band || std::abs(q - upper) <= band)) continue;
+      const std::size_t c = D * i + std::size_t(axis_);
+      // Near a face now, or after the drift: a particle that enters the band within the step
+      // counts ahead, so that the rebuild comes before it is there.
+      const bool now_near = near(x[c]), next_near = v && near(x[c] + dt * (v[c] + 0.5 * dt * a[c]));
+      if (!now_near && !next_near) continue;
       double now = 0.0, ahead = 0.0;
       for (int k = 0; k < D; ++k) {
-        const std::size_t c = D * i + std::size_t(k);
-        const double d = x[c] - built[c];
-        const double next = v ? (x[c] + dt * (v[c] + 0.5 * dt * a[c])) - built[c] : d;
+        const std::size_t e = D * i + std::size_t(k);
+        const double d = x[e] - built[e];
+        const double next = v ? (x[e] + dt * (v[e] + 0.5 * dt * a[e])) - built[e] : d;
         now += d * d;
         ahead += next * next;
       }
-      most = {std::max(most[0], now), std::max(most[1], ahead)};
+      most = {std::max(most[0], now_near ? now : 0.0), std::max(most[1], ahead)};
     }
     return {std::sqrt(most[0]), std::sqrt(most[1])};
   }
