@@ -220,6 +220,39 @@ class Domain final : public Halo {
     ghost_.clear();
   }
 
+  /// Undoes distribute() (collective): every rank's own particles on every rank, in the order of
+  /// their ids, into y, p and the companions (the ghosts dropped; the globals are every rank's
+  /// alike). This domain is then spent.
+  void gather_whole(State<D>& y, Particles& p, std::span<State<D>* const> companions = {}) {
+    const std::size_t row = 2 * D + y.layout().fields.size(), head = row + bookkeeping(p), record = head + companions.size() * row;
+    std::vector<double> mine;
+    mine.reserve(owned_ * record);
+    for (std::size_t i = 0; i < owned_; ++i) {
+      pack(y, p, i, 0.0, mine);
+      for (const State<D>* c : companions) pack_row(*c, i, mine);
+    }
+    const std::vector<std::vector<double>> all = comm_->all_to_all(std::vector<std::vector<double>>(std::size_t(comm_->size()), mine));
+    std::vector<const double*> records;
+    for (const auto& from : all)
+      for (std::size_t at = 0; at + record <= from.size(); at += record) records.push_back(from.data() + at);
+    std::sort(records.begin(), records.end(), [&](const double* a, const double* b) { return a[row] < b[row]; });  // by id
+    const std::size_t n = records.size();
+    State<D> whole = select(y, {}, n);
+    Particles q = select(p, {}, n);
+    std::vector<State<D>> kept;
+    for (const State<D>* c : companions) kept.push_back(select(*c, {}, n));
+    for (std::size_t k = 0; k < n; ++k) {
+      unpack(records[k], whole, q, k);
+      for (std::size_t c = 0; c < kept.size(); ++c) unpack_row(records[k] + head + c * row, kept[c], k);
+    }
+    y = std::move(whole);
+    p = std::move(q);
+    for (std::size_t c = 0; c < kept.size(); ++c) *companions[c] = std::move(kept[c]);
+    owned_ = ghosts_ = 0;
+    send_.clear();
+    ghost_.clear();
+  }
+
   /// After migrate() and any reordering of the owned particles: appends the ghosts, the
   /// particles of the rank above within the halo width of its lower face (shifted by a period
   /// where that face is the box's), and notes which of this rank's own it sends below.

@@ -193,55 +193,7 @@ class System {
   /// process's, for a checkpoint in its format; decompose() cuts it anew. Nothing without a domain.
   void gather_whole(State<D>& y, std::span<State<D>* const> companions = {}) {
     if (!domain_) return;
-    const std::size_t own = domain_->owned(), fields = y.layout().fields.size(), row = 2 * D + fields;
-    const bool masses = !particles_.mass.empty();
-    const std::size_t head = masses ? 3 : 2, record = head + row * (1 + companions.size());
-    std::vector<double> mine;
-    mine.reserve(own * record);
-    const auto put_row = [&](const State<D>& s, std::size_t i) {
-      for (int a = 0; a < D; ++a) mine.push_back(s.x()(a, Eigen::Index(i)));
-      for (int a = 0; a < D; ++a) mine.push_back(s.v()(a, Eigen::Index(i)));
-      for (std::size_t f = 0; f < fields; ++f) mine.push_back(s.field(f)[i]);
-    };
-    for (std::size_t i = 0; i < own; ++i) {
-      mine.push_back(double(particles_.id[i]));  // exact: ids stay far below 2^53
-      mine.push_back(double(particles_.group[i]));
-      if (masses) mine.push_back(particles_.mass[i]);
-      put_row(y, i);
-      for (const State<D>* c : companions) put_row(*c, i);
-    }
-    const std::vector<std::vector<double>> all =
-        domain_->comm().all_to_all(std::vector<std::vector<double>>(std::size_t(domain_->comm().size()), mine));
-    std::vector<const double*> records;
-    for (const auto& from : all)
-      for (std::size_t at = 0; at + record <= from.size(); at += record) records.push_back(from.data() + at);
-    std::sort(records.begin(), records.end(), [](const double* a, const double* b) { return a[0] < b[0]; });
-    const std::size_t n = records.size();
-    const auto whole = [&](const State<D>& like, std::size_t offset) {
-      State<D> out(n, like.layout());
-      for (std::size_t k = 0; k < n; ++k) {
-        const double* r = records[k] + offset;
-        for (int a = 0; a < D; ++a) out.x()(a, Eigen::Index(k)) = r[a];
-        for (int a = 0; a < D; ++a) out.v()(a, Eigen::Index(k)) = r[D + a];
-        for (std::size_t f = 0; f < fields; ++f) out.field(f)[k] = r[2 * D + f];
-      }
-      std::copy(like.globals().begin(), like.globals().end(), out.globals().begin());
-      return out;
-    };
-    Particles p;
-    p.group_names = particles_.group_names;
-    p.id.resize(n);
-    p.group.resize(n);
-    if (masses) p.mass.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      p.id[k] = std::int64_t(records[k][0]);
-      p.group[k] = std::uint8_t(records[k][1]);
-      if (masses) p.mass[k] = records[k][2];
-    }
-    State<D> full = whole(y, head);
-    for (std::size_t c = 0; c < companions.size(); ++c) *companions[c] = whole(*companions[c], head + row * (1 + c));
-    y = std::move(full);
-    particles_ = std::move(p);
+    domain_->gather_whole(y, particles_, companions);
     previous_ = std::move(domain_);
     if (neighbours_) neighbours_->build(box_, std::as_const(y).x());
     unsorted_rebuild_ = true;
