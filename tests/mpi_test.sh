@@ -149,8 +149,9 @@ check spam-gas-xsph 64,64 "$src/tests/mpi/spam-gas.toml" --set terms.0.xsph.epsi
 # (a maximum over the ranks), on leapfrog.
 check spam-taylor-green 100,100 "$src/cases/taylor-green" --set stages.0.duration=1.0 --set stages.0.thermo_interval=0.2
 # Mirror walls with their corner images and gravity's hydrostatic images, the artificial
-# viscosity, reflecting walls and the front.
-check spam-dam-break 0,0 "$src/cases/dam-break" --set stages.0.duration=4.0 --set stages.0.thermo_interval=0.5 --set stages.0.frame_interval=4.0
+# viscosity, reflecting walls and the front; an adaptive step (the least over the ranks).
+check spam-dam-break 0,0 "$src/cases/dam-break" --set stages.0.duration=4.0 --set stages.0.thermo_interval=0.5 --set stages.0.frame_interval=4.0 \
+  --set integrator.adaptive.courant=0.2 --set integrator.dt=0.05
 # One dimension, particles of two masses (which migrate with them), the ideal gas's energy
 # equation, artificial viscosity and conductivity.
 check spam-sod 0 "$src/cases/sod-shock-tube" --set stages.0.duration=0.02 --set stages.0.thermo_interval=0.005 --set stages.0.frame_interval=0.02

@@ -61,6 +61,10 @@ check_scene chain-verlet INT "$source/cases/harmonic-chain" --set integrator.typ
 check_scene rb-leapfrog KILL "$source/cases/rayleigh-benard/small.toml" --set integrator.type=leapfrog \
   --set stages.0.duration=600 --set stages.0.frame_interval=100 --set checkpoint.interval_steps=200
 
+# An adaptive step (the next step kept in the checkpoint; steps cut to land on the rows).
+check_scene dam-break-adaptive KILL "$source/cases/dam-break" --set integrator.adaptive.courant=0.2 --set integrator.dt=0.05 \
+  --set stages.0.duration=60 --set stages.0.frame_interval=15 --set checkpoint.interval_steps=700
+
 # Grid fields averaged between frames (their sums in the checkpoint), with the pressure tensor.
 check_scene fields-average KILL "$source/cases/column-md" --set particles.columns=30 --set particles.rows=30 \
   --set 'box.hi=[30.0,120.0]' --set 'fields.lo=[-15.0,-5.0]' --set 'fields.hi=[45.0,35.0]' --set 'fields.cells=[30,20]' \

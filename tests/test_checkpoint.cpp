@@ -118,11 +118,12 @@ BOOST_AUTO_TEST_CASE(a_checkpoint_of_another_format_version_is_refused) {
 // framed, each is handled as recorded here: refused with a CheckpointError or a ConfigError
 // holding the recorded words, or accepted (an empty record). A new input needs its record.
 BOOST_AUTO_TEST_CASE(fuzz_regressions) {
-  // Both were found against an older layout; framed, they are now refused at the neighbour
-  // list's flag (byte 6724), before the code they once crashed.
+  // Both were found against an older layout; framed, they are now (format 3, whose run section
+  // holds the adaptive step after the time) refused as truncated in a section name (byte 2492),
+  // before the code they once crashed.
   const std::map<std::string, std::string> framed_outcome = {
-      {"far-neighbour-reference.bin", "neighbour list: expected 0 or 1"},
-      {"far-reference-timeout.bin", "neighbour list: expected 0 or 1"},
+      {"far-neighbour-reference.bin", "truncated inside section name"},
+      {"far-reference-timeout.bin", "truncated inside section name"},
   };
   std::size_t n = 0;
   for (const auto& f : fs::directory_iterator(fs::path(SPAM_SOURCE_DIR) / "tests/fuzz/regressions")) {

@@ -320,6 +320,17 @@ Simulation<D> build_simulation(const ConfigTable& root) {
 
   const ConfigTable it = root.table("integrator");
   const double dt = it.number("dt", Range::positive());
+  // An adaptive step (run.hpp's AdaptiveStep): dt is then every stage's longest step.
+  const std::optional<ConfigTable> adaptive = it.optional_table("adaptive");
+  if (adaptive) {
+    AdaptiveStep a;
+    a.courant = adaptive->number_or("courant", a.courant, Range::positive());
+    a.force = adaptive->number_or("force", a.force, Range::positive());
+    a.diffusion = adaptive->number_or("diffusion", a.diffusion, Range::positive());
+    a.min_dt = adaptive->number_or("min_dt", 1e-6 * dt, Range::positive());
+    adaptive->finish();
+    sim.adaptive = a;
+  }
   const IntegratorRegistry<D> integrators = integrator_registry<D>();
   sim.integrator = integrators.make(it);
   try {
@@ -366,6 +377,29 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     l->finish();
   }
 
+  if (adaptive) {
+    const std::string_view method = sim.integrator->name();
+    if (method != "leapfrog" && method != "rk4")
+      it.fail("adaptive", fmt::format("an adaptive step needs a one-step method, leapfrog or rk4; {}", method == "gear"
+                                          ? "gear's history (its Nordsieck vector) is scaled by one step length"
+                                          : "verlet looks ahead to the neighbour list's next rebuild by the length of the step just taken"));
+    if (!(sim.system.step_limits().range > 0.0))
+      it.fail("adaptive", "an adaptive step is set by a continuum (spam) term's kernel range, sound speed and diffusion, and the model has none");
+    if (sim.adaptive->courant > sim.limits.max_courant)
+      adaptive->fail("courant", fmt::format("expected at most limits.max_courant = {}, the Courant number at which the run stops", sim.limits.max_courant));
+    if (!(sim.adaptive->min_dt < dt)) adaptive->fail("min_dt", fmt::format("expected below integrator.dt = {}, the longest step", dt));
+    for (std::size_t k = 0; k < sim.diagnostics.size(); ++k)
+      if (sim.diagnostics[k]->even_steps())
+        root.tables("diagnostics")[k].fail("type", fmt::format("{} samples every so many steps, which is a time average only where the steps are equal; "
+                                                               "it cannot follow an adaptive step (integrator.adaptive)",
+                                                               sim.diagnostics[k]->name()));
+    for (std::size_t k = 0; k < sim.operations.size(); ++k)
+      if (sim.operations[k].op->even_steps())
+        root.tables("operations")[k].fail("type", fmt::format("{} takes the stage's dt as every step's, and cannot follow an adaptive step (integrator.adaptive)",
+                                                              sim.operations[k].op->name()));
+    sim.system.track_step_limits();
+  }
+
   if (const auto c = root.optional_table("checkpoint")) {
     if (c->has("interval_steps")) sim.checkpoint_every = std::uint64_t(c->integer("interval_steps", Range::at_least(1)));
     sim.checkpoint_seconds = 60.0 * c->number_or("wall_minutes", sim.checkpoint_seconds / 60.0, Range::non_negative());
@@ -395,6 +429,8 @@ Simulation<D> build_simulation(const ConfigTable& root) {
         f->fail("stress", "the pressure field needs the virial of every interparticle force, and term " + t + " has none in this model");
     }
     out.every = std::uint64_t(f->integer_or("every", 0, Range::at_least(0)));
+    if (out.every > 0 && sim.adaptive)
+      f->fail("every", "a sample every so many steps is a time average only where the steps are equal; it cannot follow an adaptive step (integrator.adaptive)");
     f->finish();
     sim.fields = out;
     // The time average between frames: a diagnostic, so that its sums go into checkpoints.
@@ -451,9 +487,16 @@ Simulation<D> build_simulation(const ConfigTable& root) {
     Stage st;
     st.name = s.string("name");
     st.dt = s.number_or("dt", dt, Range::positive());
-    st.steps = whole_steps(s, "duration", s.number("duration", Range::positive()), st.dt);
-    st.thermo_every = whole_steps(s, "thermo_interval", s.number("thermo_interval", Range::positive()), st.dt);
-    st.frame_every = s.has("frame_interval") ? whole_steps(s, "frame_interval", s.number("frame_interval", Range::positive()), st.dt) : 0;
+    st.duration = s.number("duration", Range::positive());
+    st.thermo_interval = s.number("thermo_interval", Range::positive());
+    st.frame_interval = s.number_or("frame_interval", 0.0, Range::positive());
+    if (!sim.adaptive || s.has("minimize")) {  // whole numbers of steps (a minimiser's are its iterations)
+      st.steps = whole_steps(s, "duration", st.duration, st.dt);
+      st.thermo_every = whole_steps(s, "thermo_interval", st.thermo_interval, st.dt);
+      st.frame_every = s.has("frame_interval") ? whole_steps(s, "frame_interval", st.frame_interval, st.dt) : 0;
+    } else if (sim.adaptive && !(sim.adaptive->min_dt < st.dt)) {
+      s.fail("dt", fmt::format("expected above integrator.adaptive.min_dt = {}: the stage's dt is its longest step", sim.adaptive->min_dt));
+    }
     if (s.has("periodic")) st.periodic = s.booleans("periodic", D);
     if (s.has("minimize")) {  // FIRE in this stage (core/fire.hpp), as LAMMPS's min_style fire
       const ConfigTable m = s.table("minimize");

@@ -169,7 +169,7 @@ class ArchiveReader {
 };
 
 inline constexpr std::string_view kCheckpointMagic = "SPAMCKPT";
-inline constexpr std::uint32_t kCheckpointVersion = 2;  // 2: the system section holds the measured displacement
+inline constexpr std::uint32_t kCheckpointVersion = 3;  // 2: the system section holds the measured displacement; 3: the run section the adaptive step
 
 /// Writes a payload in the checkpoint frame (magic, version, length, payload, CRC-32) to `out`,
 /// piece by piece (no framed copy of a large payload in memory).

@@ -30,6 +30,7 @@ void save(const Simulation<D>& sim, const ResumePoint& at, ArchiveWriter& w) {
   for (const double v : {at.stage_start, at.start_total, at.start_kinetic}) w.f64(v);
   w.u64(sim.step);
   w.f64(sim.time);
+  w.f64(sim.next_dt);
 
   w.section("particles");
   w.array(sim.system.particles().id);
@@ -68,13 +69,16 @@ ResumePoint restore(Simulation<D>& sim, ArchiveReader& r) {
   ResumePoint at;
   at.stage = r.u64("stage");
   at.done = r.u64("steps done in the stage");
-  if (at.stage >= sim.stages.size() || at.done > sim.stages[at.stage].steps) r.fail("stage position outside the case's stages");
+  // (An adaptive stage's steps are the flow's: its position is its time.)
+  if (at.stage >= sim.stages.size() || (!sim.adaptive && at.done > sim.stages[at.stage].steps)) r.fail("stage position outside the case's stages");
   at.stage_start = r.f64("stage start time");
   at.start_total = r.f64("initial total energy");
   at.start_kinetic = r.f64("initial kinetic energy");
   sim.step = r.u64("step");
   sim.time = r.f64("time");
-  if (!std::isfinite(sim.time) || !std::isfinite(at.stage_start) || sim.step > sim.total_steps()) r.fail("time or step out of range");
+  sim.next_dt = r.f64("adaptive time step");
+  if (!std::isfinite(sim.time) || !std::isfinite(at.stage_start) || (!sim.adaptive && sim.step > sim.total_steps())) r.fail("time or step out of range");
+  if (sim.adaptive && !(sim.next_dt > 0.0 && sim.next_dt <= sim.stages[at.stage].dt)) r.fail("adaptive time step out of range");
 
   r.section("particles");
   const std::size_t n = sim.state.particles();

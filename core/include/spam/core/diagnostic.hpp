@@ -35,6 +35,9 @@ class Diagnostic {
   /// Right on one rank's share of a decomposed domain (core/domain.hpp): it measures the rank's
   /// own particles (System::owned) and sums over ranks what it sums.
   virtual bool distributed() const { return false; }
+  /// True for a diagnostic that samples every so many steps and weighs the samples alike: a time
+  /// average only where the steps are equal, so that an adaptive step (AdaptiveStep) refuses it.
+  virtual bool even_steps() const { return false; }
   /// At the start of every stage.
   virtual void start(System<D>&, const State<D>&, double /*t*/, double /*dt*/) {}
   /// After every step and its step operations; y is the state at time t.

@@ -1,7 +1,9 @@
 #pragma once
 // A run is a sequence of stages (e.g. "equilibrate" then "collapse"). Each stage integrates for a
 // whole number of steps, applies the step operations after every step, and reports thermo rows
-// and frames to an observer at fixed step intervals.
+// and frames to an observer at fixed step intervals. With an adaptive step (AdaptiveStep) a
+// stage runs for its duration instead, in steps set by the flow, each cut to land on the next
+// thermo row, frame or the stage's end.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -33,6 +35,26 @@ struct Stage {
   std::uint64_t thermo_every = 1;  ///< steps between thermo rows
   std::uint64_t frame_every = 0;   ///< steps between frames; 0: first and last only
   std::vector<bool> periodic;      ///< the box's periodicity in this stage; empty: unchanged
+  /// The same in time, for an adaptive step (where dt is the longest step): the stage's length,
+  /// the time between thermo rows and between frames (0: first and last only).
+  double duration = 0.0, thermo_interval = 0.0, frame_interval = 0.0;
+};
+
+/// An adaptive time step (the case's [integrator.adaptive]), set before every step from the
+/// continuum terms' last evaluation (Term::step_limits) as the least of
+///   the stage's dt (the longest step),
+///   courant / max_i ((c_i + |v_i|) / h)          the CFL condition,
+///   force sqrt(h / max_i |dv_i/dt|)              the force condition,
+///   diffusion h^2 / max_i (nu_i, D_T,i)          the viscous and thermal diffusion condition,
+/// with h the kernel range (Monaghan, Annu. Rev. Astron. Astrophys. 30, 543 (1992); Morris, Fox
+/// & Zhu, J. Comput. Phys. 136, 214 (1997), Eqs. 22-24, whose 0.25 h/c, 0.25 sqrt(h/f) and
+/// 0.125 h^2/nu are for the smoothing length h = range / 2 of their spline; the defaults are
+/// theirs over the range). A step below min_dt stops the run.
+struct AdaptiveStep {
+  double courant = 0.125;
+  double force = 0.25 / 1.4142135623730951;
+  double diffusion = 0.125 / 4.0;
+  double min_dt = 0.0;
 };
 
 /// One thermo row. Energies in the paper's reduced units (m = kappa = d = 1, or epsilon = 1).
@@ -160,12 +182,15 @@ struct Simulation {
   std::function<void(Simulation&)> redecompose;
   double time = 0.0;
   std::uint64_t step = 0;
+  std::optional<AdaptiveStep> adaptive;  ///< steps set by the flow; none: every stage's dt
+  double next_dt = 0.0;                  ///< with `adaptive`: the step the flow allows next (checkpointed)
 
   /// Names of the thermo columns beyond the energies: conserved_energy (with a thermostat that
   /// keeps a reservoir), then every diagnostic's columns.
   std::vector<std::string> thermo_columns() const {
     std::vector<std::string> c;
     if (system.has_reservoir()) c.push_back("conserved_energy");
+    if (adaptive) c.push_back("dt");
     for (const auto& d : diagnostics)
       for (auto& n : d->columns()) c.push_back(std::move(n));
     return c;
@@ -186,12 +211,20 @@ struct Simulation {
     for (const auto& s : stages) n += s.steps;
     return n;
   }
+  /// The fraction of the run done (by steps; by time with an adaptive step).
+  double fraction_done() const {
+    if (!adaptive) return double(step) / double(std::max<std::uint64_t>(total_steps(), 1));
+    double total = 0.0;
+    for (const auto& s : stages) total += s.duration;
+    return total > 0.0 ? time / total : 1.0;
+  }
 };
 
 template <int D>
 ThermoRow measure(Simulation<D>& sim) {
   ThermoRow r{sim.step, sim.time, sim.system.kinetic_energy(sim.state), sim.system.potential_energy(sim.time, sim.state), {}};
   if (sim.system.has_reservoir()) r.extra.push_back(r.total() + sim.system.reservoir_energy(sim.time, sim.state));
+  if (sim.adaptive) r.extra.push_back(sim.next_dt);
   for (auto& d : sim.diagnostics) d->values(sim.system, sim.state, sim.time, r.extra);
   return r;
 }
@@ -276,6 +309,30 @@ std::optional<Stop> courant_stop(Simulation<D>& sim, double dt) {
 // periodicity is a new cut, as at a checkpoint: the whole simulation is gathered, its box
 // changed, and cut anew (Simulation::redecompose), since the slabs and their images of a
 // periodic axis do not hold for an open one.
+// An adaptive run's next step (AdaptiveStep) from the terms' last evaluation, the least over the
+// ranks; `evaluate` evaluates the rates at the state first (at a stage's start, where the last
+// evaluation, if any, was of another state or stage).
+template <int D>
+double adaptive_step(Simulation<D>& sim, double longest, bool evaluate) {
+  if (evaluate) {
+    State<D> f = sim.state;
+    sim.system.rates(sim.time, sim.state, f);
+  }
+  const AdaptiveStep& a = *sim.adaptive;
+  const StepLimits l = sim.system.step_limits();
+  double dt = longest;
+  if (l.signal > 0.0) dt = std::min(dt, a.courant / l.signal);
+  if (const double acc = sim.system.evaluated_acceleration(); acc > 0.0 && l.range > 0.0) dt = std::min(dt, a.force * std::sqrt(l.range / acc));
+  if (l.diffusion > 0.0) dt = std::min(dt, a.diffusion / l.diffusion);
+  return -sim.system.max_over_ranks(-dt);
+}
+
+// The next output time of an adaptive stage (begun at `start`): the next multiple of `interval`
+// after t (within a billionth of an interval, t is on one already).
+inline double next_output(double start, double interval, double t) {
+  return start + interval * (std::floor((t - start) / interval + 1e-9) + 1.0);
+}
+
 template <int D>
 void enter(Simulation<D>& sim, const Stage& stage) {
   std::optional<std::array<bool, D>> periodic;
@@ -298,7 +355,6 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   auto last_progress = t0, last_checkpoint = t0;
-  const std::uint64_t total = std::max<std::uint64_t>(sim.total_steps(), 1);
   RunResult result;
   const auto seconds = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
   const auto output = [&](auto&& write) {  // an observer call in the step loop, timed
@@ -325,6 +381,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
     // (Under a domain the diagnostics' data migrates with the particles at every rebuild.)
     if (const auto perm = sim.system.begin_step(sim.state, sim.carried(*sim.integrator)); !perm.empty()) detail::permute_all(sim, perm);
     sim.system.take_migrated();  // no method has started yet
+    if (sim.adaptive && !sim.stages.empty()) sim.next_dt = detail::adaptive_step(sim, sim.stages.front().dt, true);  // for the first row
     const ThermoRow start = measure(sim);  // once: diagnostics may keep the first row as their origin
     observer.thermo(start);
     observer.frame(sim.system, sim.state, sim.step, sim.time);
@@ -350,6 +407,8 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
     const Stage& stage = sim.stages[si];
     Integrator<D>& method = sim.method(si);
     const bool resumed = resume && si == resume->stage;  // the stage in progress at the checkpoint
+    // (A minimiser's stage keeps its own steps.)
+    const bool adaptive = sim.adaptive && &method == sim.integrator.get();
     detail::enter(sim, stage);
     at.stage = si;
     if (!resumed) {
@@ -366,14 +425,37 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
                      sim.step, id(who), fmt::format("use dt <= {:.4g} (omega_max = {:.4g})", sim.limits.max_omega_dt / omega, omega)},
                     &sim.state);
       }
-      if (auto s = detail::courant_stop(sim, stage.dt)) return stop(std::move(*s), &sim.state);
-      method.start(sim.system, sim.state, sim.time, stage.dt);
-      for (auto& d : sim.diagnostics) d->start(sim.system, sim.state, sim.time, stage.dt);
+      if (adaptive) sim.next_dt = detail::adaptive_step(sim, stage.dt, true);
+      const double first = adaptive ? sim.next_dt : stage.dt;
+      if (auto s = detail::courant_stop(sim, first)) return stop(std::move(*s), &sim.state);
+      method.start(sim.system, sim.state, sim.time, first);
+      for (auto& d : sim.diagnostics) d->start(sim.system, sim.state, sim.time, first);
     }
     for (auto& o : sim.operations)
-      if (o.runs_in(stage.name)) o.op->start(sim.time, stage.dt);
+      if (o.runs_in(stage.name)) o.op->start(sim.time, stage.dt);  // (one that needs a fixed dt refuses an adaptive run)
     if (result.start_seconds == 0.0) result.start_seconds = seconds();
-    for (std::uint64_t k = at.done + 1; k <= stage.steps; ++k) {
+    const double stage_end = at.stage_start + stage.duration;
+    for (std::uint64_t k = at.done + 1; adaptive ? sim.time < stage_end : k <= stage.steps; ++k) {
+      // The step: the stage's, or the flow's, cut to land on the next output time (or halved
+      // where a whole step would leave a sliver before it).
+      double dt = stage.dt, target = 0.0, thermo_at = 0.0, frame_at = 0.0;
+      bool lands = false;
+      if (adaptive) {
+        if (sim.next_dt < sim.adaptive->min_dt) {
+          return stop({fmt::format("adaptive time step {:.4g} below integrator.adaptive.min_dt = {:.4g}", sim.next_dt, sim.adaptive->min_dt), sim.step, -1,
+                       "the flow has become too fast or too stiff for the kernel range: look for squeezed particles at walls, or lower min_dt"},
+                      &sim.state);
+        }
+        thermo_at = detail::next_output(at.stage_start, stage.thermo_interval, sim.time);
+        frame_at = stage.frame_interval > 0.0 ? detail::next_output(at.stage_start, stage.frame_interval, sim.time) : stage_end;
+        target = std::min({stage_end, thermo_at, frame_at});
+        dt = sim.next_dt;
+        if (const double left = target - sim.time; dt >= left) {
+          dt = left, lands = true;
+        } else if (2.0 * dt > left) {
+          dt = 0.5 * left;
+        }
+      }
       // Under a domain, the method's history and the diagnostics' data migrate with the particles.
       const bool history = sim.system.domain() && !method.history(sim.state).empty();
       const std::vector<State<D>*> carried = sim.system.domain() ? sim.carried(method) : std::vector<State<D>*>{};
@@ -383,12 +465,13 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       }
       // Particles changed ranks without their history (a method that keeps none for them): it is made anew.
       if (sim.system.take_migrated() && !history) method.sync(sim.system, sim.state, sim.time, true);
-      const bool finite = method.advance(sim.system, sim.state, good, sim.time, stage.dt);
+      const bool finite = method.advance(sim.system, sim.state, good, sim.time, dt);
       ++sim.step;
       at.done = k;
       // Time from the step count, not by summing dt, so that rows of runs with different dt
-      // fall on the same times without accumulated round-off.
-      sim.time = at.stage_start + double(k) * stage.dt;
+      // fall on the same times without accumulated round-off; an adaptive step lands on its
+      // output times exactly.
+      sim.time = !adaptive ? at.stage_start + double(k) * stage.dt : lands ? target : sim.time + dt;
       bool changed = sim.system.after_step(sim.time, sim.state), any = changed;
       for (auto& o : sim.operations) {
         if (!o.runs_in(stage.name)) continue;
@@ -404,22 +487,24 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); sim.system.any(bad >= 0)) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
       }
-      if (const auto [local, who] = sim.system.evaluated_signal_rate(); sim.system.any(local * stage.dt > sim.limits.max_courant)) {
+      if (const auto [local, who] = sim.system.evaluated_signal_rate(); sim.system.any(local * dt > sim.limits.max_courant)) {
         // The evaluation's rate decides; the particle, where it did not say, from the state now.
         const double rate = sim.system.max_over_ranks(local);
         const long where = local < rate ? -1 : who >= 0 || sim.system.domain() ? who : sim.system.signal_rate(sim.time, sim.state).second;
-        return stop(*detail::courant_stop(sim, stage.dt, {rate, where}), &good);
+        return stop(*detail::courant_stop(sim, dt, {rate, where}), &good);
       }
       if (const auto v = sim.system.violation(sim.time, sim.state); sim.system.any(bool(v))) {
         return stop({v ? v->second : "a particle went through a wall on another rank", sim.step, v ? id(long(v->first)) : -1,
                      "the particle went through the wall: reduce the time step or stiffen the wall"},
                     &good);
       }
-      for (auto& d : sim.diagnostics) d->after_step(sim.system, sim.state, sim.time, stage.dt);
+      if (adaptive) sim.next_dt = detail::adaptive_step(sim, stage.dt, false);  // (the method's last evaluation: of the state now, or near it)
+      for (auto& d : sim.diagnostics) d->after_step(sim.system, sim.state, sim.time, dt);
 
-      const bool last = k == stage.steps || method.finished();  // a minimiser's stage ends where it converges
-      if (last) at.done = stage.steps;  // so that a checkpoint from here goes on with the next stage
-      if (k % stage.thermo_every == 0 || last) {
+      // (A minimiser's stage ends where it converges; an adaptive one where it lands on its end.)
+      const bool last = adaptive ? lands && target == stage_end : k == stage.steps || method.finished();
+      if (last && !adaptive) at.done = stage.steps;  // so that a checkpoint from here goes on with the next stage
+      if ((adaptive ? lands && target == thermo_at : k % stage.thermo_every == 0) || last) {
         const ThermoRow row = measure(sim);
         if (!std::isfinite(row.total())) return stop({"non-finite energy", sim.step, -1, "reduce the time step"}, &good);
         if (sim.limits.energy_growth > 0.0 && std::abs(row.total() - at.start_total) > sim.limits.energy_growth * energy_scale) {
@@ -428,10 +513,10 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
                        sim.step, -1, "reduce the time step, or raise limits.energy_growth if the energy is meant to change"},
                       &good);
         }
-        if (auto s = detail::courant_stop(sim, stage.dt)) return stop(std::move(*s), &good);
+        if (auto s = detail::courant_stop(sim, dt)) return stop(std::move(*s), &good);
         output([&] { observer.thermo(row); });
       }
-      const bool framed = (stage.frame_every && k % stage.frame_every == 0) || last;
+      const bool framed = (adaptive ? lands && target == frame_at && stage.frame_interval > 0.0 : stage.frame_every && k % stage.frame_every == 0) || last;
       if (framed) output([&] { observer.frame(sim.system, sim.state, sim.step, sim.time); });
       if (sim.system.any(observer.interrupted())) {
         checkpoint(at);
@@ -447,7 +532,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       }
       if (const auto now = clock::now(); now - last_progress > std::chrono::milliseconds(500)) {
         last_progress = now;
-        observer.progress(double(sim.step) / double(total), double(sim.step) / seconds());
+        observer.progress(sim.fraction_done(), double(sim.step) / seconds());
       }
       if (last) break;
     }

@@ -16,6 +16,9 @@ class StepOperation {
   /// Right on one rank's share of a decomposed domain (core/domain.hpp): it acts on the rank's
   /// own particles (System::owned) and sums over ranks what it sums.
   virtual bool distributed() const { return false; }
+  /// True for an operation that takes the stage's dt at start() as every step's (a Langevin
+  /// kick): an adaptive step (AdaptiveStep) refuses it.
+  virtual bool even_steps() const { return false; }
   /// Applies the operation after a step ending at time t. Returns true if it changed y in a way
   /// that changes the rates f(t, y) (integrators keeping rates from the last step then refresh).
   virtual bool apply(System<D>& s, State<D>& y, double t) = 0;

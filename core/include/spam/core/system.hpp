@@ -114,6 +114,15 @@ class System {
       if (e->active && (constraints || phase(*e->term) < 2)) e->term->add_rates(c, y, dydt);
     }
     if (domain_) domain_->reverse(dydt, term_changing_dxdt() ? &y : nullptr);
+    if (track_step_) {  // the largest |dv/dt| of the own particles, for an adaptive step
+      const auto a = dydt.v();
+      max_acceleration_ = parallel_max(owned(y), [&](std::size_t begin, std::size_t end) {
+        double m = 0.0;
+        for (std::size_t i = begin; i < end; ++i) m = std::max(m, a.col(Eigen::Index(i)).squaredNorm());
+        return m;
+      });
+      max_acceleration_ = std::sqrt(max_acceleration_);
+    }
     ++evaluations_;
   }
 
@@ -275,6 +284,29 @@ class System {
     }
     return best;
   }
+
+  /// Asks every term and the evaluation itself to measure what an adaptive step needs
+  /// (step_limits); once, before the run.
+  void track_step_limits() {
+    track_step_ = true;
+    for (const Entry& e : terms_) e.term->track_step_limits();
+  }
+  /// The active terms' step limits at the last evaluation (on this rank): the fastest signal and
+  /// diffusion rates, the shortest kernel range; and the largest acceleration |dv/dt| of the own
+  /// particles then (after track_step_limits).
+  StepLimits step_limits() const {
+    StepLimits l;
+    for (const Entry& e : terms_) {
+      if (!e.active) continue;
+      const StepLimits t = e.term->step_limits();
+      if (t.range <= 0.0) continue;
+      l.range = l.range > 0.0 ? std::min(l.range, t.range) : t.range;
+      l.signal = std::max(l.signal, t.signal);
+      l.diffusion = std::max(l.diffusion, t.diffusion);
+    }
+    return l;
+  }
+  double evaluated_acceleration() const { return max_acceleration_; }
 
   /// The largest signal rate of any active term (Term::signal_rate) and where it is reached.
   std::pair<double, long> signal_rate(double t, const State<D>& y) {
@@ -647,6 +679,8 @@ class System {
   std::optional<Displacement> measured_;  // measured_displacement(), for the next begin_step() only
   bool unsorted_rebuild_ = false;   // the box changed or the particles were remapped: rebuild and sort at the next step
   bool needs_forces_ = false;
+  bool track_step_ = false;        // track_step_limits was called
+  double max_acceleration_ = 0.0;  // at the last evaluation, when tracked
   std::vector<std::size_t> remapped_;
   std::shared_ptr<Domain<D>> domain_;  // null: one rank, every particle here
   std::shared_ptr<Domain<D>> previous_;  // the domain gather_whole() undid, whose statistics the next one carries on

@@ -78,6 +78,13 @@ struct Virial {
 };
 
 /// Properties the integrators need to know about a term.
+/// The time-step limits of a continuum term at its last evaluation (Term::step_limits).
+struct StepLimits {
+  double range = 0.0;      ///< the kernel range h; 0: the term sets no step
+  double signal = 0.0;     ///< max_i (c_i + |v_i|) / h
+  double diffusion = 0.0;  ///< max_i (kinematic viscosity, thermal diffusivity) / h^2
+};
+
 struct TermTraits {
   bool velocity_dependent = false;  ///< dv/dt depends on v (friction, thermostats)
   bool changes_dxdt = false;        ///< dx/dt is not just v (XSPH, configurational thermostat)
@@ -146,6 +153,13 @@ class Term {
   /// note (0: not known; the particle -1 where not known): the run checks it after every step, so
   /// that a run stops at the first step past the CFL condition, not at the next thermo row.
   virtual std::pair<double, long> evaluated_signal_rate() const { return {0.0, -1}; }
+  /// What an adaptive time step (run.hpp, AdaptiveStep) asks of a continuum term at its last
+  /// evaluation: the kernel range h (0: the term sets no step), the fastest signal rate
+  /// max_i (c_i + |v_i|) / h and the fastest diffusion rate max_i (nu_i, D_T,i) / h^2.
+  /// track_step_limits() asks the term to find the signal rate at every evaluation (a term that
+  /// skips it to save time); it is called once, before the run.
+  virtual StepLimits step_limits() const { return {}; }
+  virtual void track_step_limits() {}
   /// Per-particle quantities that are not state variables but worth writing with every frame
   /// (a summation density, a pressure): name and one value per particle.
   virtual std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(const Context<D>&, const State<D>&) const { return {}; }

@@ -24,6 +24,7 @@ class ChainProfile final : public Diagnostic<D> {
   ChainProfile(const HarmonicBonds<D>& bonds, double start, std::uint64_t every, std::string file)
       : bonds_(bonds), start_(start), every_(every), file_(std::move(file)) {}
   std::string_view name() const override { return "chain_profile"; }
+  bool even_steps() const override { return true; }
 
   void after_step(System<D>& s, const State<D>& y, double t, double) override {
     if (t < start_ || ++step_ % every_ != 0) return;

@@ -25,6 +25,7 @@ class Langevin final : public StepOperation<D> {
   Langevin(double kT, double damping, std::uint64_t seed, GroupSelector groups)
       : kT_(kT), tau_(damping), seed_(mix(seed)), groups_(std::move(groups)) {}
   std::string_view name() const override { return "langevin"; }
+  bool even_steps() const override { return true; }
   // (Distributed: each rank kicks its own particles, by their ids.)
   bool distributed() const override { return true; }
 

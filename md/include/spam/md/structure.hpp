@@ -22,6 +22,7 @@ class RadialDistribution final : public Diagnostic<D> {
   RadialDistribution(double r_max, std::size_t bins, double start, std::uint64_t every, GroupSelector a, GroupSelector b, std::string file)
       : r_max_(r_max), start_(start), every_(every), a_(std::move(a)), b_(std::move(b)), file_(std::move(file)), counts_(bins, 0.0) {}
   std::string_view name() const override { return "rdf"; }
+  bool even_steps() const override { return true; }
 
   // (Distributed: a rank counts its own particles and the pairs it lists, each pair on one rank
   // alone; each sample's counts are summed over the ranks, so that every rank, and the

@@ -158,6 +158,10 @@ class Fluid final : public Term<D>, public Continuum<D> {
     const RateOffsets at = rate_offsets(dydt, thermal_field(), continuity_field(), m_.solid ? std::optional(solid_.heat()) : std::nullopt);
     if (pressure_only()) {
       signal_ = {0.0, -1};
+      if (track_signal_) {  // an adaptive step asks for it
+        parallel_for(n, [&](std::size_t i) { c2_[i] = m_.eos.sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
+        signal_ = fastest_signal(rho_, c2_, v, false);
+      }
       add_pressure_rates(w_, c, y, p_, at, dydt, scratch_);
       add_gravity(c, dydt);
       return;
@@ -388,6 +392,22 @@ class Fluid final : public Term<D>, public Continuum<D> {
   /// The same at the last evaluation of the general loop (0 after the pressure-only loop), without
   /// the particle (-1): the run asks signal_rate for it when it stops.
   std::pair<double, long> evaluated_signal_rate() const override { return signal_; }
+  /// For an adaptive step: the kernel range, the last evaluation's signal rate, and the fastest
+  /// diffusion, max(nu, D_T) / h^2 at the lowest density, nu the kinematic viscosity of the
+  /// faster of the shear and the longitudinal (compression) mode, max(eta, zeta + 2 eta (1 -
+  /// 1/D)) / rho, D_T = kappa (gamma - 1) / rho the ideal gas's thermal diffusivity (c_v = 1 /
+  /// (gamma - 1) in k = m = 1).
+  StepLimits step_limits() const override {
+    const double h = w_.range();
+    StepLimits l{h, signal_.first, 0.0};
+    if (rho_.empty()) return l;
+    double diffusivity = 0.0;  // times rho
+    if (m_.viscosity) diffusivity = std::max(m_.viscosity->shear, m_.viscosity->bulk + 2.0 * m_.viscosity->shear * (1.0 - 1.0 / D));
+    if (m_.conduction && m_.eos.thermal()) diffusivity = std::max(diffusivity, m_.conduction->kappa * (std::get<materials::IdealGas>(m_.eos.model()).gamma - 1.0));
+    if (diffusivity > 0.0) l.diffusion = diffusivity / (*std::min_element(rho_.begin(), rho_.end()) * h * h);
+    return l;
+  }
+  void track_step_limits() override { track_signal_ = true; }
 
   /// With walls at a temperature: wall_heat_<k>, the heat per unit time flowing into the fluid
   /// through wall k (from its image interactions). With exactly two such walls, parallel and
@@ -551,6 +571,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   // Scratch of the last evaluation.
   mutable std::vector<double> rho_, c2_, p_;
   mutable std::pair<double, long> signal_{0.0, -1};  // the general loop's fastest signal
+  bool track_signal_ = false;                         // the pressure-only loop finds it too
   mutable std::vector<char> tensile_;
   mutable std::vector<Tensor> s_, gradv_, R_;
   mutable std::vector<double> shift_scale_, shift_sums_;

@@ -124,6 +124,7 @@ class AxisProfile final : public Diagnostic<D> {
       : quantity_(std::move(quantity)), axis_(axis), origin_(origin), width_(width), start_(start), every_(every),
         file_(std::move(file)), groups_(std::move(groups)), sum_(bins, 0.0), count_(bins, 0.0) {}
   std::string_view name() const override { return "profile"; }
+  bool even_steps() const override { return true; }
   bool distributed() const override { return true; }
 
   /// A sample's bins are summed over the own particles, then over the ranks (every rank then
