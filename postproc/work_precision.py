@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Work-precision diagrams: the error of a run against its cost (wall time), log-log, for three
+"""Work-precision diagrams: the error of a run against its cost (wall time), log-log, for four
 families of spam-run runs, each with a reference to measure the error against:
 
   chain        cases/harmonic-chain, rk4 / gear / verlet x dt: the phase-space error at the end,
@@ -18,6 +18,15 @@ families of spam-run runs, each with a reference to measure the error against:
                t = 300 averaged from 240 as in tests/test_column_spam.cpp): the density profile
                against the exact hydrostatic one, rho(y) = [2 + sqrt(1 + 6 g (H - y))] / 3, in the
                interior h <= y <= H - 2h.
+  dam_break    cases/dam-break (n^2 = 2) scaled to column widths a = 12, 25, 50 dp (288, 1250,
+               5000 particles; g = 1 / a, the hydrostatic start and the gauge at a / 5 up the left
+               wall scaled with it), to T = t sqrt(2 g / a) = 3; the leapfrog at the case's fixed
+               dt = 0.0125 (Courant number c0 dt / h = 0.125), the leapfrog with an adaptive step
+               (integrator.adaptive, courant 0.2) and RK4 at dt = 0.02 (Courant 0.2): the RMS
+               relative error of the surge front Z = x / a against Martin & Moyce (1952) for
+               T <= 3 (the measure of tests/test_dam_break.cpp and postproc/dam_break.py), and
+               the RMS differences of Z(T) and of the gauge pressure p / (rho0 g a) from the
+               finest run (a = 50, fixed-step leapfrog) over 0.2 <= T <= 3.
 
 Writes OUT/work_precision_<family>.png and .csv (the measured points, one row a run) and prints
 per family, for a few target errors, the wall time each method needs (log-log interpolation on
@@ -49,7 +58,7 @@ from figures import plt, save
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 INTEGRATORS = ["rk4", "gear", "verlet"]
 STYLE = {"rk4": ("tab:blue", "o"), "gear": ("tab:green", "s"), "verlet": ("tab:red", "^")}
-FAMILIES = ["chain", "column_md", "spam_column"]
+FAMILIES = ["chain", "column_md", "spam_column", "dam_break"]
 WALL = "wall time (s), one thread, fastest of the repeats"
 
 
@@ -413,8 +422,96 @@ def plot_spam_column(rows, out):
     save(fig, out / "work_precision_spam_column.png")
 
 
-RUN = {"chain": run_chain, "column_md": run_column_md, "spam_column": run_spam_column}
-PLOT = {"chain": plot_chain, "column_md": plot_column_md, "spam_column": plot_spam_column}
+# --- the dam break ----------------------------------------------------------------------------
+
+DAM_BREAK_METHODS = {  # name: (colour, marker, --set overrides)
+    "leapfrog": ("tab:red", "^", ["integrator.type=leapfrog", "integrator.dt=0.0125"]),
+    "leapfrog adaptive": ("tab:purple", "D", ["integrator.type=leapfrog", "integrator.dt=0.1", "integrator.adaptive.courant=0.2"]),
+    "rk4": ("tab:blue", "o", ["integrator.type=rk4", "integrator.dt=0.02"]),
+}
+
+
+def dam_break_sets(width):
+    """The --set overrides that scale cases/dam-break to a column of `width` dp, g = 1 / width,
+    run to T = 3 (whole thermo intervals of 0.5), as tests/test_dam_break.cpp scales it."""
+    g, c0 = 1.0 / width, 30.0
+    duration = math.ceil(3.0 / math.sqrt(2.0 * g / width) / 0.5 + 1.0) * 0.5
+    return [f"particles.columns={width}", f"particles.rows={2 * width}", f"box.hi=[{6.0 * width!r},{3.0 * width!r}]",
+            f"terms.0.mirrors.2.offset={-6.0 * width!r}", f"operations.2.position={6.0 * width!r}",
+            f"terms.0.gravity.acceleration=[0.0,{-g!r}]", f"initial.0.value={1.0 + g * 2.0 * width / c0 ** 2!r}",
+            f"initial.0.gradient=[0.0,{-g / c0 ** 2!r}]", f"diagnostics.1.points=[[0.0,{width / 5.0!r}]]",
+            f"stages.0.duration={duration!r}", f"stages.0.frame_interval={duration!r}"]
+
+
+def run_dam_break(a, scratch):
+    from dam_break import MARTIN_MOYCE
+
+    widths = [12] if a.quick else [12, 25, 50]
+    series, rows = {}, []
+    for width in widths:
+        g = 1.0 / width
+        for method, (_, _, sets) in DAM_BREAK_METHODS.items():
+            out = scratch / f"dam_break_{width}_{method.replace(' ', '_')}"
+            info = spam_run(a, ROOT / "cases/dam-break/case.toml", out, dam_break_sets(width) + sets, 1)
+            error = float("nan")
+            if info["exit"] == "completed":
+                with open(out / "thermo.csv", newline="") as f:
+                    r = list(csv.DictReader(f))
+                T = np.array([float(x["time"]) for x in r]) * math.sqrt(2.0 * g / width)
+                Z = np.array([float(x["front_position"]) for x in r]) / width
+                P = np.array([float(x["wall_low_pressure"]) for x in r]) / (g * width)
+                series[(width, method)] = (T, Z, P)
+                error = math.sqrt(np.mean([(np.interp(Tm, T, Z) / Zm - 1.0) ** 2 for Tm, Zm in MARTIN_MOYCE if Tm <= 3.0]))
+            rows.append({"method": method, "width": width, "particles": 2 * width * width, "time": info["time"],
+                         "steps": info["steps"], "rate_evaluations": info["rate_evaluations"],
+                         "wall_seconds": info["wall_seconds"], "cpu_seconds": info["cpu_seconds"],
+                         "front_error_experiment": error, "status": status_of(info)})
+            print(f"dam_break a {width:3}  {method:18} steps {info['steps']:6}  wall {info['wall_seconds']:7.2f} s  "
+                  f"front vs Martin & Moyce {error:.4f}  {rows[-1]['status']}", flush=True)
+    finest = series.get((widths[-1], "leapfrog"))
+    grid = np.linspace(0.2, 3.0, 57)
+    for r in rows:
+        own = series.get((r["width"], r["method"]))
+        front = pressure = float("nan")
+        if own is not None and finest is not None:
+            T, Z, P = own
+            front = float(np.sqrt(np.mean((np.interp(grid, T, Z) - np.interp(grid, finest[0], finest[1])) ** 2)))
+            pressure = float(np.sqrt(np.mean((np.interp(grid, T, P) - np.interp(grid, finest[0], finest[2])) ** 2)))
+        r["front_difference_finest"], r["pressure_difference_finest"] = front, pressure
+    return rows
+
+
+def plot_dam_break(rows, out):
+    finest = max(r["width"] for r in rows)
+    fig, axes = plt.subplots(1, 3, figsize=(14.0, 4.4))
+    keys = [("front_error_experiment", "RMS relative front error against Martin & Moyce, T <= 3"),
+            ("front_difference_finest", f"RMS |Z - Z_finest|, 0.2 <= T <= 3 (finest: a = {finest}, leapfrog)"),
+            ("pressure_difference_finest", "RMS |p - p_finest| / (rho0 g a) at the gauge a / 5 up the wall")]
+    for ax, (key, label) in zip(axes, keys):
+        for method, (colour, marker, _) in DAM_BREAK_METHODS.items():
+            pts = [r for r in rows if r["method"] == method and r["status"] == "ok" and r[key] > 0 and math.isfinite(r[key])]
+            if not pts:
+                continue
+            ax.loglog([r["wall_seconds"] for r in pts], [r[key] for r in pts], marker=marker, color=colour, label=method)
+            for r in pts:
+                ax.annotate(f"a = {r['width']}", (r["wall_seconds"], r[key]), fontsize=7, color=colour,
+                            textcoords="offset points", xytext=(4, 3))
+        ax.set_xlabel(WALL.replace(", fastest of the repeats", ""))
+        ax.set_ylabel(label, fontsize="small")
+        ax.grid(True, which="major", alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.suptitle("Dam break, n^2 = 2 (Tait c0 = 30, Wendland C2 h = 3 dp, delta-SPH 0.1, alpha = 0.1): "
+                 "error against cost (labels: column width a in dp)", fontsize="medium")
+    save(fig, out / "work_precision_dam_break.png")
+    print("\ndam_break: steps and wall seconds by method and width")
+    for r in rows:
+        print(f"  a {r['width']:3}  {r['method']:18} steps {r['steps']:6}  wall {r['wall_seconds']:7.2f} s  "
+              f"vs experiment {r['front_error_experiment']:.4f}  front vs finest {r['front_difference_finest']:.3g}  "
+              f"pressure vs finest {r['pressure_difference_finest']:.3g}")
+
+
+RUN = {"chain": run_chain, "column_md": run_column_md, "spam_column": run_spam_column, "dam_break": run_dam_break}
+PLOT = {"chain": plot_chain, "column_md": plot_column_md, "spam_column": plot_spam_column, "dam_break": plot_dam_break}
 
 
 def main():
