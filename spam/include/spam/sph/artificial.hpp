@@ -17,7 +17,7 @@ namespace spam::sph {
 /// speeds c2 and densities rho, kernel range h: (-alpha c_ij mu + beta mu^2) / rho_ij for an
 /// approaching pair (v_ij . r < 0), mu = h v_ij . r / (r^2 + eps h^2), else 0.
 template <int D>
-double monaghan_viscosity(const materials::ArtificialViscosity& av, double c2i, double c2j, double rhoi, double rhoj, const Vec<D>& r,
+[[gnu::always_inline]] inline double monaghan_viscosity(const materials::ArtificialViscosity& av, double c2i, double c2j, double rhoi, double rhoj, const Vec<D>& r,
                           const Vec<D>& vij, double h) {
   const double vr = vij.dot(r);
   if (vr >= 0.0) return 0.0;

@@ -36,7 +36,7 @@ struct DensityDiffusion {
 /// squared sound speeds c2 of the two, the rest sound speed c0 and gravity g (zero: no
 /// correction).
 template <int D>
-double density_diffusion(const DensityDiffusion& d, double rhoi, double rhoj, double c2i, double c2j, const Vec<D>& r, double F, double h,
+[[gnu::always_inline]] inline double density_diffusion(const DensityDiffusion& d, double rhoi, double rhoj, double c2i, double c2j, const Vec<D>& r, double F, double h,
                          double c0, const Vec<D>& g) {
   const double hydrostatic = d.hydrostatic ? (rhoi + rhoj) * g.dot(-r) / (c2i + c2j) : 0.0;  // rho_ij g.(x_j - x_i) / c_ij^2
   return 2.0 * d.delta * 0.5 * h * c0 * (rhoj - rhoi - hydrostatic) * F;

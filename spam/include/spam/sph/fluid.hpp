@@ -52,6 +52,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <type_traits>
 #include <vector>
 
 #include "spam/core/parallel.hpp"
@@ -206,13 +207,20 @@ class Fluid final : public Term<D>, public Continuum<D> {
     const bool walled = bool(m_.boundary);
     // v_o is the partner's velocity in the viscous terms, u_o in the continuity density and XSPH:
     // the same but for a wall particle, whose no-slip velocity v~ is not its own (boundary.hpp).
-    const auto interact = [&](std::size_t i, const Tensor& s_o, double T_o, const Vec<D>& v_o, const Vec<D>& u_o, double rho_o, double c2_o,
-                              const Tensor& R_o, bool tensile_o, double e_o, double p_o, const Vec<D>& r, double f) {
+    // s_i and s_o are the two stresses over rho^2: tensors, or where every particle's stress is
+    // its pressure (isotropic_stress) the scalars p / rho^2, which give the same sums with a
+    // quarter of the products.
+    const auto interact = [&](std::size_t i, const auto& s_i, const auto& s_o, double T_o, const Vec<D>& v_o, const Vec<D>& u_o, double rho_o,
+                              double c2_o, const Tensor& R_o, bool tensile_o, double e_o, double p_o, const Vec<D>& r,
+                              double f) __attribute__((always_inline)) {
       const Vec<D> g = -f * r;  // grad_i w(x_i - x_o)
       const Vec<D> vio = v.col(Eigen::Index(i)) - v_o, uio = v.col(Eigen::Index(i)) - u_o;
-      Tensor A = s_[i] + s_o;
+      using Stress = std::decay_t<decltype(s_o)>;
+      Stress A = s_i + s_o;
       double remedy = 0.0;  // the work of the artificial viscosity and stress, for a solid's heat
-      if (m_.artificial || m_.artificial_stress) {
+      if constexpr (std::is_same_v<Stress, double>) {
+        if (m_.artificial) A += monaghan_viscosity<D>(*m_.artificial, c2_[i], c2_o, rho_[i], rho_o, r, vio, h);  // (no artificial stress here)
+      } else if (m_.artificial || m_.artificial_stress) {
         Tensor X = Tensor::Zero();
         if (m_.artificial) X.diagonal().array() += monaghan_viscosity<D>(*m_.artificial, c2_[i], c2_o, rho_[i], rho_o, r, vio, h);
         if (m_.artificial_stress && (tensile_[i] || tensile_o))
@@ -242,7 +250,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
       ColumnsMap<D> a(out.data() + at_v, D, Eigen::Index(n)), dx(out.data(), D, Eigen::Index(n));
       // i's share of the effect x, whose partner has mass mp and density rhop; sign -1 for the
       // partner's share.
-      const auto apply = [&](std::size_t i, const Effect& x, double sign, double mp, double rhop) {
+      const auto apply = [&](std::size_t i, const Effect& x, double sign, double mp, double rhop) __attribute__((always_inline)) {
         a.col(Eigen::Index(i)) += (sign * mp) * x.accel;
         if (m_.eos.thermal()) out[at_e + i] += mp * (x.work + sign * x.heat);
         if (m_.continuity) out[at_rho + i] += mp * x.drho;
@@ -252,26 +260,34 @@ class Fluid final : public Term<D>, public Continuum<D> {
         if (pair_shifting) dx.col(Eigen::Index(i)) -= (sign * shift_scale_[i] * mp / rhop) * x.shift;
       };
       // What the partner o is to the particle `self` (both real): its fields, and for a wall its
-      // no-slip velocity in the viscous terms.
-      const auto with = [&](std::size_t self, std::size_t o, const Vec<D>& r, double f) {
+      // no-slip velocity in the viscous terms; the stresses as scalars where `isotropic` says.
+      const auto with = [&](auto isotropic, std::size_t self, std::size_t o, const Vec<D>& r, double f) __attribute__((always_inline)) {
         const Vec<D> u = v.col(Eigen::Index(o));
-        return interact(self, s_[o], kappa > 0.0 ? T(o) : 0.0, walled ? wall_velocity_[o] : u, u, rho_[o], c2_[o], R_[o], tensile_[o],
-                        e.empty() ? 0.0 : e[o], p_[o], r, f);
+        const double T_o = kappa > 0.0 ? T(o) : 0.0, e_o = e.empty() ? 0.0 : e[o];
+        const Vec<D>& v_o = walled ? wall_velocity_[o] : u;
+        if constexpr (decltype(isotropic)::value) return interact(self, p_[self], p_[o], T_o, v_o, u, rho_[o], c2_[o], R_[o], tensile_[o], e_o, p_[o], r, f);
+        else return interact(self, s_[self], s_[o], T_o, v_o, u, rho_[o], c2_[o], R_[o], tensile_[o], e_o, p_[o], r, f);
       };
-      for_kernel_pairs(w_, c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
-        if (walled && (wall_[i] || wall_[j])) {
-          // A wall particle acts on its fluid neighbour alone, and not through density diffusion.
-          if (wall_[i] && wall_[j]) return;
-          const std::size_t liquid = wall_[i] ? j : i, o = wall_[i] ? i : j;
-          Effect x = with(liquid, o, wall_[i] ? Vec<D>(-r) : r, f);
-          x.diffusion = 0.0;
-          apply(liquid, x, 1.0, mass(o), rho_[o]);
-          return;
-        }
-        const Effect x = with(i, j, r, f);
-        apply(i, x, 1.0, mass(j), rho_[j]);
-        apply(j, x, -1.0, mass(i), rho_[i]);
-      });
+      const auto pairs = [&](auto isotropic) {
+        for_kernel_pairs(w_, c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
+          if (walled && (wall_[i] || wall_[j])) {
+            // A wall particle acts on its fluid neighbour alone, and not through density diffusion.
+            if (wall_[i] && wall_[j]) return;
+            const std::size_t liquid = wall_[i] ? j : i, o = wall_[i] ? i : j;
+            Effect x = with(isotropic, liquid, o, wall_[i] ? Vec<D>(-r) : r, f);
+            x.diffusion = 0.0;
+            apply(liquid, x, 1.0, mass(o), rho_[o]);
+            return;
+          }
+          const Effect x = with(isotropic, i, j, r, f);
+          apply(i, x, 1.0, mass(j), rho_[j]);
+          apply(j, x, -1.0, mass(i), rho_[i]);
+        });
+      };
+      if (isotropic_stress())
+        pairs(std::true_type{});
+      else
+        pairs(std::false_type{});
       // An image at a wall temperature has the mirrored temperature T' = 2 T_w - T in its
       // pressure too (taken as 0 where that is negative), so that the pressure continues through
       // the wall as the temperature does: a hydrostatic gradient, which the walls must hold
@@ -293,7 +309,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         const double T_o = kappa > 0.0 ? image.temperature(T(j)) : 0.0;
         const Tensor R_o = artificial_tension<D>(m_.artificial_stress, bool(m_.solid), elastic_o);
         const Vec<D> u_o = image.velocity(v.col(Eigen::Index(j)));
-        Effect x = interact(i, s_o, T_o, u_o, u_o, rho_[j], c2_o, R_o, !R_o.isZero(0.0), e_o, p_o, r, f);
+        Effect x = interact(i, s_[i], s_o, T_o, u_o, u_o, rho_[j], c2_o, R_o, !R_o.isZero(0.0), e_o, p_o, r, f);
         if (m_.density_diffusion && m_.density_diffusion->hydrostatic && !m_.gravity.empty()) {
           // The image's density is that of its depth (as its pressure), so that its diffusion
           // with i is that of j's hydrostatic column continued through the wall.
@@ -548,6 +564,9 @@ class Fluid final : public Term<D>, public Continuum<D> {
     return {best, -1};
   }
   bool tensor_viscosity() const { return m_.viscosity && m_.viscosity_form == ViscosityForm::tensor; }
+  // Whether every particle's stress over rho^2 is p / rho^2 times the identity (s_ = p_ I): no
+  // tensor viscosity, artificial stress or solid. The general loop's pairs then take scalars.
+  bool isotropic_stress() const { return !tensor_viscosity() && !m_.artificial_stress && !m_.solid; }
   // The stress over rho^2: the elastic part less the viscous stress of the tensor form.
   Tensor stress(const Tensor& elastic, double rho, const Tensor& G) const {
     if (!tensor_viscosity()) return elastic;

@@ -177,6 +177,15 @@ void for_images(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, cons
   if (mirrors.empty()) return;
   const auto x = y.x();
   const double h = w.range(), h2 = h * h;
+  // Whether each particle has an image within reach of the fluid: most have none, and their
+  // pairs are passed over on one load. The others are visited as before, in the same order, so
+  // the sums are the same.
+  const std::size_t n = y.particles();
+  std::vector<char> reach(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const Vec<D> xj = x.col(Eigen::Index(j));
+    reach[j] = std::any_of(mirrors.walls.begin(), mirrors.walls.end(), [&](const MirrorWall<D>& wall) { return wall.near(xj, h); });
+  }
   const auto one = [&](std::size_t i, std::size_t j, const auto& image) {
     const Vec<D> xj = x.col(Eigen::Index(j));
     if (!image.near(xj, h)) return;
@@ -185,6 +194,7 @@ void for_images(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, cons
     if (r2 < h2) f(i, j, image, r, w.minus_derivative_over_r(std::sqrt(r2)));
   };
   const auto visit = [&](std::size_t i, std::size_t j) {
+    if (!reach[j]) return;  // (a corner's image is near only where its walls are)
     for (const MirrorWall<D>& wall : mirrors.walls) one(i, j, wall);
     for (const MirrorImage<D>& corner : mirrors.corners) one(i, j, corner);
   };
