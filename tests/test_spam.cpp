@@ -308,6 +308,55 @@ BOOST_AUTO_TEST_CASE(the_pressure_only_loop_gives_the_general_loops_rates_on_the
   check_pressure_only_models(true);
 }
 
+// The general loop's real pairs on the vector path for a liquid (liquid.hpp) against the plain
+// path: a Tait liquid with its continuity density scrambled by +-30% and random velocities, so
+// that delta-SPH's diffusion (with the hydrostatic correction under gravity) and Monaghan's
+// artificial viscosity (alpha 0.5, beta 1, on the approaching half of the pairs) act on every
+// particle; in 2D with mirrors at the floor and the left wall and their corner (the images stay
+// on the plain path), with Lucy's and Wendland's kernels; in 3D periodic. The vector path
+// reorders each particle's sum over its partners: round-off of some 1e-16 of the largest rate,
+// against the tolerance 1e-14 of the pressure-only check above; a wrong sign, a lost partner or
+// a term left out would be of the order of the rates.
+template <int D>
+void check_liquid_rows(const std::string& text) {
+  const bool had_avx2 = simd::avx2();
+  const auto evaluate = [&](bool on_vector) {
+    Simulation<D> s = build<D>(text);
+    scramble(s, 0.2, 0.5);
+    simd::avx2() = on_vector;
+    const State<D> f = rates(s);
+    simd::avx2() = had_avx2;
+    return std::vector<double>(f.data().begin(), f.data().end());
+  };
+  const std::vector<double> plain = evaluate(false), vector = evaluate(true);
+  BOOST_REQUIRE(plain.size() == vector.size());
+  double largest = 0.0, difference = 0.0;
+  for (std::size_t k = 0; k < plain.size(); ++k) {
+    largest = std::max(largest, std::abs(plain[k]));
+    difference = std::max(difference, std::abs(vector[k] - plain[k]));
+  }
+  BOOST_TEST_MESSAGE("liquid rows, " << D << "D: largest difference " << difference << " of rates up to " << largest);
+  BOOST_TEST(largest > 0.1);
+  BOOST_TEST(difference <= 1e-14 * largest);
+}
+
+BOOST_AUTO_TEST_CASE(the_liquids_vector_path_gives_the_general_loops_rates,
+                     *boost::unit_test::precondition([](boost::unit_test::test_unit_id) {
+                       return boost::test_tools::assertion_result(simd::avx2_supported());
+                     })) {
+  const auto liquid = [](const std::string& kernel, const std::string& gravity, const std::string& walls) {
+    return "[[terms]]\ntype = \"spam\"\nkernel = \"" + kernel + "\"\nh = 2.0\ndensity = \"continuity\"\n[terms.eos]\ntype = \"tait\"\n"
+           "rho0 = 2.0\nc0 = 5.0\n[terms.artificial_viscosity]\nalpha = 0.5\nbeta = 1.0\n[terms.density_diffusion]\ndelta = 0.1\n"
+           "[terms.gravity]\nacceleration = " + gravity + "\n" + walls;
+  };
+  const std::string walls = "[[terms.mirrors]]\nnormal = [0.0, 1.0]\noffset = 0.0\n[[terms.mirrors]]\nnormal = [1.0, 0.0]\noffset = 0.0\n";
+  for (const std::string kernel : {"lucy", "wendland_c2"})
+    check_liquid_rows<2>(square_case(12, 0.7, liquid(kernel, "[0.0, -0.3]", walls), "[false, false]"));
+  check_liquid_rows<3>("[case]\nname = \"t\"\ndimension = 3\n[particles]\nlattice = \"fcc\"\ncells = [5, 5, 5]\ndensity = 1.0\n[box]\n"
+                       "periodic = [true, true, true]\n" + liquid("wendland_c2", "[0.0, 0.0, -0.3]", "") +
+                       "[integrator]\ntype = \"rk4\"\ndt = 0.05\n[[stages]]\nname = \"run\"\nduration = 1.0\nthermo_interval = 1.0\n");
+}
+
 // Barotropic equations of state with summation density are Hamiltonian: the acceleration is
 // -grad (sum_i m e(rho_i) + Phi_surface) / m, checked as a directional derivative along a random direction
 // by central differences (step 1e-6: error ~1e-12 relative, well inside 1e-7).

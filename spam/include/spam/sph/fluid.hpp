@@ -62,6 +62,7 @@
 #include "spam/sph/density.hpp"
 #include "spam/sph/diffusion.hpp"
 #include "spam/sph/heat.hpp"
+#include "spam/sph/liquid.hpp"
 #include "spam/sph/mirrors.hpp"
 #include "spam/sph/model.hpp"
 #include "spam/sph/pairs.hpp"
@@ -246,6 +247,16 @@ class Fluid final : public Term<D>, public Continuum<D> {
       if (pair_shifting) out.shift = (*shift_weight_)(w_.value(r.norm())) * g;
       return out;
     };
+    // A liquid's real pairs on the vector path (liquid.hpp), where the model has nothing else in them.
+    const bool vector_liquid = liquid_rows(c, at_heat);
+    LiquidPairs<D> liquid_pairs;
+    if (vector_liquid) {
+      if (m_.artificial) {
+        cs_.resize(n);
+        parallel_for(n, [&](std::size_t i) { cs_[i] = std::sqrt(c2_[i]); });
+      }
+      liquid_pairs = {p_.data(), rho_.data(), c2_.data(), cs_.data(), m_.artificial, m_.density_diffusion, c0_, g_};
+    }
     scatter_add(n, dydt.data(), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
       ColumnsMap<D> a(out.data() + at_v, D, Eigen::Index(n)), dx(out.data(), D, Eigen::Index(n));
       // i's share of the effect x, whose partner has mass mp and density rhop; sign -1 for the
@@ -284,7 +295,9 @@ class Fluid final : public Term<D>, public Continuum<D> {
           apply(j, x, -1.0, mass(i), rho_[i]);
         });
       };
-      if (isotropic_stress())
+      if (vector_liquid)
+        detail::liquid_avx2(w_, c, y, liquid_pairs, begin, end, a.data(), m_.continuity ? out.data() + at_rho : nullptr);
+      else if (isotropic_stress())
         pairs(std::true_type{});
       else
         pairs(std::false_type{});
@@ -567,6 +580,14 @@ class Fluid final : public Term<D>, public Continuum<D> {
   // Whether every particle's stress over rho^2 is p / rho^2 times the identity (s_ = p_ I): no
   // tensor viscosity, artificial stress or solid. The general loop's pairs then take scalars.
   bool isotropic_stress() const { return !tensor_viscosity() && !m_.artificial_stress && !m_.solid; }
+  // Whether the real pairs take liquid.hpp's vector path: AVX2 and a kernel with the branch-free
+  // forms, isotropic stresses, and in the pair nothing but pressure, the artificial viscosity,
+  // the continuity density and its diffusion (no viscosity, conduction, energy equation, XSPH,
+  // shifting, wall particles, a solid's heat).
+  bool liquid_rows(const Context<D>& c, std::size_t at_heat) const {
+    return vector_rows<K, D>(c) && isotropic_stress() && !m_.viscosity && !m_.conduction && !m_.artificial_conductivity && !m_.eos.thermal() &&
+           !m_.xsph && !m_.shifting && !m_.boundary && at_heat == 0;
+  }
   // The stress over rho^2: the elastic part less the viscous stress of the tensor form.
   Tensor stress(const Tensor& elastic, double rho, const Tensor& G) const {
     if (!tensor_viscosity()) return elastic;
@@ -590,6 +611,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   // Scratch of the last evaluation.
   mutable std::vector<double> rho_, c2_, p_;
   mutable std::pair<double, long> signal_{0.0, -1};  // the general loop's fastest signal
+  mutable std::vector<double> cs_;                    // the sound speeds, for the liquid's vector path
   bool track_signal_ = false;                         // the pressure-only loop finds it too
   mutable std::vector<char> tensile_;
   mutable std::vector<Tensor> s_, gradv_, R_;

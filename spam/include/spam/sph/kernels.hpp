@@ -82,11 +82,13 @@ class WendlandC2 {
   }
   double range() const { return h_; }
 
-  double value(double r) const {
-    if (r >= h_) return 0.0;
-    const double q = r / h_, s = 1.0 - q;
+  double value(double r) const { return r >= h_ ? 0.0 : value_within(r); }
+  /// w(r) for r <= h, without the test: r a double or a simd::Double4 (as Lucy's).
+  template <class T>
+  [[gnu::always_inline]] T value_within(T r) const {
+    const T q = r / h_, s = 1.0 - q;
     if constexpr (D == 1) return c_ * s * s * s * (1.0 + 3.0 * q);
-    return c_ * s * s * s * s * (1.0 + 4.0 * q);
+    else return c_ * s * s * s * s * (1.0 + 4.0 * q);
   }
   double derivative(double r) const {
     if (r >= h_) return 0.0;
@@ -94,11 +96,13 @@ class WendlandC2 {
     if constexpr (D == 1) return -12.0 * c_ * q * s * s / h_;
     return -20.0 * c_ * q * s * s * s / h_;
   }
-  double minus_derivative_over_r(double r) const {
-    if (r >= h_) return 0.0;
-    const double s = 1.0 - r / h_;
+  double minus_derivative_over_r(double r) const { return r >= h_ ? 0.0 : minus_derivative_over_r_within(r); }
+  /// The same for r <= h without the test.
+  template <class T>
+  [[gnu::always_inline]] T minus_derivative_over_r_within(T r) const {
+    const T s = 1.0 - r / h_;
     if constexpr (D == 1) return 12.0 * c_ * s * s / (h_ * h_);
-    return 20.0 * c_ * s * s * s / (h_ * h_);
+    else return 20.0 * c_ * s * s * s / (h_ * h_);
   }
   double second_derivative(double r) const {
     if (r >= h_) return 0.0;

@@ -1,0 +1,167 @@
+#pragma once
+// The general loop's real pairs on the vector path for a weakly compressible liquid: pressure,
+// Monaghan's artificial viscosity (artificial.hpp), the continuity density and delta-SPH's
+// density diffusion (diffusion.hpp), and nothing else in the pair (Fluid::liquid_rows: no
+// viscosity, conduction, XSPH, shifting, energy equation, wall particles or solid). The pair
+// terms are the general loop's, four partners at a time (pairs.hpp's walk_rows_by_four); the
+// mirror images, gravity and the rest stay where they are. Its sums differ from the plain loop's
+// in their order alone (round-off).
+#include <optional>
+
+#include "spam/core/simd.hpp"
+#include "spam/materials/transport.hpp"
+#include "spam/sph/diffusion.hpp"
+#include "spam/sph/pairs.hpp"
+
+namespace spam::sph {
+
+/// What the liquid's pairs read: per particle p / rho^2, rho, c^2 and c (the artificial
+/// viscosity's mean sound speed), and the model's constants.
+template <int D>
+struct LiquidPairs {
+  const double* p = nullptr;
+  const double* rho = nullptr;
+  const double* c2 = nullptr;
+  const double* c = nullptr;
+  std::optional<materials::ArtificialViscosity> artificial;
+  std::optional<DensityDiffusion> diffusion;
+  double c0 = 0.0;             ///< the rest sound speed (diffusion)
+  Vec<D> g = Vec<D>::Zero();   ///< gravity (the diffusion's hydrostatic correction)
+};
+
+namespace detail {
+// The pair terms of the rows [begin, end): accelerations into a, the continuity density (rate
+// and diffusion) into drho where it is not null.
+template <int D, class K>
+SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Context<D>& c, const State<D>& y, const LiquidPairs<D>& q,
+                                                    std::size_t begin, std::size_t end, double* __restrict a, double* __restrict drho) {
+  if constexpr (VectorKernel<K>) {
+    using simd::Double4;
+    const double* __restrict v = y.v().data();
+    const double* __restrict p = q.p;
+    const double* __restrict rho = q.rho;
+    const double* __restrict c2 = q.c2;
+    const double* __restrict cs = q.c;
+    const double* const own = c.particles.mass.empty() ? nullptr : c.particles.mass.data();
+    const double m = c.mass, h = kernel.range(), h2 = h * h;
+    const bool av = bool(q.artificial), diffuse = bool(q.diffusion) && drho;
+    const double alpha = av ? q.artificial->alpha : 0.0, beta = av ? q.artificial->beta : 0.0, eps_h2 = av ? q.artificial->epsilon * h * h : 0.0;
+    const bool hydrostatic = diffuse && q.diffusion->hydrostatic && !q.g.isZero(0.0);
+    const double psi = diffuse ? 2.0 * q.diffusion->delta * 0.5 * h * q.c0 : 0.0;  // delta-SPH's 2 delta (h/2) c0
+    double grav[D];
+    for (int k = 0; k < D; ++k) grav[k] = q.g[k];
+    const K w = kernel;
+    double mi = m, pi = 0.0, rhoi = 0.0, c2i = 0.0, ci = 0.0, vi[D] = {}, sa[D] = {}, srho = 0.0;
+    Double4 ai[D] = {}, drhoi = {};
+    const auto gather = [](const double* f, const std::size_t (&j)[4]) { return Double4{f[j[0]], f[j[1]], f[j[2]], f[j[3]]}; };
+    walk_rows_by_four<D>(
+        *c.neighbours, y.x().data(), begin, end,
+        [&](std::size_t i) {
+          mi = own ? own[i] : m;
+          pi = p[i], rhoi = rho[i];
+          c2i = c2 ? c2[i] : 0.0, ci = cs ? cs[i] : 0.0;
+          for (int k = 0; k < D; ++k) {
+            vi[k] = v[D * i + std::size_t(k)];
+            sa[k] = 0.0;
+            ai[k] = Double4{};
+          }
+          srho = 0.0;
+          drhoi = Double4{};
+        },
+        [&](const std::size_t (&j)[4], const Double4 (&r)[D], const Double4& r2) {
+          const Double4 f = r2 < h2 ? w.minus_derivative_over_r_within(simd::sqrt(r2)) : Double4{};
+          const Double4 mj = four_masses(own, m, j), rhoj = gather(rho, j);
+          Double4 vij[D];
+          if constexpr (D == 2) {
+            const double* const at[4] = {v + 2 * j[0], v + 2 * j[1], v + 2 * j[2], v + 2 * j[3]};
+            Double4 vj[2];
+            simd::load_pairs(at, vj[0], vj[1]);
+            for (int k = 0; k < D; ++k) vij[k] = vi[k] - vj[k];
+          } else {
+            for (int k = 0; k < D; ++k) vij[k] = vi[k] - Double4{v[D * j[0] + k], v[D * j[1] + k], v[D * j[2] + k], v[D * j[3] + k]};
+          }
+          Double4 P = pi + gather(p, j);
+          if (av) {  // Pi_ij for the approaching pairs (v_ij . r < 0)
+            Double4 vr = vij[0] * r[0];
+            for (int k = 1; k < D; ++k) vr += vij[k] * r[k];
+            const Double4 mu = h * vr / (r2 + eps_h2);
+            const Double4 cij = 0.5 * (ci + gather(cs, j)), rhoij = 0.5 * (rhoi + rhoj);
+            const Double4 Pi = (-alpha * cij * mu + beta * mu * mu) / rhoij;
+            P += vr < 0.0 ? Pi : Double4{};
+          }
+          Double4 g[D], aj[D], dot = {};
+          for (int k = 0; k < D; ++k) {
+            g[k] = -f * r[k];
+            const Double4 Pg = P * g[k];
+            ai[k] += mj * -Pg;
+            aj[k] = mi * -Pg;  // what j's acceleration loses
+            dot += vij[k] * g[k];
+          }
+          if constexpr (D == 2) {
+            double* const at[4] = {a + 2 * j[0], a + 2 * j[1], a + 2 * j[2], a + 2 * j[3]};
+            simd::subtract_pairs(at, aj[0], aj[1]);
+          } else {
+            for (int k = 0; k < D; ++k)
+              for (int l = 0; l < 4; ++l) a[D * j[l] + std::size_t(k)] -= aj[k][l];
+          }
+          if (!drho) return;
+          Double4 into_i = mj * dot, into_j = mi * dot;
+          if (diffuse) {
+            Double4 hydro = {};
+            if (hydrostatic) {  // rho_ij g.(x_j - x_i) / c_ij^2
+              Double4 gr = grav[0] * -r[0];
+              for (int k = 1; k < D; ++k) gr += grav[k] * -r[k];
+              hydro = (rhoi + rhoj) * gr / (c2i + gather(c2, j));
+            }
+            const Double4 s = psi * (rhoj - rhoi - hydro) * f;
+            into_i += mj / rhoj * s;
+            into_j -= mi / rhoi * s;
+          }
+          drhoi += into_i;
+          for (int l = 0; l < 4; ++l) drho[j[l]] += into_j[l];
+        },
+        [&](std::size_t j, const double (&r)[D], double r2) {
+          if (r2 >= h2) return;
+          const double f = w.minus_derivative_over_r_within(std::sqrt(r2)), mj = own ? own[j] : m, rhoj = rho[j];
+          double vij[D], vr = 0.0;
+          for (int k = 0; k < D; ++k) {
+            vij[k] = vi[k] - v[D * j + std::size_t(k)];
+            vr += vij[k] * r[k];
+          }
+          double P = pi + p[j];
+          if (av && vr < 0.0) {
+            const double mu = h * vr / (r2 + eps_h2);
+            P += (-alpha * 0.5 * (ci + cs[j]) * mu + beta * mu * mu) / (0.5 * (rhoi + rhoj));
+          }
+          double dot = 0.0;
+          for (int k = 0; k < D; ++k) {
+            const double g = -f * r[k], Pg = P * g;
+            sa[k] += mj * -Pg;
+            a[D * j + std::size_t(k)] += -mi * -Pg;
+            dot += vij[k] * g;
+          }
+          if (!drho) return;
+          double into_i = mj * dot, into_j = mi * dot;
+          if (diffuse) {
+            double hydro = 0.0;
+            if (hydrostatic) {
+              double gr = 0.0;
+              for (int k = 0; k < D; ++k) gr += grav[k] * -r[k];
+              hydro = (rhoi + rhoj) * gr / (c2i + c2[j]);
+            }
+            const double s = psi * (rhoj - rhoi - hydro) * f;
+            into_i += mj / rhoj * s;
+            into_j -= mi / rhoi * s;
+          }
+          srho += into_i;
+          drho[j] += into_j;
+        },
+        [&](std::size_t i) {
+          for (int k = 0; k < D; ++k) a[D * i + std::size_t(k)] += simd::sum(ai[k]) + sa[k];
+          if (drho) drho[i] += simd::sum(drhoi) + srho;
+        });
+  }
+}
+}  // namespace detail
+
+}  // namespace spam::sph
