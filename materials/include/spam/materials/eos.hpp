@@ -55,11 +55,21 @@ struct Polynomial {
 struct Tait {
   double rho0 = 1.0, c0 = 10.0, gamma = 7.0;
   double B() const { return rho0 * c0 * c0 / gamma; }
-  double pressure(double rho) const { return B() * (std::pow(rho / rho0, gamma) - 1.0); }
+  double pressure(double rho) const { return B() * (power(rho / rho0, gamma) - 1.0); }
   double energy(double rho) const {
     return B() / ((gamma - 1.0) * rho0) * (std::pow(rho / rho0, gamma - 1.0) - 1.0) + B() * (1.0 / rho - 1.0 / rho0);
   }
-  double sound_speed2(double rho) const { return c0 * c0 * std::pow(rho / rho0, gamma - 1.0); }
+  double sound_speed2(double rho) const { return c0 * c0 * power(rho / rho0, gamma - 1.0); }
+  /// x^n: by repeated squaring where n is a whole number from 1 to 16 (Tait's usual 7 and its 6:
+  /// a few multiplications, within a few units in the last place of std::pow, which took a tenth
+  /// of a liquid's evaluation), else std::pow.
+  static double power(double x, double n) {
+    if (!(n >= 1.0 && n <= 16.0 && n == std::floor(n))) return std::pow(x, n);
+    double result = 1.0;
+    for (int k = int(n); k > 0; k >>= 1, x *= x)
+      if (k & 1) result *= x;
+    return result;
+  }
   /// The density of pressure p > -B (a tension at or beyond -B, which no density gives, is taken
   /// as that of 1 + p / B = 1e-6).
   double density_at(double p) const { return rho0 * std::pow(std::max(1e-6, 1.0 + p / B()), 1.0 / gamma); }

@@ -248,7 +248,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
       return out;
     };
     // A liquid's real pairs on the vector path (liquid.hpp), where the model has nothing else in them.
-    const bool vector_liquid = liquid_rows(c, at_heat);
+    const bool vector_liquid = liquid_rows(c, at_heat), scalar_stress = isotropic_stress();
+    const Tensor no_tension = Tensor::Zero();
     LiquidPairs<D> liquid_pairs;
     if (vector_liquid) {
       if (m_.artificial) {
@@ -297,7 +298,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
       };
       if (vector_liquid)
         detail::liquid_avx2(w_, c, y, liquid_pairs, begin, end, a.data(), m_.continuity ? out.data() + at_rho : nullptr);
-      else if (isotropic_stress())
+      else if (scalar_stress)
         pairs(std::true_type{});
       else
         pairs(std::false_type{});
@@ -316,13 +317,17 @@ class Fluid final : public Term<D>, public Continuum<D> {
         } else if (!m_.gravity.empty()) {
           p_o += image.head(y.x().col(Eigen::Index(j)), g_) / rho_[j];
         }
-        // The image's elastic stress is the reflection R s R of j's.
-        const Tensor elastic_o = image.R * elastic_stress(y, j, p_o, rho_[j]) * image.R;
-        const Tensor s_o = stress(elastic_o, rho_[j], image.gradient(gradv_[j]));
         const double T_o = kappa > 0.0 ? image.temperature(T(j)) : 0.0;
-        const Tensor R_o = artificial_tension<D>(m_.artificial_stress, bool(m_.solid), elastic_o);
         const Vec<D> u_o = image.velocity(v.col(Eigen::Index(j)));
-        Effect x = interact(i, s_[i], s_o, T_o, u_o, u_o, rho_[j], c2_o, R_o, !R_o.isZero(0.0), e_o, p_o, r, f);
+        Effect x = [&] {
+          // An isotropic stress is its own reflection, R (p I) R = p I: the scalars, as for the
+          // real pairs. Otherwise the image's elastic stress is the reflection R s R of j's.
+          if (scalar_stress) return interact(i, p_[i], p_o, T_o, u_o, u_o, rho_[j], c2_o, no_tension, false, e_o, p_o, r, f);
+          const Tensor elastic_o = image.R * elastic_stress(y, j, p_o, rho_[j]) * image.R;
+          const Tensor s_o = stress(elastic_o, rho_[j], image.gradient(gradv_[j]));
+          const Tensor R_o = artificial_tension<D>(m_.artificial_stress, bool(m_.solid), elastic_o);
+          return interact(i, s_[i], s_o, T_o, u_o, u_o, rho_[j], c2_o, R_o, !R_o.isZero(0.0), e_o, p_o, r, f);
+        }();
         if (m_.density_diffusion && m_.density_diffusion->hydrostatic && !m_.gravity.empty()) {
           // The image's density is that of its depth (as its pressure), so that its diffusion
           // with i is that of j's hydrostatic column continued through the wall.
