@@ -72,14 +72,7 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
           const Double4 f = r2 < h2 ? w.minus_derivative_over_r_within(simd::sqrt(r2)) : Double4{};
           const Double4 mj = four_masses(own, m, j), rhoj = gather(rho, j);
           Double4 vij[D];
-          if constexpr (D == 2) {
-            const double* const at[4] = {v + 2 * j[0], v + 2 * j[1], v + 2 * j[2], v + 2 * j[3]};
-            Double4 vj[2];
-            simd::load_pairs(at, vj[0], vj[1]);
-            for (int k = 0; k < D; ++k) vij[k] = vi[k] - vj[k];
-          } else {
-            for (int k = 0; k < D; ++k) vij[k] = vi[k] - Double4{v[D * j[0] + k], v[D * j[1] + k], v[D * j[2] + k], v[D * j[3] + k]};
-          }
+          four_velocity_differences<D>(v, vi, j, vij);
           Double4 P = pi + gather(p, j);
           if (av) {  // Pi_ij for the approaching pairs (v_ij . r < 0)
             Double4 vr = vij[0] * r[0];
@@ -97,13 +90,7 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
             aj[k] = mi * -Pg;  // what j's acceleration loses
             dot += vij[k] * g[k];
           }
-          if constexpr (D == 2) {
-            double* const at[4] = {a + 2 * j[0], a + 2 * j[1], a + 2 * j[2], a + 2 * j[3]};
-            simd::subtract_pairs(at, aj[0], aj[1]);
-          } else {
-            for (int k = 0; k < D; ++k)
-              for (int l = 0; l < 4; ++l) a[D * j[l] + std::size_t(k)] -= aj[k][l];
-          }
+          subtract_at_four<D>(a, j, aj);
           if (!drho) return;
           Double4 into_i = mj * dot, into_j = mi * dot;
           if (diffuse) {

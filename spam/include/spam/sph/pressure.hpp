@@ -51,23 +51,10 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void pressure_avx2(const K& kernel, const Cont
             ai[k] += mj * -Pg[k];
             aj[k] = mi * -Pg[k];  // what j's acceleration loses
           }
-          if constexpr (D == 2) {
-            double* const at[4] = {a + 2 * j[0], a + 2 * j[1], a + 2 * j[2], a + 2 * j[3]};
-            simd::subtract_pairs(at, aj[0], aj[1]);
-          } else {
-            for (int k = 0; k < D; ++k)
-              for (int l = 0; l < 4; ++l) a[D * j[l] + std::size_t(k)] -= aj[k][l];
-          }
+          subtract_at_four<D>(a, j, aj);
           if (!moving) return;
           Double4 vij[D];
-          if constexpr (D == 2) {
-            const double* const at[4] = {v + 2 * j[0], v + 2 * j[1], v + 2 * j[2], v + 2 * j[3]};
-            Double4 vj[2];
-            simd::load_pairs(at, vj[0], vj[1]);
-            for (int k = 0; k < D; ++k) vij[k] = vi[k] - vj[k];
-          } else {
-            for (int k = 0; k < D; ++k) vij[k] = vi[k] - Double4{v[D * j[0] + k], v[D * j[1] + k], v[D * j[2] + k], v[D * j[3] + k]};
-          }
+          four_velocity_differences<D>(v, vi, j, vij);
           if (de) {
             Double4 dot = vij[0] * Pg[0];
             for (int k = 1; k < D; ++k) dot += vij[k] * Pg[k];
