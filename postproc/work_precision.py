@@ -22,7 +22,8 @@ families of spam-run runs, each with a reference to measure the error against:
                5000 particles; g = 1 / a, the hydrostatic start and the gauge at a / 5 up the left
                wall scaled with it), to T = t sqrt(2 g / a) = 3; the leapfrog at the case's fixed
                dt = 0.0125 (Courant number c0 dt / h = 0.125), the leapfrog with an adaptive step
-               (integrator.adaptive, courant 0.2) and RK4 at dt = 0.02 (Courant 0.2): the RMS
+               (integrator.adaptive, courant 0.2), RK4 at dt = 0.02 (Courant 0.2), and the
+               adaptive leapfrog with Lucy's kernel and the cubic spline at the same range: the RMS
                relative error of the surge front Z = x / a against Martin & Moyce (1952) for
                T <= 3 (the measure of tests/test_dam_break.cpp and postproc/dam_break.py), and
                the RMS differences of Z(T) and of the gauge pressure p / (rho0 g a) from the
@@ -428,6 +429,11 @@ DAM_BREAK_METHODS = {  # name: (colour, marker, --set overrides)
     "leapfrog": ("tab:red", "^", ["integrator.type=leapfrog", "integrator.dt=0.0125"]),
     "leapfrog adaptive": ("tab:purple", "D", ["integrator.type=leapfrog", "integrator.dt=0.1", "integrator.adaptive.courant=0.2"]),
     "rk4": ("tab:blue", "o", ["integrator.type=rk4", "integrator.dt=0.02"]),
+    # The other kernels at the same range h = 3 dp (and the probes with them), the adaptive step.
+    "adaptive, Lucy": ("tab:olive", "v", ["integrator.type=leapfrog", "integrator.dt=0.1", "integrator.adaptive.courant=0.2",
+                                          "terms.0.kernel=lucy", "diagnostics.1.kernel=lucy"]),
+    "adaptive, cubic spline": ("tab:cyan", "s", ["integrator.type=leapfrog", "integrator.dt=0.1", "integrator.adaptive.courant=0.2",
+                                                 "terms.0.kernel=cubic_spline", "diagnostics.1.kernel=cubic_spline"]),
 }
 
 
@@ -466,7 +472,7 @@ def run_dam_break(a, scratch):
                          "steps": info["steps"], "rate_evaluations": info["rate_evaluations"],
                          "wall_seconds": info["wall_seconds"], "cpu_seconds": info["cpu_seconds"],
                          "front_error_experiment": error, "status": status_of(info)})
-            print(f"dam_break a {width:3}  {method:18} steps {info['steps']:6}  wall {info['wall_seconds']:7.2f} s  "
+            print(f"dam_break a {width:3}  {method:22} steps {info['steps']:6}  wall {info['wall_seconds']:7.2f} s  "
                   f"front vs Martin & Moyce {error:.4f}  {rows[-1]['status']}", flush=True)
     finest = series.get((widths[-1], "leapfrog"))
     grid = np.linspace(0.2, 3.0, 57)
@@ -500,12 +506,12 @@ def plot_dam_break(rows, out):
         ax.set_ylabel(label, fontsize="small")
         ax.grid(True, which="major", alpha=0.3)
         ax.legend(fontsize="small")
-    fig.suptitle("Dam break, n^2 = 2 (Tait c0 = 30, Wendland C2 h = 3 dp, delta-SPH 0.1, alpha = 0.1): "
+    fig.suptitle("Dam break, n^2 = 2 (Tait c0 = 30, Wendland C2 unless named, h = 3 dp, delta-SPH 0.1, alpha = 0.1): "
                  "error against cost (labels: column width a in dp)", fontsize="medium")
     save(fig, out / "work_precision_dam_break.png")
     print("\ndam_break: steps and wall seconds by method and width")
     for r in rows:
-        print(f"  a {r['width']:3}  {r['method']:18} steps {r['steps']:6}  wall {r['wall_seconds']:7.2f} s  "
+        print(f"  a {r['width']:3}  {r['method']:22} steps {r['steps']:6}  wall {r['wall_seconds']:7.2f} s  "
               f"vs experiment {r['front_error_experiment']:.4f}  front vs finest {r['front_difference_finest']:.3g}  "
               f"pressure vs finest {r['pressure_difference_finest']:.3g}")
 

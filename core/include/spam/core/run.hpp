@@ -305,10 +305,6 @@ std::optional<Stop> courant_stop(Simulation<D>& sim, double dt) {
   return courant_stop(sim, dt, {rate, who});
 }
 
-// Enters a stage: its terms, and its periodicity of the box. Under a decomposition a change of
-// periodicity is a new cut, as at a checkpoint: the whole simulation is gathered, its box
-// changed, and cut anew (Simulation::redecompose), since the slabs and their images of a
-// periodic axis do not hold for an open one.
 // An adaptive run's next step (AdaptiveStep) from the terms' last evaluation, the least over the
 // ranks; `evaluate` evaluates the rates at the state first (at a stage's start, where the last
 // evaluation, if any, was of another state or stage).
@@ -333,6 +329,10 @@ inline double next_output(double start, double interval, double t) {
   return start + interval * (std::floor((t - start) / interval + 1e-9) + 1.0);
 }
 
+// Enters a stage: its terms, and its periodicity of the box. Under a decomposition a change of
+// periodicity is a new cut, as at a checkpoint: the whole simulation is gathered, its box
+// changed, and cut anew (Simulation::redecompose), since the slabs and their images of a
+// periodic axis do not hold for an open one.
 template <int D>
 void enter(Simulation<D>& sim, const Stage& stage) {
   std::optional<std::array<bool, D>> periodic;
