@@ -1279,6 +1279,21 @@ thermo_interval = 0.1
   BOOST_TEST(rates_left == 0.0);
 }
 
+// Tait's powers (rho / rho0)^gamma and ^(gamma - 1) by repeated squaring for whole exponents
+// (Tait::power): within 2e-15 of std::pow from 1 to 16 over compression and tension. Squaring
+// takes at most 4 squarings and 4 products for n <= 16, each rounded by half an ulp: 4 ulp of
+// 2.2e-16 at most, so 2e-15 leaves a factor of 2; a wrong exponent would be off by the ratio
+// itself (7% and more here). A fractional exponent takes std::pow unchanged.
+BOOST_AUTO_TEST_CASE(taits_whole_powers_are_stds) {
+  for (int n = 1; n <= 16; ++n)
+    for (double x = 0.7; x < 1.6; x += 0.013)
+      BOOST_TEST(std::abs(materials::Tait::power(x, n) / std::pow(x, n) - 1.0) < 2e-15, "x = " << x << ", n = " << n);
+  BOOST_TEST(materials::Tait::power(1.07, 7.5) == std::pow(1.07, 7.5));
+  const materials::Tait tait{1.2, 5.0, 7.0};
+  BOOST_TEST(tait.pressure(1.3) == tait.B() * (std::pow(1.3 / 1.2, 7.0) - 1.0), boost::test_tools::tolerance(1e-14));
+  BOOST_TEST(tait.sound_speed2(1.3) == 25.0 * std::pow(1.3 / 1.2, 6.0), boost::test_tools::tolerance(2e-15));
+}
+
 // The liquids' inverse equations of state (EquationOfState::density_at, which gives wall particles
 // their density): rho(p(rho)) = rho to 1e-12 over compression and tension, on the branch where
 // dP/drho >= 0 for the polynomial (rho >= 2 rho0 / 3; below its least pressure, -4/27, it gives
