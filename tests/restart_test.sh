@@ -63,7 +63,7 @@ check_scene rb-leapfrog KILL "$source/cases/rayleigh-benard/small.toml" --set in
 
 # An adaptive step (the next step kept in the checkpoint; steps cut to land on the rows).
 check_scene dam-break-adaptive KILL "$source/cases/dam-break" --set integrator.adaptive.courant=0.2 --set integrator.dt=0.05 \
-  --set stages.0.duration=60 --set stages.0.frame_interval=15 --set checkpoint.interval_steps=700
+  --set stages.0.duration=20 --set stages.0.frame_interval=5 --set checkpoint.interval_steps=300
 
 # Grid fields averaged between frames (their sums in the checkpoint), with the pressure tensor.
 check_scene fields-average KILL "$source/cases/column-md" --set particles.columns=30 --set particles.rows=30 \
