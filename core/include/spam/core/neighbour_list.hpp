@@ -906,19 +906,26 @@ class NeighbourList {
 /// r = x_i - x_j (xi holding x_i) and squared lengths r2, computed as for_each_neighbour
 /// computes them (a row that crosses no periodic face adds no offsets: adding zeros would
 /// change no bit). In 2D each partner's (x, y) comes in one 16-byte load (simd::load_pairs).
+/// q_i - q_j for four partners j of a per-particle vector q (D values a particle: positions,
+/// velocities); in 2D each partner's pair of values in one 16-byte load (simd::load_pairs).
+template <int D>
+[[gnu::always_inline]] inline void four_differences(const double* __restrict q, const double (&qi)[D], const std::size_t (&j)[4], simd::Double4 (&out)[D]) {
+  if constexpr (D == 2) {
+    const double* const at[4] = {q + 2 * j[0], q + 2 * j[1], q + 2 * j[2], q + 2 * j[3]};
+    simd::Double4 qj[2];
+    simd::load_pairs(at, qj[0], qj[1]);
+    for (int k = 0; k < D; ++k) out[k] = qi[k] - qj[k];
+  } else {
+    for (int k = 0; k < D; ++k) out[k] = qi[k] - simd::Double4{q[D * j[0] + k], q[D * j[1] + k], q[D * j[2] + k], q[D * j[3] + k]};
+  }
+}
+
 template <int D>
 [[gnu::always_inline]] inline void four_partners(const double* __restrict x, const double (&xi)[D], const typename NeighbourList<D>::Row& row,
                                                  const Vec<D>* __restrict offset, std::size_t n, std::size_t (&j)[4], simd::Double4 (&r)[D],
                                                  simd::Double4& r2) {
   for (int l = 0; l < 4; ++l) j[l] = row.j[n + std::size_t(l)];
-  if constexpr (D == 2) {  // each partner's (x, y) in one load
-    const double* const at[4] = {x + 2 * j[0], x + 2 * j[1], x + 2 * j[2], x + 2 * j[3]};
-    simd::Double4 xj[2];
-    simd::load_pairs(at, xj[0], xj[1]);
-    for (int k = 0; k < D; ++k) r[k] = xi[k] - xj[k];
-  } else {
-    for (int k = 0; k < D; ++k) r[k] = xi[k] - simd::Double4{x[D * j[0] + k], x[D * j[1] + k], x[D * j[2] + k], x[D * j[3] + k]};
-  }
+  four_differences<D>(x, xi, j, r);
   if (row.wraps) {
     const Vec<D>* o[4];
     for (int l = 0; l < 4; ++l) o[l] = &offset[row.image[n + std::size_t(l)]];

@@ -72,7 +72,7 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
           const Double4 f = r2 < h2 ? w.minus_derivative_over_r_within(simd::sqrt(r2)) : Double4{};
           const Double4 mj = four_masses(own, m, j), rhoj = gather(rho, j);
           Double4 vij[D];
-          four_velocity_differences<D>(v, vi, j, vij);
+          four_differences<D>(v, vi, j, vij);  // v_i - v_j
           Double4 P = pi + gather(p, j);
           if (av) {  // Pi_ij for the approaching pairs (v_ij . r < 0)
             Double4 vr = vij[0] * r[0];

@@ -127,20 +127,6 @@ bool vector_rows(const Context<D>& c) {
   return false;
 }
 
-/// v_i - v_j for four partners j, from the velocities v (D values a particle).
-template <int D>
-[[gnu::always_inline]] inline void four_velocity_differences(const double* v, const double (&vi)[D], const std::size_t (&j)[4],
-                                                             simd::Double4 (&vij)[D]) {
-  if constexpr (D == 2) {
-    const double* const at[4] = {v + 2 * j[0], v + 2 * j[1], v + 2 * j[2], v + 2 * j[3]};
-    simd::Double4 vj[2];
-    simd::load_pairs(at, vj[0], vj[1]);
-    for (int k = 0; k < D; ++k) vij[k] = vi[k] - vj[k];
-  } else {
-    for (int k = 0; k < D; ++k) vij[k] = vi[k] - simd::Double4{v[D * j[0] + k], v[D * j[1] + k], v[D * j[2] + k], v[D * j[3] + k]};
-  }
-}
-
 /// a_j -= d_j for four partners j (D values a particle).
 template <int D>
 [[gnu::always_inline]] inline void subtract_at_four(double* a, const std::size_t (&j)[4], const simd::Double4 (&d)[D]) {

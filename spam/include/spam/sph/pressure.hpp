@@ -54,7 +54,7 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void pressure_avx2(const K& kernel, const Cont
           subtract_at_four<D>(a, j, aj);
           if (!moving) return;
           Double4 vij[D];
-          four_velocity_differences<D>(v, vi, j, vij);
+          four_differences<D>(v, vi, j, vij);  // v_i - v_j
           if (de) {
             Double4 dot = vij[0] * Pg[0];
             for (int k = 1; k < D; ++k) dot += vij[k] * Pg[k];
