@@ -357,6 +357,186 @@ BOOST_AUTO_TEST_CASE(the_liquids_vector_path_gives_the_general_loops_rates,
                        "[integrator]\ntype = \"rk4\"\ndt = 0.05\n[[stages]]\nname = \"run\"\nduration = 1.0\nthermo_interval = 1.0\n");
 }
 
+// Two liquids in one periodic box of side 10 (phases.hpp): a heavy set (rest density 2, mass 2)
+// beside a light one (rest density 1, mass 1), on one square lattice of spacing 1; Tait's
+// equations with the same B = rho0 c0^2 / gamma = 100 / 7 (the heavy c0 = 10 / sqrt(2)), so that
+// the two have the same pressure where rho / rho0 is the same. Wendland's C2, h = 2.5; `more`
+// adds keys to the spam term.
+std::string two_liquids(const std::string& more = "") {
+  return R"(
+[case]
+name = "t"
+dimension = 2
+[[particles]]
+group = "heavy"
+spacing = 1.0
+density = 2.0
+region = { type = "box", lo = [0.0, 0.0], hi = [5.0, 10.0] }
+[[particles]]
+group = "light"
+spacing = 1.0
+density = 1.0
+region = { type = "box", lo = [5.0, 0.0], hi = [10.0, 10.0] }
+[box]
+periodic = [true, true]
+lo = [0.0, 0.0]
+hi = [10.0, 10.0]
+[[terms]]
+type = "spam"
+kernel = "wendland_c2"
+h = 2.5
+density = "continuity"
+[terms.eos]
+type = "tait"
+rho0 = 1.0
+c0 = 10.0
+[[terms.materials]]
+groups = "heavy"
+eos = { type = "tait", rho0 = 2.0, c0 = 7.0710678118654755 }
+)" + more + R"(
+[integrator]
+type = "leapfrog"
+dt = 0.01
+[[stages]]
+name = "run"
+duration = 0.1
+thermo_interval = 0.1
+)";
+}
+
+// The two liquids' pair sums written out over all pairs (minimum image): Colagrossi & Landrini's
+// motion and continuity, and delta-SPH's diffusion between particles of one material only, with
+// `one_material` the forms of a single liquid instead (-m_j (p_i / rho_i^2 + p_j / rho_j^2) and
+// m_j v_ij), for comparison. Returns dv/dt (D x N) and drho/dt.
+std::pair<Columns<2>, std::vector<double>> two_liquid_sums(const Simulation<2>& s, double delta, bool one_material = false) {
+  const sph::WendlandC2<2> w(2.5);
+  const auto& P = s.system.particles();
+  const std::size_t n = s.state.particles(), heavy = P.group_index("heavy");
+  const auto x = s.state.x(), v = s.state.v();
+  const auto rho = s.state.field(s.state.field_index("density"));
+  const double B = 100.0 / 7.0;
+  const auto rho0 = [&](std::size_t i) { return P.group[i] == heavy ? 2.0 : 1.0; };
+  const auto p = [&](std::size_t i) { return B * (std::pow(rho[i] / rho0(i), 7.0) - 1.0); };
+  Columns<2> a = Columns<2>::Zero(2, Eigen::Index(n));
+  std::vector<double> drho(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      Vec<2> r = x.col(Eigen::Index(i)) - x.col(Eigen::Index(j));
+      for (int d = 0; d < 2; ++d) r[d] -= 10.0 * std::round(r[d] / 10.0);
+      if (r.norm() >= 2.5) continue;
+      const double F = w.minus_derivative_over_r(r.norm()), mi = P.mass[i], mj = P.mass[j];
+      const Vec<2> g = -F * r;  // grad_i w_ij
+      const Vec<2> vij = v.col(Eigen::Index(i)) - v.col(Eigen::Index(j));
+      const double A = one_material ? p(i) / (rho[i] * rho[i]) + p(j) / (rho[j] * rho[j]) : (p(i) + p(j)) / (rho[i] * rho[j]);
+      a.col(Eigen::Index(i)) -= mj * A * g;
+      a.col(Eigen::Index(j)) += mi * A * g;
+      drho[i] += (one_material ? mj : rho[i] * mj / rho[j]) * vij.dot(g);
+      drho[j] += (one_material ? mi : rho[j] * mi / rho[i]) * vij.dot(g);
+      if (P.group[i] == P.group[j]) {
+        const double c0 = P.group[i] == heavy ? 7.0710678118654755 : 10.0;
+        const double psi = 2.0 * delta * 0.5 * 2.5 * c0 * (rho[j] - rho[i]) * F;
+        drho[i] += mj / rho[j] * psi;
+        drho[j] -= mi / rho[i] * psi;
+      }
+    }
+  return {a, drho};
+}
+
+// The term's rates for two liquids against the sums written out, on a scrambled configuration
+// (positions moved by up to 0.2, velocities up to 0.5, densities 30% either way), with density
+// diffusion: to 1e-12 of the largest rate (round-off: the loop and the written-out sums add the
+// same terms in different orders; measured 6e-16 and 2e-16). The single liquid's forms differ
+// from them by far more (measured: 0.63 and 0.18 of the largest rate), so the check tells the
+// two apart.
+BOOST_AUTO_TEST_CASE(two_liquids_take_colagrossi_and_landrinis_pair_terms) {
+  Simulation<2> s = build<2>(two_liquids("[terms.density_diffusion]\ndelta = 0.1\n"));
+  scramble(s, 0.2, 0.5);
+  const State<2> f = rates(s);
+  const auto [a, drho] = two_liquid_sums(s, 0.1);
+  const auto df = f.field(f.field_index("density"));
+  double largest_a = 0.0, largest_rho = 0.0, diff_a = 0.0, diff_rho = 0.0;
+  for (std::size_t i = 0; i < drho.size(); ++i) {
+    largest_a = std::max(largest_a, a.col(Eigen::Index(i)).norm());
+    largest_rho = std::max(largest_rho, std::abs(drho[i]));
+    diff_a = std::max(diff_a, (a.col(Eigen::Index(i)) - f.v().col(Eigen::Index(i))).norm());
+    diff_rho = std::max(diff_rho, std::abs(drho[i] - df[i]));
+  }
+  const auto [a1, drho1] = two_liquid_sums(s, 0.1, true);
+  double one_a = 0.0, one_rho = 0.0;
+  for (std::size_t i = 0; i < drho.size(); ++i) {
+    one_a = std::max(one_a, (a1.col(Eigen::Index(i)) - a.col(Eigen::Index(i))).norm());
+    one_rho = std::max(one_rho, std::abs(drho1[i] - drho[i]));
+  }
+  BOOST_TEST_MESSAGE(fmt::format("two liquids: rates against the sums written out {:.1e} (dv/dt) and {:.1e} (drho/dt) of the largest; "
+                                 "the one-liquid forms differ by {:.2f} and {:.2f}", diff_a / largest_a, diff_rho / largest_rho,
+                                 one_a / largest_a, one_rho / largest_rho));
+  BOOST_TEST(diff_a <= 1e-12 * largest_a);
+  BOOST_TEST(diff_rho <= 1e-12 * largest_rho);
+  BOOST_TEST(one_a > 0.01 * largest_a);
+  BOOST_TEST(one_rho > 0.01 * largest_rho);
+  // Momentum, pair by pair.
+  Vec<2> momentum = Vec<2>::Zero();
+  double size = 0.0;
+  for (std::size_t i = 0; i < drho.size(); ++i) {
+    momentum += s.system.particles().mass[i] * f.v().col(Eigen::Index(i));
+    size += s.system.particles().mass[i] * f.v().col(Eigen::Index(i)).norm();
+  }
+  BOOST_TEST(momentum.norm() < 1e-13 * size);
+}
+
+// The energy K + sum_i m_i e_i(rho_i) of two liquids without dissipation is constant in time:
+// sum_i m_i v_i . a_i + sum_i m_i (p_i / rho_i^2) drho_i/dt = 0 pair by pair (phases.hpp), to
+// round-off against the sizes of the terms summed, on the scrambled configuration. A motion and a
+// continuity of different forms (the one-liquid continuity beside the two liquids' motion) leave
+// a power of a hundredth of those sizes (measured), which the check's 1e-3 catches.
+BOOST_AUTO_TEST_CASE(two_liquids_keep_their_energy) {
+  Simulation<2> s = build<2>(two_liquids());
+  scramble(s, 0.2, 0.5);
+  const State<2> f = rates(s);
+  const auto rho = s.state.field(s.state.field_index("density"));
+  const auto df = f.field(f.field_index("density"));
+  const auto [a1, drho1] = two_liquid_sums(s, 0.0, true);
+  const auto& P = s.system.particles();
+  const std::size_t heavy = P.group_index("heavy");
+  double power = 0.0, mixed = 0.0, size = 0.0;
+  for (std::size_t i = 0; i < rho.size(); ++i) {
+    const double rho0 = P.group[i] == heavy ? 2.0 : 1.0, p = 100.0 / 7.0 * (std::pow(rho[i] / rho0, 7.0) - 1.0);
+    const double work = P.mass[i] * s.state.v().col(Eigen::Index(i)).dot(f.v().col(Eigen::Index(i)));
+    const double compression = P.mass[i] * p / (rho[i] * rho[i]);
+    power += work + compression * df[i];
+    mixed += work + compression * drho1[i];
+    size += std::abs(work) + std::abs(compression * df[i]);
+  }
+  BOOST_TEST_MESSAGE(fmt::format("two liquids: power {:.1e} of the terms' sizes; with the one-liquid continuity {:.1e}", power / size, mixed / size));
+  BOOST_TEST(std::abs(power) < 1e-13 * size);
+  BOOST_TEST(std::abs(mixed) > 1e-3 * size);
+}
+
+// At one pressure on the unscrambled lattice the two liquids are in equilibrium: their densities
+// 2 and 1 times (1 + p0 / B)^(1/7), p0 = 0.5, give every particle the same volume, so the volume
+// sums of the pair terms cancel by the lattice's symmetry and nothing moves, to round-off
+// (1e-12 of p0 / (rho h); measured 1e-16). The single liquid's forms push the interface rows
+// with p0 / rho_i^2 sum_j m_j grad w (measured: 0.11, more than half of p0 / (rho h)), more than
+// twice the gravity of cases/two-layer-tank.
+BOOST_AUTO_TEST_CASE(two_liquids_at_one_pressure_stay_at_rest) {
+  const double B = 100.0 / 7.0, p0 = 0.5, expand = std::pow(1.0 + p0 / B, 1.0 / 7.0);
+  Simulation<2> s = build<2>(two_liquids(fmt::format("[[initial]]\ntype = \"field\"\nname = \"density\"\ngroups = \"heavy\"\nvalue = {}\n"
+                                                     "[[initial]]\ntype = \"field\"\nname = \"density\"\ngroups = \"light\"\nvalue = {}\n",
+                                                     2.0 * expand, expand)));
+  const State<2> f = rates(s);
+  const auto [a1, drho1] = two_liquid_sums(s, 0.0, true);
+  double largest = 0.0, spurious = 0.0;
+  for (std::size_t i = 0; i < s.state.particles(); ++i) {
+    largest = std::max(largest, f.v().col(Eigen::Index(i)).norm());
+    spurious = std::max(spurious, a1.col(Eigen::Index(i)).norm());
+  }
+  const double scale = p0 / (1.0 * 2.5);
+  BOOST_TEST_MESSAGE(fmt::format("two liquids at one pressure: largest acceleration {:.1e}, the one-liquid forms' {:.3f} (p0 / (rho h) = {})",
+                                 largest, spurious, scale));
+  BOOST_TEST(largest < 1e-12 * scale);
+  BOOST_TEST(spurious > 0.05 * scale);
+}
+
 // Barotropic equations of state with summation density are Hamiltonian: the acceleration is
 // -grad (sum_i m e(rho_i) + Phi_surface) / m, checked as a directional derivative along a random direction
 // by central differences (step 1e-6: error ~1e-12 relative, well inside 1e-7).

@@ -27,7 +27,8 @@ class Friction final : public Term<D> {
  public:
   Friction(double tau, GroupSelector groups) : tau_(tau), groups_(std::move(groups)) {}
   std::string_view name() const override { return "friction"; }
-  TermTraits traits() const override { return {.velocity_dependent = true, .distributed = true}; }
+  // -v / tau is an acceleration, whatever the particle's mass.
+  TermTraits traits() const override { return {.velocity_dependent = true, .unequal_masses = true, .distributed = true}; }
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
     auto a = dydt.v();
     const auto v = y.v();

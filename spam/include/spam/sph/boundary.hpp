@@ -59,8 +59,8 @@ void wall_sums(const K& w, const Context<D>& c, const State<D>& y, const std::ve
 }
 
 /// The wall particles' pressure p_w (into p), density (into rho) and no-slip velocity v~_w (into
-/// vtilde, the fluid's own velocity elsewhere) under the body force g, by the liquid's equation of
-/// state `density_at` (p -> rho).
+/// vtilde, the fluid's own velocity elsewhere) under the body force g, by the wall particle's
+/// equation of state `density_at` ((i, p) -> rho).
 template <int D, class K, class DensityAt>
 void wall_values(const K& w, const Context<D>& c, const State<D>& y, const std::vector<char>& wall, const Vec<D>& g, DensityAt&& density_at,
                  std::vector<double>& p, std::vector<double>& rho, std::vector<Vec<D>>& vtilde, std::vector<double>& sums,
@@ -79,7 +79,7 @@ void wall_values(const K& w, const Context<D>& c, const State<D>& y, const std::
       p[i] = (s[1] + g.dot(rho_r)) / s[0];
       vtilde[i] = 2.0 * v.col(Eigen::Index(i)) - vw / s[0];
     }
-    rho[i] = density_at(p[i]);
+    rho[i] = density_at(i, p[i]);
   });
 }
 

@@ -85,6 +85,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (m_.shifting) shift_weight_.emplace(w_, *m_.shifting);
     if (m_.viscosity && m_.viscosity_form == ViscosityForm::pair) pair_viscosity_.emplace(*m_.viscosity);
     c0_ = std::sqrt(m_.eos.sound_speed2(m_.eos.zero_pressure_density(), 0.0));
+    phases_ = Phases({m_.eos, m_.start_density}, m_.materials, m_.material_of_group);
   }
 
   std::string_view name() const override { return "spam"; }
@@ -120,10 +121,16 @@ class Fluid final : public Term<D>, public Continuum<D> {
   }
   /// A continuity density starts from the summation density of the initial positions, or from
   /// the model's start_density (a solid's free surface then starts at its bulk density), unless
-  /// the case's initial conditions gave it (a hydrostatic start).
+  /// the case's initial conditions gave it (a hydrostatic start). With several materials each
+  /// particle starts from its material's start density, by default its rest density.
   void prepare(const Context<D>& c, State<D>& y, const std::vector<std::string>& given) const override {
     if (!m_.continuity || std::find(given.begin(), given.end(), "density") != given.end()) return;
     auto f = y.field(density_field_);
+    if (phases_.several()) {
+      phases_.assign(c);
+      for (std::size_t i = 0; i < f.size(); ++i) f[i] = phases_.start_density(i);
+      return;
+    }
     if (m_.start_density) return std::fill(f.begin(), f.end(), *m_.start_density);
     std::vector<double> rho;
     summation_density(c, y, rho);
@@ -134,6 +141,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     const std::size_t n = y.particles();
     const auto mass = masses(c);
     densities(c, y, rho_);
+    phases_.assign(c);
     const auto v = y.v();
     const std::span<const double> e = m_.eos.thermal() ? y.field(energy_field_) : std::span<const double>{};
     const auto T = [&](std::size_t j) { return m_.eos.temperature(e[j]); };
@@ -145,7 +153,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     parallel_for(n, [&](std::size_t i) {
       const double ei = e.empty() ? 0.0 : e[i];
       p_[i] = pressure(y, i, rho_[i], ei) / (rho_[i] * rho_[i]);
-      if (m_.artificial || m_.density_diffusion) c2_[i] = m_.eos.sound_speed2(rho_[i], ei);  // only these read it
+      if (m_.artificial || m_.density_diffusion) c2_[i] = eos(i).sound_speed2(rho_[i], ei);  // only these read it
     });
     if (m_.boundary) {
       wall_p_.resize(n);
@@ -155,13 +163,13 @@ class Fluid final : public Term<D>, public Continuum<D> {
         if (wall_[i]) p_[i] = wall_p_[i] / (rho_[i] * rho_[i]);
       if (m_.artificial || m_.density_diffusion)
         for (std::size_t i = 0; i < n; ++i)
-          if (wall_[i]) c2_[i] = m_.eos.sound_speed2(rho_[i], 0.0);
+          if (wall_[i]) c2_[i] = eos(i).sound_speed2(rho_[i], 0.0);
     }
     const RateOffsets at = rate_offsets(dydt, thermal_field(), continuity_field(), m_.solid ? std::optional(solid_.heat()) : std::nullopt);
     if (pressure_only()) {
       signal_ = {0.0, -1};
       if (track_signal_) {  // an adaptive step asks for it
-        parallel_for(n, [&](std::size_t i) { c2_[i] = m_.eos.sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
+        parallel_for(n, [&](std::size_t i) { c2_[i] = eos(i).sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
         signal_ = fastest_signal(rho_, c2_, v, false);
       }
       add_pressure_rates(w_, c, y, p_, at, dydt, scratch_);
@@ -172,7 +180,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     // step (evaluated_signal_rate), cost little; the pressure-only loop leaves that check to the
     // thermo rows.
     if (!m_.artificial && !m_.density_diffusion)
-      parallel_for(n, [&](std::size_t i) { c2_[i] = m_.eos.sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
+      parallel_for(n, [&](std::size_t i) { c2_[i] = eos(i).sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
     signal_ = fastest_signal(rho_, c2_, v, false);
     s_.resize(n);
     if (tensor_viscosity() || m_.solid)
@@ -205,7 +213,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     // threshold after the loop (shifting.hpp).
     if (m_.shifting) shift_scales(*m_.shifting, w_.range(), c, y, shift_scale_);
     const bool pair_shifting = m_.shifting && !m_.shifting->surface;
-    const bool walled = bool(m_.boundary);
+    const bool walled = bool(m_.boundary), several = phases_.several();
     // v_o is the partner's velocity in the viscous terms, u_o in the continuity density and XSPH:
     // the same but for a wall particle, whose no-slip velocity v~ is not its own (boundary.hpp).
     // s_i and s_o are the two stresses over rho^2: tensors, or where every particle's stress is
@@ -217,7 +225,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
       const Vec<D> g = -f * r;  // grad_i w(x_i - x_o)
       const Vec<D> vio = v.col(Eigen::Index(i)) - v_o, uio = v.col(Eigen::Index(i)) - u_o;
       using Stress = std::decay_t<decltype(s_o)>;
-      Stress A = s_i + s_o;
+      // (P_i + P_o) / (rho_i rho_o) between several materials (phases.hpp), else the sum of the two.
+      Stress A = several ? Stress(s_i * (rho_[i] / rho_o) + s_o * (rho_o / rho_[i])) : Stress(s_i + s_o);
       double remedy = 0.0;  // the work of the artificial viscosity and stress, for a solid's heat
       if constexpr (std::is_same_v<Stress, double>) {
         if (m_.artificial) A += monaghan_viscosity<D>(*m_.artificial, c2_[i], c2_o, rho_[i], rho_o, r, vio, h);  // (no artificial stress here)
@@ -243,7 +252,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         const double mean = m_.xsph->geometric ? std::sqrt(rho_[i] * rho_o) : 0.5 * (rho_[i] + rho_o);
         out.drift = -(m_.xsph->epsilon * w_.value(r.norm()) / mean) * uio;
       }
-      if (m_.density_diffusion) out.diffusion = density_diffusion<D>(*m_.density_diffusion, rho_[i], rho_o, c2_[i], c2_o, r, f, h, c0_, g_);
+      if (m_.density_diffusion) out.diffusion = density_diffusion<D>(*m_.density_diffusion, rho_[i], rho_o, c2_[i], c2_o, r, f, h, phases_.c0(i), g_);
       if (pair_shifting) out.shift = (*shift_weight_)(w_.value(r.norm())) * g;
       return out;
     };
@@ -265,7 +274,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
       const auto apply = [&](std::size_t i, const Effect& x, double sign, double mp, double rhop) __attribute__((always_inline)) {
         a.col(Eigen::Index(i)) += (sign * mp) * x.accel;
         if (m_.eos.thermal()) out[at_e + i] += mp * (x.work + sign * x.heat);
-        if (m_.continuity) out[at_rho + i] += mp * x.drho;
+        if (m_.continuity) out[at_rho + i] += several ? mp / rhop * rho_[i] * x.drho : mp * x.drho;  // rho_i V_o between materials
         if (m_.density_diffusion) out[at_rho + i] += sign * mp / rhop * x.diffusion;
         if (at_heat) out[at_heat + i] += mp * x.remedy;
         if (m_.xsph) dx.col(Eigen::Index(i)) += (sign * mp) * x.drift;
@@ -291,7 +300,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
             apply(liquid, x, 1.0, mass(o), rho_[o]);
             return;
           }
-          const Effect x = with(isotropic, i, j, r, f);
+          Effect x = with(isotropic, i, j, r, f);
+          if (!phases_.same(i, j)) x.diffusion = 0.0;
           apply(i, x, 1.0, mass(j), rho_[j]);
           apply(j, x, -1.0, mass(i), rho_[i]);
         });
@@ -332,8 +342,9 @@ class Fluid final : public Term<D>, public Continuum<D> {
           // The image's density is that of its depth (as its pressure), so that its diffusion
           // with i is that of j's hydrostatic column continued through the wall.
           const double rho_o = rho_[j] * (1.0 + image.head(y.x().col(Eigen::Index(j)), g_) / c2_[j]);
-          x.diffusion = density_diffusion<D>(*m_.density_diffusion, rho_[i], rho_o, c2_[i], c2_[j], r, f, h, c0_, g_);
+          x.diffusion = density_diffusion<D>(*m_.density_diffusion, rho_[i], rho_o, c2_[i], c2_[j], r, f, h, phases_.c0(i), g_);
         }
+        if (!phases_.same(i, j)) x.diffusion = 0.0;
         apply(i, x, 1.0, mass(j), rho_[j]);
       });
     }, c.neighbours->row_starts());
@@ -362,7 +373,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   /// terms with the stress a scalar.
   bool pressure_only() const {
     return !m_.viscosity && !m_.conduction && !m_.artificial && !m_.artificial_conductivity && !m_.artificial_stress && !m_.xsph &&
-           !m_.shifting && !m_.boundary && !m_.solid && !m_.density_diffusion && mirrors_.empty();
+           !m_.shifting && !m_.boundary && !m_.solid && !m_.density_diffusion && mirrors_.empty() && !phases_.several();
   }
 
   /// The solid's radial return onto the yield surface, then its failure test, after each step
@@ -393,9 +404,10 @@ class Fluid final : public Term<D>, public Continuum<D> {
     }
     std::vector<double> rho;
     densities(c, y, rho);
+    phases_.assign(c);
     if (!m_.solid) {
       for (std::size_t i = 0; i < n; ++i)
-        if (walls.empty() || !walls[i]) u += mass(i) * m_.eos.energy(rho[i]);
+        if (walls.empty() || !walls[i]) u += mass(i) * eos(i).energy(rho[i]);
       return u;
     }
     const auto s = solid_energies(c, y, rho);
@@ -410,6 +422,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (m_.solid) e += materials::shear_energy_density<D>(*m_.solid, solid_.deviator(y, i)) / rho;
     return e;
   }
+  std::size_t material_count() const override { return phases_.count(); }
   std::optional<std::size_t> heat_field() const override {
     if (m_.solid) return solid_.heat();
     if (m_.eos.thermal()) return energy_field_;
@@ -420,7 +433,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
   std::pair<double, long> signal_rate(const Context<D>& c, const State<D>& y) const override {
     std::vector<double> rho, c2(y.particles());
     densities(c, y, rho);
-    for (std::size_t i = 0; i < y.particles(); ++i) c2[i] = m_.eos.sound_speed2(rho[i], m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0);
+    phases_.assign(c);
+    for (std::size_t i = 0; i < y.particles(); ++i) c2[i] = eos(i).sound_speed2(rho[i], m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0);
     return fastest_signal(rho, c2, y.v(), true);
   }
   /// The same at the last evaluation of the general loop (0 after the pressure-only loop), without
@@ -498,6 +512,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   void add_virial(const Context<D>& c, const State<D>& y, Virial<D>& w) const override {
     std::vector<double> rho;
     densities(c, y, rho);
+    phases_.assign(c);
     std::vector<Tensor> gradv;
     if (tensor_viscosity() || m_.solid) velocity_gradients(w_, mirrors_, c, y, rho, gradv, scratch_);
     const std::span<const double> e = m_.eos.thermal() ? y.field(energy_field_) : std::span<const double>{};
@@ -515,6 +530,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   std::vector<std::pair<std::string, std::vector<double>>> particle_arrays(const Context<D>& c, const State<D>& y) const override {
     std::vector<double> rho, p(y.particles());
     densities(c, y, rho);
+    phases_.assign(c);
     for (std::size_t i = 0; i < p.size(); ++i) p[i] = pressure(y, i, rho[i], m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0);
     if (m_.boundary) boundary_values(c, y, rho, p);  // the walls' extrapolated pressure and density
     std::vector<std::pair<std::string, std::vector<double>>> out;
@@ -550,12 +566,15 @@ class Fluid final : public Term<D>, public Continuum<D> {
   // velocity (wall_velocity_; wall_ marks them) from their fluid neighbours (boundary.hpp).
   void boundary_values(const Context<D>& c, const State<D>& y, std::vector<double>& rho, std::vector<double>& p) const {
     mark_walls(c, *m_.boundary, wall_);
-    wall_values(w_, c, y, wall_, g_, [&](double q) { return m_.eos.density_at(q); }, p, rho, wall_velocity_, wall_sums_, wall_scratch_);
+    wall_values(w_, c, y, wall_, g_, [&](std::size_t i, double q) { return eos(i).density_at(q); }, p, rho, wall_velocity_, wall_sums_, wall_scratch_);
   }
   bool damaged(const State<D>& y, std::size_t i) const { return m_.solid && solid_.damaged(y, i); }
+  // Particle i's equation of state: the term's, or its group's material's (phases.hpp; assigned
+  // at the start of each evaluation).
+  const materials::EquationOfState& eos(std::size_t i) const { return phases_.eos(i); }
   // The pressure; a damaged solid carries no tension.
   double pressure(const State<D>& y, std::size_t i, double rho, double e) const {
-    const double p = m_.eos.pressure(rho, e);
+    const double p = eos(i).pressure(rho, e);
     return damaged(y, i) ? std::max(p, 0.0) : p;
   }
   // The volumetric energy per unit mass of a damaged particle, e(max(rho, rho_0)).
@@ -591,7 +610,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   // shifting, wall particles, a solid's heat).
   bool liquid_rows(const Context<D>& c, std::size_t at_heat) const {
     return vector_rows<K, D>(c) && isotropic_stress() && !m_.viscosity && !m_.conduction && !m_.artificial_conductivity && !m_.eos.thermal() &&
-           !m_.xsph && !m_.shifting && !m_.boundary && at_heat == 0;
+           !m_.xsph && !m_.shifting && !m_.boundary && at_heat == 0 && !phases_.several();
   }
   // The stress over rho^2: the elastic part less the viscous stress of the tensor form.
   Tensor stress(const Tensor& elastic, double rho, const Tensor& G) const {
@@ -609,7 +628,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
   SolidFields<D> solid_;
   std::optional<PairViscosity<D>> pair_viscosity_;
   std::optional<ShiftWeight> shift_weight_;
-  double c0_ = 0.0;  // a liquid's sound speed at its rest density (density diffusion)
+  double c0_ = 0.0;  // a liquid's sound speed at its rest density (density diffusion's vector path)
+  Phases phases_;    // each particle's material
   Vec<D> g_ = Vec<D>::Zero();
   double w_spacing_ = 1.0;  // w(spacing), for the artificial stress
   std::size_t density_field_ = 0, energy_field_ = 0;

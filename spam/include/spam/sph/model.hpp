@@ -13,6 +13,7 @@
 #include "spam/materials/solid.hpp"
 #include "spam/materials/transport.hpp"
 #include "spam/sph/diffusion.hpp"
+#include "spam/sph/phases.hpp"
 
 namespace spam::sph {
 
@@ -77,6 +78,8 @@ struct FluidModel {
   std::vector<Mirror> mirrors;
   std::vector<double> gravity;  ///< D components (empty: none)
   std::optional<materials::ElasticPlastic> solid;  ///< a deviatoric stress: an elastic-plastic solid
+  std::vector<Material> materials;  ///< liquids of their own for some groups (phases.hpp), beyond the term's own
+  std::vector<std::uint8_t> material_of_group;  ///< by group index: 0 the term's own, k materials[k - 1]
 };
 
 /// The layer between two parallel walls at fixed temperatures, for the Rayleigh number.
@@ -140,6 +143,8 @@ class Continuum {
   /// The per-unit-mass field that takes up what a merge dissipates (a solid's heat, the gas's
   /// energy), if the model has one.
   virtual std::optional<std::size_t> heat_field() const = 0;
+  /// How many materials the particles are of (phases.hpp).
+  virtual std::size_t material_count() const = 0;
 };
 
 }  // namespace spam::sph

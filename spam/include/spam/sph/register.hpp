@@ -159,6 +159,41 @@ void read_gravity(const ConfigTable& t, const Scene<D>& scene, FluidModel& m) {
   g->finish();
 }
 
+// [[terms.materials]]: groups of particles that are liquids of their own (phases.hpp), each with
+// `groups`, an `eos` and optionally a `start_density`; the other groups are the term's own material.
+template <int D>
+void read_materials(const ConfigTable& t, const Scene<D>& scene, FluidModel& m) {
+  if (!t.has("materials")) return;
+  const std::vector<ConfigTable> tables = t.tables("materials");
+  if (tables.size() > 254) t.fail("materials", "expected at most 254 materials");
+  const auto liquid = [](const ConfigTable& at, const materials::EquationOfState& eos) {
+    if (eos.thermal() || !(eos.zero_pressure_density() > 0.0))
+      at.fail("eos", "several materials are liquids: each needs a liquid's equation of state with a rest density (tait or polynomial)");
+  };
+  if (!m.continuity)
+    t.fail("materials", "several materials need density = \"continuity\": a summation density smears the jump between two rest densities over "
+                        "the kernel range, which then pushes the interface apart");
+  if (m.solid) t.fail("materials", "several materials are liquids: a solid cannot be combined with them");
+  liquid(t, m.eos);
+  m.material_of_group.assign(scene.particles.group_names.size(), 0);
+  for (const ConfigTable& mt : tables) {
+    const GroupSelector groups = select_groups(mt, scene);
+    if (groups.selects_all()) mt.fail("groups", "expected the groups of this material, not all of them: the others are the term's own material");
+    Material material{eos(mt.table("eos")), std::nullopt};
+    liquid(mt, material.eos);
+    if (mt.has("start_density")) material.start_density = mt.number("start_density", Range::positive());
+    mt.finish();
+    m.materials.push_back(std::move(material));
+    for (std::size_t g = 0; g < m.material_of_group.size(); ++g) {
+      if (!groups(std::uint8_t(g))) continue;
+      if (m.material_of_group[g] != 0)
+        mt.fail("groups", fmt::format("group \"{}\" is already material {}: a group is one material", scene.particles.group_names[g],
+                                      m.material_of_group[g]));
+      m.material_of_group[g] = std::uint8_t(m.materials.size());
+    }
+  }
+}
+
 // The kernel named by `kernel` (Lucy by default) with range `h`.
 template <int D>
 AnyKernel<D> kernel(const ConfigTable& t) {
@@ -183,6 +218,7 @@ void register_terms(TermRegistry<D>& r) {
   r.add("spam", [](const ConfigTable& t, const Scene<D>& scene) -> std::unique_ptr<Term<D>> {
     FluidModel model = detail::fluid_model(t);
     detail::read_gravity<D>(t, scene, model);
+    detail::read_materials<D>(t, scene, model);
     if (model.viscosity && model.viscosity_form == ViscosityForm::pair && !PairViscosity<D>::dissipative(*model.viscosity))
       t.table("viscosity").fail("bulk", fmt::format("the pair form of viscosity heats the fluid only while bulk <= {} shear (its a >= 0); "
                                                    "take form = \"tensor\" for a larger bulk viscosity", (D + 2.0) / D));
@@ -245,6 +281,7 @@ void register_operations(OperationRegistry<D>& r, const System<D>& system) {
         t.fail("type", fmt::format("rezoning needs every term to carry particles of unequal mass; the {} term does not", term->name()));
     }
     if (!continuum) t.fail("type", "rezoning needs a spam term");
+    if (continuum->material_count() > 1) t.fail("type", "rezoning merges particles of one material: the spam term has several");
     if (!continuum->continuity_density()) t.fail("type", "rezoning needs the spam term's continuity density (density = \"continuity\"), which split and merged particles carry");
     RezoneSpec s;
     s.interval = t.number("interval", Range::positive());

@@ -1,0 +1,145 @@
+// Two liquids in one SPAM term (spam/include/spam/sph/phases.hpp), as scenes: at rest in a tank
+// (cases/two-layer-tank), where the pressure must be hydrostatic in both and the interface must
+// hold, and rocking as an internal standing wave under a lid (cases/internal-wave), whose period
+// must be Lamb's. The pair terms themselves are checked against sums written out in test_spam.
+#define BOOST_TEST_MODULE two_liquids
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "spam/app/case_loader.hpp"
+#include "support.hpp"
+
+using namespace spam;
+
+namespace {
+
+// cases/two-layer-tank: a heavy liquid (rest density 2) under a light one (rest density 1), each
+// of depth H / 2, in a tank of mirrors, settled with friction for 15 sqrt(H / g) and then free for
+// 20 sqrt(H / g) (sqrt(g H) = 1). The exact state is hydrostatic whatever the densities: row k's
+// pressure is g (M_above + M_k / 2) / W, M the rows' masses counted in each frame, so the
+// interface's jump of the gradient from rho_l g to rho_h g is in the reference too. The floor
+// carries the whole weight, g M / W = 1.5 g H. The liquids must not mix.
+struct Layers : Observer<2> {
+  double from = 0.0, g = 0.0, W = 0.0;
+  std::size_t heavy = 0;
+  std::map<long, double> error;  // per row: the sum over frames of the row's mean pressure less its exact one
+  std::map<long, long> frames;
+  double floor = 0.0, speed = 0.0, heavy_top = -HUGE_VAL, light_bottom = HUGE_VAL, top_spread = 0.0;
+  long floor_frames = 0;
+  void frame(System<2>& s, const State<2>& y, std::uint64_t, double t) override {
+    if (t < from) return;
+    std::vector<double> p;
+    for (auto& [name, values] : s.particle_arrays(t, y))
+      if (name == "pressure") p = std::move(values);
+    struct Row { double p = 0.0, mass = 0.0; long n = 0; };
+    std::map<long, Row> rows;
+    const auto& P = s.particles();
+    double top_lo = HUGE_VAL;
+    heavy_top = -HUGE_VAL, light_bottom = HUGE_VAL, speed = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double yi = y.x()(1, Eigen::Index(i));
+      Row& r = rows[long(std::floor(yi))];
+      r.p += p[i], r.mass += P.mass[i], ++r.n;
+      speed = std::max(speed, y.v().col(Eigen::Index(i)).norm());
+      if (P.group[i] == heavy) heavy_top = std::max(heavy_top, yi);
+      else light_bottom = std::min(light_bottom, yi);
+    }
+    // The heavy liquid's top row: the particles within half a spacing of its highest.
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (P.group[i] == heavy && y.x()(1, Eigen::Index(i)) > heavy_top - 0.5) top_lo = std::min(top_lo, y.x()(1, Eigen::Index(i)));
+    top_spread = std::max(top_spread, heavy_top - top_lo);
+    double above = 0.0;
+    for (auto it = rows.rbegin(); it != rows.rend(); ++it) {
+      const Row& r = it->second;
+      const double exact = g * (above + 0.5 * r.mass) / W, mean = r.p / double(r.n);
+      error[it->first] += mean - exact, ++frames[it->first];
+      above += r.mass;
+    }
+    floor += rows.at(0).p / double(rows.at(0).n) + 0.5 * g * rows.at(0).mass / W, ++floor_frames;
+  }
+};
+
+void check_two_layers(double W, double H, double g) {
+  const double settle = 15 * std::sqrt(H / g), rest = 20 * std::sqrt(H / g);
+  const std::vector<std::string> set = {
+      fmt::format("terms.0.gravity.acceleration=[0.0, -{}]", g), fmt::format("stages.0.duration={}", settle),
+      fmt::format("stages.1.duration={}", rest), "stages.1.frame_interval=5", fmt::format("diagnostics.0.start={}", settle),
+      fmt::format("diagnostics.0.to={}", H + 1), fmt::format("diagnostics.1.points=[[{0}, {1}], [{0}, {2}]]", W, H / 4, 3 * H / 4),
+      fmt::format("diagnostics.1.levels=[[{}]]", W / 2), fmt::format("particles.0.region.hi=[{}, {}]", W, H / 2),
+      fmt::format("particles.1.region.lo=[0.0, {}]", H / 2), fmt::format("particles.1.region.hi=[{}, {}]", W, H),
+      fmt::format("box.hi=[{}, {}]", W, 1.5 * H), fmt::format("terms.0.mirrors.2.offset=-{}", W), fmt::format("operations.2.position={}", W)};
+  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/two-layer-tank/case.toml", set);
+  Simulation<2> sim = app::build_simulation<2>(doc.root());
+  Layers watch;
+  watch.from = settle + 1.0, watch.g = g, watch.W = W;
+  watch.heavy = sim.system.particles().group_index("heavy");
+  BOOST_REQUIRE(run(sim, watch).exit == "completed");
+  const double weight = g * 1.5 * H;  // g M / W: the floor's pressure
+  double worst = 0.0, alternation = 0.0;
+  const long interior = long(H) - 5;  // rows more than the kernel range (4) below the surface
+  for (long k = 0; k < interior; ++k) worst = std::max(worst, std::abs(watch.error.at(k) / double(watch.frames.at(k))));
+  // Row to row on the errors: the exact profile's own kink at the interface (its gradient jumps
+  // from rho_l g to rho_h g) is then taken out.
+  std::vector<double> e;
+  for (long k = 0; k < interior; ++k) e.push_back(watch.error.at(k) / double(watch.frames.at(k)));
+  for (std::size_t k = 1; k + 1 < e.size(); ++k) alternation = std::max(alternation, std::abs(e[k] - 0.5 * (e[k - 1] + e[k + 1])));
+  const double floor = watch.floor / double(watch.floor_frames);
+  BOOST_TEST_MESSAGE(fmt::format("two layers {} x {}: floor {:.6f} (g M / W = {}), largest row error {:.2e} and alternation {:.2e} of g M / W, "
+                                 "largest speed {:.2e} sqrt(g H); heavy top {:.4f} (its row's spread {:.2e}), light bottom {:.4f}",
+                                 W, H, floor, weight, worst / weight, alternation / weight, watch.speed, watch.heavy_top, watch.top_spread,
+                                 watch.light_bottom));
+  // The single liquid's bounds (above): the floor within 1% of the weight, rows within 0.5%, no
+  // alternation above 1%, speeds below 1e-3 sqrt(g H). A heavy liquid's density 2% off (its
+  // weight is two thirds of the floor's) would move the floor by 1.3%, and the single liquid's
+  // forms push the interface with twice g (test_spam: two_liquids_at_one_pressure_stay_at_rest).
+  BOOST_TEST(std::abs(floor - weight) < 0.01 * weight);
+  BOOST_TEST(worst < 0.005 * weight);
+  BOOST_TEST(alternation < 0.01 * weight);
+  BOOST_TEST(watch.speed < 1e-3);
+  // The interface stays put and flat: the heavy liquid's top row within a tenth of a spacing of
+  // level, below every light particle by more than half a spacing (the lattice's row spacing is 1).
+  BOOST_TEST(watch.top_spread < 0.1);
+  BOOST_TEST(watch.light_bottom - watch.heavy_top > 0.5);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(two_small_layers_stay_hydrostatic) { check_two_layers(20, 20, 0.05); }
+
+BOOST_AUTO_TEST_CASE(the_shipped_two_layers_stay_hydrostatic, *boost::unit_test::label("long")) { check_two_layers(40, 20, 0.05); }
+
+// cases/internal-wave: the interface between a heavy liquid (rho_h = 2, depth h_h = 10) and a
+// light one (rho_l = 1, h_l = 10) under a lid rocks in the tank's gravest mode, k = pi / W
+// (W = 40). Lamb (Hydrodynamics, art. 231) gives for two layers between rigid horizontal walls
+//   omega^2 = g k (rho_h - rho_l) / (rho_h coth(k h_h) + rho_l coth(k h_l)):
+// the period 214.45 at g = 0.05. Measured from the zero crossings of the difference of the
+// interface's levels at x = 6 and 34 (their common drift cancels), over the run's 2.3 periods.
+// Measured 212.72 (-0.8%). The SPH interface stiffens the wave a little: the period came out
+// 210.0 (-2.1%) with half the artificial viscosity and 211.1 (-1.6%) with half the amplitude;
+// the compressibility (the wave's speed is 1/200 of c0) and the finite amplitude (eta / h about
+// 0.03) are below 0.1%. Bound: 3%. A gravity 10% off moves the period by 5%, a heavy density of
+// 2.2 for 2 by 7%.
+BOOST_AUTO_TEST_CASE(an_internal_wave_has_lambs_period, *boost::unit_test::label("long")) {
+  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/internal-wave/case.toml", {});
+  Simulation<2> sim = app::build_simulation<2>(doc.root());
+  test::ThermoRows<2> rows;
+  BOOST_REQUIRE(run(sim, rows).exit == "completed");
+  const std::vector<double> left = rows["left_level"], right = rows["right_level"];
+  std::vector<double> crossings;
+  for (std::size_t r = 1; r < rows.rows.size(); ++r) {
+    const double a = right[r - 1] - left[r - 1], b = right[r] - left[r];
+    if (a * b < 0.0) crossings.push_back(rows.rows[r - 1].time + (rows.rows[r].time - rows.rows[r - 1].time) * a / (a - b));
+  }
+  BOOST_REQUIRE(crossings.size() >= 4u);
+  const double measured = 2.0 * (crossings.back() - crossings.front()) / double(crossings.size() - 1);
+  const double g = 0.05, k = std::numbers::pi / 40.0, coth = 1.0 / std::tanh(k * 10.0);
+  const double lamb = 2.0 * std::numbers::pi / std::sqrt(g * k * (2.0 - 1.0) / (2.0 * coth + 1.0 * coth));
+  BOOST_TEST_MESSAGE(fmt::format("internal wave: period {:.2f} over {} zero crossings, Lamb's {:.2f} ({:+.2f}%)", measured, crossings.size(), lamb,
+                                 100.0 * (measured / lamb - 1.0)));
+  BOOST_TEST(std::abs(measured / lamb - 1.0) < 0.03);
+}
