@@ -1,7 +1,9 @@
-// Two liquids in one SPAM term (spam/include/spam/sph/phases.hpp), as scenes: at rest in a tank
-// (cases/two-layer-tank), where the pressure must be hydrostatic in both and the interface must
-// hold, and rocking as an internal standing wave under a lid (cases/internal-wave), whose period
-// must be Lamb's. The pair terms themselves are checked against sums written out in test_spam.
+// Several materials in one SPAM term (spam/include/spam/sph/phases.hpp), as scenes: two liquids
+// at rest in a tank (cases/two-layer-tank), where the pressure must be hydrostatic in both and the
+// interface must hold; the two rocking as an internal standing wave under a lid
+// (cases/internal-wave), whose period must be Lamb's; and a liquid on an elastic block, whose
+// stress must be elastic and carry the weight. The pair terms themselves are checked against sums
+// written out in test_spam.
 #define BOOST_TEST_MODULE two_liquids
 #include <boost/test/unit_test.hpp>
 
@@ -142,4 +144,124 @@ BOOST_AUTO_TEST_CASE(an_internal_wave_has_lambs_period, *boost::unit_test::label
   BOOST_TEST_MESSAGE(fmt::format("internal wave: period {:.2f} over {} zero crossings, Lamb's {:.2f} ({:+.2f}%)", measured, crossings.size(), lamb,
                                  100.0 * (measured / lamb - 1.0)));
   BOOST_TEST(std::abs(measured / lamb - 1.0) < 0.03);
+}
+
+// A liquid (rest density 1, depth 10) on an elastic block (rest density 2, depth 10; Tait c0 = 10,
+// shear modulus G = 50) in a tank W = 10 wide of free-slip mirrors, g = 0.05, settled with
+// friction for 300 and left for 50. The block is laterally confined, so its strain is uniaxial:
+// with the continuity density rho, the Jaumann rate gives S_yy = -G ln(rho / rho0) exactly
+// (S_xx = -S_yy), and the vertical stress P_yy = p - S_yy carries the weight above it, g times
+// the mass per width (the liquid's included), the floor the whole g M / W = 1.5.
+BOOST_AUTO_TEST_CASE(a_liquid_on_an_elastic_block_is_carried_elastically, *boost::unit_test::label("long")) {
+  Simulation<2> sim = test::case_from_text<2>("liquid-on-block", R"(
+[[particles]]
+group = "block"
+spacing = 1.0
+density = 2.0
+region = { type = "box", lo = [0.0, 0.0], hi = [10.0, 10.0] }
+[[particles]]
+group = "liquid"
+spacing = 1.0
+density = 1.0
+region = { type = "box", lo = [0.0, 10.0], hi = [10.0, 20.0] }
+[box]
+periodic = [false, false]
+lo = [0.0, 0.0]
+hi = [10.0, 30.0]
+[[terms]]
+type = "spam"
+kernel = "wendland_c2"
+h = 4.0
+density = "continuity"
+[terms.eos]
+type = "tait"
+c0 = 10.0
+[[terms.materials]]
+groups = "block"
+eos = { type = "tait", rho0 = 2.0, c0 = 10.0 }
+solid = { shear_modulus = 50.0 }
+[terms.artificial_viscosity]
+alpha = 0.1
+beta = 0.0
+[terms.density_diffusion]
+delta = 0.1
+[[terms.mirrors]]
+normal = [0.0, 1.0]
+condition = "free_slip"
+[[terms.mirrors]]
+normal = [1.0, 0.0]
+condition = "free_slip"
+[[terms.mirrors]]
+normal = [-1.0, 0.0]
+offset = -10.0
+condition = "free_slip"
+[terms.gravity]
+acceleration = [0.0, -0.05]
+[[terms]]
+type = "friction"
+tau = 10.0
+stages = "settle"
+[integrator]
+type = "leapfrog"
+dt = 0.05
+[[stages]]
+name = "settle"
+duration = 300.0
+thermo_interval = 10.0
+[[stages]]
+name = "rest"
+duration = 50.0
+thermo_interval = 10.0
+)");
+  struct Last : Observer<2> {
+    std::vector<double> p;
+    State<2> y{0, StateLayout{}};
+    void frame(System<2>& s, const State<2>& state, std::uint64_t, double t) override {
+      for (auto& [name, values] : s.particle_arrays(t, state))
+        if (name == "pressure") p = values;
+      y = state;
+    }
+  } last;
+  BOOST_REQUIRE(run(sim, last).exit == "completed");
+  const auto& P = sim.system.particles();
+  const std::size_t block = P.group_index("block");
+  const auto rho = last.y.field(last.y.field_index("density")), Syy = last.y.field(last.y.field_index("stress_yy"));
+  struct Row { double Pyy = 0.0, S = 0.0, elastic = 0.0, mass = 0.0; long n = 0; bool solid = false; };
+  std::map<long, Row> rows;
+  for (std::size_t i = 0; i < last.p.size(); ++i) {
+    Row& r = rows[long(std::floor(last.y.x()(1, Eigen::Index(i))))];
+    r.Pyy += last.p[i] - Syy[i], r.mass += P.mass[i], ++r.n;
+    if (P.group[i] == block) r.solid = true, r.S += Syy[i], r.elastic += -50.0 * std::log(rho[i] / 2.0);
+  }
+  const double g = 0.05, W = 10.0;
+  double above = 0.0, worst_elastic = 0.0, worst_liquid = 0.0, worst_solid = 0.0, floor = 0.0;
+  for (auto it = rows.rbegin(); it != rows.rend(); ++it) {
+    const auto& [k, r] = *it;
+    const double exact = g * (above + 0.5 * r.mass) / W, error = r.Pyy / double(r.n) - exact;
+    above += r.mass;
+    if (r.solid) {
+      worst_elastic = std::max(worst_elastic, std::abs(r.S / r.elastic - 1.0));
+      worst_solid = std::max(worst_solid, std::abs(error));
+    } else if (k > 10 && k < 15) {  // the liquid more than a kernel range from the surface, off the interface row
+      worst_liquid = std::max(worst_liquid, std::abs(error));
+    }
+    if (k == 0) floor = r.Pyy / double(r.n) + 0.5 * g * r.mass / W;
+  }
+  const double weight = g * above / W;  // g M / W = 0.05 (200 + 100) / 10
+  BOOST_TEST_MESSAGE(fmt::format("liquid on a block: S_yy against -G ln(rho / rho0) within {:.1e}; floor {:.5f} (g M / W = {}); liquid rows within "
+                                 "{:.2e}, block rows within {:.2e} of g M / W", worst_elastic, floor, weight, worst_liquid / weight, worst_solid / weight));
+  // Measured: S_yy is -G ln(rho / rho0) to 7e-7 in every row of the block (the volume form of the
+  // velocity gradient and of the continuity density agree; a mass-weighted gradient across the
+  // interface put the block's top row at 31 times it); bound 5e-3, which a G or a Jaumann rate 1%
+  // off fails. The floor carries the weight to 0.18% (bound 1%, as for the tanks: a block density 2%
+  // off moves it by 1.3%); the liquid's rows off the surface and the interface to 0.18% (bound 0.5%).
+  BOOST_TEST(worst_elastic < 5e-3);
+  BOOST_TEST(std::abs(floor - weight) < 0.01 * weight);
+  BOOST_TEST(worst_liquid < 0.005 * weight);
+  // Not met: the block's rows alternate about their weight, by 6.6% of g M / W in the rows below the
+  // interface, decaying with depth (0.2% at the floor). The pattern is static from the end of the
+  // settling on: an odd-even (zero-energy) mode of SPH's stress divergence, which no term of the
+  // solid damps (delta-SPH, which damps it in a liquid, would move the solid's density off its
+  // strain). A regression bound: 10%.
+  BOOST_TEST(worst_solid < 0.1 * weight);
 }

@@ -85,7 +85,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (m_.shifting) shift_weight_.emplace(w_, *m_.shifting);
     if (m_.viscosity && m_.viscosity_form == ViscosityForm::pair) pair_viscosity_.emplace(*m_.viscosity);
     c0_ = std::sqrt(m_.eos.sound_speed2(m_.eos.zero_pressure_density(), 0.0));
-    phases_ = Phases({m_.eos, m_.start_density}, m_.materials, m_.material_of_group);
+    phases_ = Phases({m_.eos, m_.start_density, m_.solid}, m_.materials, m_.material_of_group);
+    solid_ = phases_.any_solid();
   }
 
   std::string_view name() const override { return "spam"; }
@@ -95,8 +96,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
   TermTraits traits() const override {
     const bool dissipative = m_.viscosity || m_.conduction || m_.artificial;
     TermTraits t;
-    t.velocity_dependent = dissipative || m_.continuity || m_.eos.thermal() || m_.xsph || m_.shifting || m_.solid;
-    t.projects = bool(m_.solid);
+    t.velocity_dependent = dissipative || m_.continuity || m_.eos.thermal() || m_.xsph || m_.shifting || solid_;
+    t.projects = solid_;
     t.unequal_masses = true;
     t.interparticle = true;
     t.distributed = true;  // its pair sums completed between the passes (complete_pair_sums), its sums over the own particles
@@ -110,14 +111,14 @@ class Fluid final : public Term<D>, public Continuum<D> {
     StateLayout l;
     if (m_.continuity) l.fields.push_back("density");
     if (m_.eos.thermal()) l.fields.push_back("energy");
-    if (m_.solid)
+    if (solid_)
       for (std::string& f : SolidFields<D>::names()) l.fields.push_back(std::move(f));
     return l;
   }
   void bind(const State<D>& y) override {
     if (m_.continuity) density_field_ = y.field_index("density");
     if (m_.eos.thermal()) energy_field_ = y.field_index("energy");
-    if (m_.solid) solid_.bind(y);
+    if (solid_) solid_fields_.bind(y);
   }
   /// A continuity density starts from the summation density of the initial positions, or from
   /// the model's start_density (a solid's free surface then starts at its bulk density), unless
@@ -165,7 +166,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         for (std::size_t i = 0; i < n; ++i)
           if (wall_[i]) c2_[i] = eos(i).sound_speed2(rho_[i], 0.0);
     }
-    const RateOffsets at = rate_offsets(dydt, thermal_field(), continuity_field(), m_.solid ? std::optional(solid_.heat()) : std::nullopt);
+    const RateOffsets at = rate_offsets(dydt, thermal_field(), continuity_field(), solid_ ? std::optional(solid_fields_.heat()) : std::nullopt);
     if (pressure_only()) {
       signal_ = {0.0, -1};
       if (track_signal_) {  // an adaptive step asks for it
@@ -183,8 +184,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
       parallel_for(n, [&](std::size_t i) { c2_[i] = eos(i).sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
     signal_ = fastest_signal(rho_, c2_, v, false);
     s_.resize(n);
-    if (tensor_viscosity() || m_.solid)
-      velocity_gradients(w_, mirrors_, c, y, rho_, gradv_, scratch_);
+    if (tensor_viscosity() || solid_)
+      velocity_gradients(w_, mirrors_, c, y, rho_, gradv_, scratch_, phases_.several());
     else
       gradv_.assign(n, Tensor::Zero());
     R_.resize(n);
@@ -192,7 +193,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     parallel_for(n, [&](std::size_t i) {
       const Tensor elastic = elastic_stress(y, i, p_[i], rho_[i]);
       s_[i] = stress(elastic, rho_[i], gradv_[i]);
-      R_[i] = artificial_tension<D>(m_.artificial_stress, bool(m_.solid), elastic);
+      R_[i] = artificial_tension<D>(m_.artificial_stress, solid_of(i) != nullptr, elastic);
       tensile_[i] = !R_[i].isZero(0.0);
     });
 
@@ -236,7 +237,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         if (m_.artificial_stress && (tensile_[i] || tensile_o))
           X += (R_[i] + R_o) * std::pow(w_.value(r.norm()) / w_spacing_, m_.artificial_stress->exponent);
         A += X;
-        if (m_.solid) remedy = 0.5 * vio.dot(X * g);
+        if (solid_) remedy = 0.5 * vio.dot(X * g);
       }
       const Vec<D> Ag = A * g;
       double heat = kappa > 0.0 ? brookshaw_heat(kappa, T(i), T_o, f, rho_[i], rho_o) : 0.0;
@@ -301,7 +302,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
             return;
           }
           Effect x = with(isotropic, i, j, r, f);
-          if (!phases_.same(i, j)) x.diffusion = 0.0;
+          if (!phases_.diffuse(i, j)) x.diffusion = 0.0;
           apply(i, x, 1.0, mass(j), rho_[j]);
           apply(j, x, -1.0, mass(i), rho_[i]);
         });
@@ -335,7 +336,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
           if (scalar_stress) return interact(i, p_[i], p_o, T_o, u_o, u_o, rho_[j], c2_o, no_tension, false, e_o, p_o, r, f);
           const Tensor elastic_o = image.R * elastic_stress(y, j, p_o, rho_[j]) * image.R;
           const Tensor s_o = stress(elastic_o, rho_[j], image.gradient(gradv_[j]));
-          const Tensor R_o = artificial_tension<D>(m_.artificial_stress, bool(m_.solid), elastic_o);
+          const Tensor R_o = artificial_tension<D>(m_.artificial_stress, solid_of(j) != nullptr, elastic_o);
           return interact(i, s_[i], s_o, T_o, u_o, u_o, rho_[j], c2_o, R_o, !R_o.isZero(0.0), e_o, p_o, r, f);
         }();
         if (m_.density_diffusion && m_.density_diffusion->hydrostatic && !m_.gravity.empty()) {
@@ -344,14 +345,14 @@ class Fluid final : public Term<D>, public Continuum<D> {
           const double rho_o = rho_[j] * (1.0 + image.head(y.x().col(Eigen::Index(j)), g_) / c2_[j]);
           x.diffusion = density_diffusion<D>(*m_.density_diffusion, rho_[i], rho_o, c2_[i], c2_[j], r, f, h, phases_.c0(i), g_);
         }
-        if (!phases_.same(i, j)) x.diffusion = 0.0;
+        if (!phases_.diffuse(i, j)) x.diffusion = 0.0;
         apply(i, x, 1.0, mass(j), rho_[j]);
       });
     }, c.neighbours->row_starts());
     if (m_.shifting && m_.shifting->surface)
       add_shifting_off_the_surface(w_, mirrors_, *m_.shifting, c, y, rho_, shift_scale_, dydt, shift_sums_, shift_scratch_);
     add_gravity(c, dydt);
-    if (m_.solid) solid_.add_rates(*m_.solid, y, gradv_, c.owned_count(), dydt);
+    if (solid_) solid_fields_.add_rates([&](std::size_t i) { return solid_of(i); }, y, gradv_, c.owned_count(), dydt);
     if (walled) {
       // Wall particles get no rates from the fluid: they move as their own terms say (fixed,
       // moving), and their density is the extrapolated one.
@@ -373,16 +374,18 @@ class Fluid final : public Term<D>, public Continuum<D> {
   /// terms with the stress a scalar.
   bool pressure_only() const {
     return !m_.viscosity && !m_.conduction && !m_.artificial && !m_.artificial_conductivity && !m_.artificial_stress && !m_.xsph &&
-           !m_.shifting && !m_.boundary && !m_.solid && !m_.density_diffusion && mirrors_.empty() && !phases_.several();
+           !m_.shifting && !m_.boundary && !solid_ && !m_.density_diffusion && mirrors_.empty() && !phases_.several();
   }
 
   /// The solid's radial return onto the yield surface, then its failure test, after each step
   /// (solid.hpp).
   bool after_step(const Context<D>& c, State<D>& y) const override {
-    if (!m_.solid) return false;
+    if (!solid_) return false;
     std::vector<double> rho;
     densities(c, y, rho);
-    solid_.return_to_yield(*m_.solid, m_.eos, rho, [&](double r) { return failed_energy(r); }, y);
+    phases_.assign(c);
+    solid_fields_.return_to_yield([&](std::size_t i) { return solid_of(i); }, [&](std::size_t i) -> const materials::EquationOfState& { return eos(i); },
+                                  rho, [&](std::size_t i, double r) { return failed_energy(i, r); }, y);
     return true;
   }
 
@@ -405,7 +408,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     std::vector<double> rho;
     densities(c, y, rho);
     phases_.assign(c);
-    if (!m_.solid) {
+    if (!solid_) {
       for (std::size_t i = 0; i < n; ++i)
         if (walls.empty() || !walls[i]) u += mass(i) * eos(i).energy(rho[i]);
       return u;
@@ -418,13 +421,13 @@ class Fluid final : public Term<D>, public Continuum<D> {
   double stored_energy(const State<D>& y, std::size_t i) const override {
     if (m_.eos.thermal()) return 0.0;
     const double rho = y.field(density_field_)[i];
-    double e = damaged(y, i) ? failed_energy(rho) : m_.eos.energy(rho);
-    if (m_.solid) e += materials::shear_energy_density<D>(*m_.solid, solid_.deviator(y, i)) / rho;
+    double e = damaged(y, i) ? failed_energy(i, rho) : eos(i).energy(rho);
+    if (const materials::ElasticPlastic* solid = solid_of(i)) e += materials::shear_energy_density<D>(*solid, solid_fields_.deviator(y, i)) / rho;
     return e;
   }
   std::size_t material_count() const override { return phases_.count(); }
   std::optional<std::size_t> heat_field() const override {
-    if (m_.solid) return solid_.heat();
+    if (solid_) return solid_fields_.heat();
     if (m_.eos.thermal()) return energy_field_;
     return std::nullopt;
   }
@@ -469,11 +472,12 @@ class Fluid final : public Term<D>, public Continuum<D> {
   /// heat (the work of the artificial viscosity and stress, and what rezoning's merges
   /// dissipate), and damaged_fraction, the fraction of the mass that has failed.
   std::vector<std::pair<std::string, double>> observables(const Context<D>& c, const State<D>& y) const override {
-    if (m_.solid) {
+    if (solid_) {
       std::vector<double> rho;
       densities(c, y, rho);
+      phases_.assign(c);
       const auto s = solid_energies(c, y, rho);
-      const auto [damaged, total] = solid_.damaged_mass(y, c.owned_count(), masses(c));
+      const auto [damaged, total] = solid_fields_.damaged_mass(y, c.owned_count(), masses(c));
       std::array<double, 7> sums{s.volumetric, s.shear, s.plastic, s.failure, s.heat, damaged, total};
       if (c.halo) c.halo->sum(sums);
       return {{"volumetric_energy", sums[0]}, {"shear_energy", sums[1]}, {"plastic_work", sums[2]},
@@ -514,7 +518,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
     densities(c, y, rho);
     phases_.assign(c);
     std::vector<Tensor> gradv;
-    if (tensor_viscosity() || m_.solid) velocity_gradients(w_, mirrors_, c, y, rho, gradv, scratch_);
+    if (tensor_viscosity() || solid_) velocity_gradients(w_, mirrors_, c, y, rho, gradv, scratch_, phases_.several());
     const std::span<const double> e = m_.eos.thermal() ? y.field(energy_field_) : std::span<const double>{};
     for (std::size_t i = 0; i < c.owned_count(); ++i) {
       const double p = pressure(y, i, rho[i], e.empty() ? 0.0 : e[i]) / (rho[i] * rho[i]);
@@ -536,9 +540,9 @@ class Fluid final : public Term<D>, public Continuum<D> {
     std::vector<std::pair<std::string, std::vector<double>>> out;
     if (!m_.continuity) out.emplace_back("density", std::move(rho));
     out.emplace_back("pressure", std::move(p));
-    if (m_.solid) {
+    if (solid_) {
       std::vector<double> mises(y.particles());
-      for (std::size_t i = 0; i < mises.size(); ++i) mises[i] = materials::equivalent_stress<D>(solid_.deviator(y, i));
+      for (std::size_t i = 0; i < mises.size(); ++i) mises[i] = materials::equivalent_stress<D>(solid_fields_.deviator(y, i));
       out.emplace_back("von_mises", std::move(mises));
     }
     return out;
@@ -568,7 +572,9 @@ class Fluid final : public Term<D>, public Continuum<D> {
     mark_walls(c, *m_.boundary, wall_);
     wall_values(w_, c, y, wall_, g_, [&](std::size_t i, double q) { return eos(i).density_at(q); }, p, rho, wall_velocity_, wall_sums_, wall_scratch_);
   }
-  bool damaged(const State<D>& y, std::size_t i) const { return m_.solid && solid_.damaged(y, i); }
+  bool damaged(const State<D>& y, std::size_t i) const { return solid_ && solid_fields_.damaged(y, i); }
+  // i's solid model (phases.hpp), or null where i is a liquid.
+  const materials::ElasticPlastic* solid_of(std::size_t i) const { return phases_.solid(i); }
   // Particle i's equation of state: the term's, or its group's material's (phases.hpp; assigned
   // at the start of each evaluation).
   const materials::EquationOfState& eos(std::size_t i) const { return phases_.eos(i); }
@@ -578,11 +584,11 @@ class Fluid final : public Term<D>, public Continuum<D> {
     return damaged(y, i) ? std::max(p, 0.0) : p;
   }
   // The volumetric energy per unit mass of a damaged particle, e(max(rho, rho_0)).
-  double failed_energy(double rho) const { return m_.eos.energy(std::max(rho, m_.eos.zero_pressure_density())); }
+  double failed_energy(std::size_t i, double rho) const { return eos(i).energy(std::max(rho, eos(i).zero_pressure_density())); }
   // The elastic stress over rho^2, (p I - S) / rho^2 (compression positive), from p / rho^2.
   Tensor elastic_stress(const State<D>& y, std::size_t i, double p_over_rho2, double rho) const {
     Tensor s = p_over_rho2 * Tensor::Identity();
-    if (m_.solid) s -= solid_.deviator(y, i) / (rho * rho);
+    if (solid_) s -= solid_fields_.deviator(y, i) / (rho * rho);
     return s;
   }
   // max_i (c_i + |v_i|) / h from the densities and squared sound speeds c2 of the equation of
@@ -591,7 +597,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
   template <class V>
   std::pair<double, long> fastest_signal(const std::vector<double>& rho, const std::vector<double>& c2, const V& v, bool locate) const {
     const auto at = [&](std::size_t i) {
-      const double c2L = m_.solid ? c2[i] + 2.0 * (1.0 - 1.0 / D) * m_.solid->shear_modulus / rho[i] : c2[i];
+      const materials::ElasticPlastic* solid = solid_of(i);
+      const double c2L = solid ? c2[i] + 2.0 * (1.0 - 1.0 / D) * solid->shear_modulus / rho[i] : c2[i];
       return (std::sqrt(c2L) + v.col(Eigen::Index(i)).norm()) / w_.range();
     };
     const double best = parallel_max(rho.size(), [&](std::size_t begin, std::size_t end) { return max_over(begin, end, at); });
@@ -603,7 +610,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   bool tensor_viscosity() const { return m_.viscosity && m_.viscosity_form == ViscosityForm::tensor; }
   // Whether every particle's stress over rho^2 is p / rho^2 times the identity (s_ = p_ I): no
   // tensor viscosity, artificial stress or solid. The general loop's pairs then take scalars.
-  bool isotropic_stress() const { return !tensor_viscosity() && !m_.artificial_stress && !m_.solid; }
+  bool isotropic_stress() const { return !tensor_viscosity() && !m_.artificial_stress && !solid_; }
   // Whether the real pairs take liquid.hpp's vector path: AVX2 and a kernel with the branch-free
   // forms, isotropic stresses, and in the pair nothing but pressure, the artificial viscosity,
   // the continuity density and its diffusion (no viscosity, conduction, energy equation, XSPH,
@@ -618,14 +625,15 @@ class Fluid final : public Term<D>, public Continuum<D> {
     return with_viscous_stress<D>(*m_.viscosity, elastic, rho, G);
   }
   typename SolidFields<D>::Energies solid_energies(const Context<D>& c, const State<D>& y, const std::vector<double>& rho) const {
-    return solid_.energies(*m_.solid, y, rho, c.owned_count(), masses(c),
-                           [&](std::size_t i, double r) { return solid_.damaged(y, i) ? failed_energy(r) : m_.eos.energy(r); });
+    return solid_fields_.energies([&](std::size_t i) { return solid_of(i); }, y, rho, c.owned_count(), masses(c),
+                                  [&](std::size_t i, double r) { return solid_fields_.damaged(y, i) ? failed_energy(i, r) : eos(i).energy(r); });
   }
 
   K w_;
   FluidModel m_;
   Mirrors<D> mirrors_;
-  SolidFields<D> solid_;
+  SolidFields<D> solid_fields_;
+  bool solid_ = false;  // whether any material is a solid: the term carries the solid's fields
   std::optional<PairViscosity<D>> pair_viscosity_;
   std::optional<ShiftWeight> shift_weight_;
   double c0_ = 0.0;  // a liquid's sound speed at its rest density (density diffusion's vector path)

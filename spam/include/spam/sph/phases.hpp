@@ -15,7 +15,13 @@
 // m_i m_j (P_i + P_j) / (rho_i rho_j) v_ij . grad w, is what its force takes from their motion.
 // Density diffusion (diffusion.hpp) acts between particles of one material only: across the
 // interface it would carry the heavy liquid's density into the light one. A wall particle
-// (boundary.hpp) takes its density from its own group's material.
+// (boundary.hpp) takes its density from its own group's material. A material may be an
+// elastic-plastic solid (solid.hpp): its particles carry the deviatoric stress, the others keep
+// S = 0, and the pair terms above carry the solid's whole stress P - S to the liquid beside it.
+// Its strain rate is the velocity gradient's volume form, sum_j (m_j / rho_j) (v_j - v_i) grad_i
+// w_ij (viscosity.hpp), the continuity's partner: weighed by mass, a light neighbour counts half
+// and the solid's top row integrates a strain rate its density does not follow. No density
+// diffusion acts in a solid: it would move the density off the strain.
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -23,14 +29,17 @@
 
 #include "spam/core/term.hpp"
 #include "spam/materials/eos.hpp"
+#include "spam/materials/solid.hpp"
 
 namespace spam::sph {
 
-/// A material of its own for some groups: its equation of state, and the continuity density its
-/// particles start from (default the equation of state's rest density).
+/// A material of its own for some groups: its equation of state, the continuity density its
+/// particles start from (default the equation of state's rest density), and for an elastic-plastic
+/// solid its deviatoric model.
 struct Material {
   materials::EquationOfState eos{materials::Polytrope{}};
   std::optional<double> start_density;
+  std::optional<materials::ElasticPlastic> solid;
 };
 
 /// Each particle's material, from its group: the term's own (0) or one of the case's materials.
@@ -66,6 +75,19 @@ class Phases {
   /// The rest sound speed of i's material (density diffusion).
   double c0(std::size_t i) const { return c0_[material(i)]; }
   bool same(std::size_t i, std::size_t j) const { return !several() || at_[i] == at_[j]; }
+  /// i's solid model, or null where i is a liquid.
+  const materials::ElasticPlastic* solid(std::size_t i) const {
+    const auto& s = materials_[material(i)].solid;
+    return s ? &*s : nullptr;
+  }
+  /// Whether density diffusion acts between i and j: two particles of one liquid.
+  bool diffuse(std::size_t i, std::size_t j) const { return same(i, j) && !solid(i); }
+  /// Whether any material is a solid (the term then carries the solid's fields).
+  bool any_solid() const {
+    for (const Material& m : materials_)
+      if (m.solid) return true;
+    return false;
+  }
 
  private:
   std::vector<Material> materials_;

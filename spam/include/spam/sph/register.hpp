@@ -33,6 +33,29 @@ inline materials::EquationOfState eos(const ConfigTable& t) {
   return m;
 }
 
+// [terms.solid] (or a material's `solid`): an elastic-plastic solid of the equation of state `eos`.
+inline std::optional<materials::ElasticPlastic> solid(const ConfigTable& t, const materials::EquationOfState& eos) {
+  const auto s = t.optional_table("solid");
+  if (!s) return std::nullopt;
+  materials::ElasticPlastic solid;
+  solid.shear_modulus = s->number("shear_modulus", Range::positive());
+  solid.yield_stress = s->number_or("yield_stress", HUGE_VAL, Range::positive());
+  solid.hardening = s->number_or("hardening", 0.0, Range::non_negative());
+  if (const auto f = s->optional_table("failure")) {
+    materials::Failure failure;
+    const std::string c = f->choice("criterion", {"stress", "strain", "energy"});
+    failure.criterion = c == "stress" ? materials::Failure::Criterion::stress
+                        : c == "strain" ? materials::Failure::Criterion::strain
+                                        : materials::Failure::Criterion::energy;
+    failure.threshold = f->number("threshold", c == "stress" ? Range{} : Range::positive());
+    f->finish();
+    solid.failure = failure;
+  }
+  s->finish();
+  if (eos.thermal()) t.fail("solid", "an elastic-plastic solid needs a barotropic equation of state (polynomial, tait or polytrope), not the ideal gas");
+  return solid;
+}
+
 inline FluidModel fluid_model(const ConfigTable& t) {
   FluidModel m;
   m.eos = eos(t.table("eos"));
@@ -75,25 +98,10 @@ inline FluidModel fluid_model(const ConfigTable& t) {
                                                       a->number("spacing", Range::positive())};
     a->finish();
   }
-  if (const auto s = t.optional_table("solid")) {
-    materials::ElasticPlastic solid;
-    solid.shear_modulus = s->number("shear_modulus", Range::positive());
-    solid.yield_stress = s->number_or("yield_stress", HUGE_VAL, Range::positive());
-    solid.hardening = s->number_or("hardening", 0.0, Range::non_negative());
-    if (const auto f = s->optional_table("failure")) {
-      materials::Failure failure;
-      const std::string c = f->choice("criterion", {"stress", "strain", "energy"});
-      failure.criterion = c == "stress" ? materials::Failure::Criterion::stress
-                          : c == "strain" ? materials::Failure::Criterion::strain
-                                          : materials::Failure::Criterion::energy;
-      failure.threshold = f->number("threshold", c == "stress" ? Range{} : Range::positive());
-      f->finish();
-      solid.failure = failure;
-    }
-    s->finish();
-    if (m.eos.thermal()) t.fail("solid", "an elastic-plastic solid needs a barotropic equation of state (polynomial, tait or polytrope), not the ideal gas");
-    m.solid = solid;
-  }
+  m.solid = solid(t, m.eos);
+  if (m.solid && m.density_diffusion)
+    t.fail("density_diffusion", "density diffusion changes a solid's density without its strain, so that its pressure leaves its deviatoric "
+                                "stress behind; a solid takes none");
   if (t.has("mirrors")) {
     for (const ConfigTable& w : t.tables("mirrors")) {
       Mirror mirror;
@@ -159,8 +167,9 @@ void read_gravity(const ConfigTable& t, const Scene<D>& scene, FluidModel& m) {
   g->finish();
 }
 
-// [[terms.materials]]: groups of particles that are liquids of their own (phases.hpp), each with
-// `groups`, an `eos` and optionally a `start_density`; the other groups are the term's own material.
+// [[terms.materials]]: groups of particles that are materials of their own (phases.hpp), each with
+// `groups`, an `eos`, optionally a `start_density` and a `solid` table (an elastic-plastic solid, as
+// [terms.solid]); the other groups are the term's own material.
 template <int D>
 void read_materials(const ConfigTable& t, const Scene<D>& scene, FluidModel& m) {
   if (!t.has("materials")) return;
@@ -168,20 +177,20 @@ void read_materials(const ConfigTable& t, const Scene<D>& scene, FluidModel& m) 
   if (tables.size() > 254) t.fail("materials", "expected at most 254 materials");
   const auto liquid = [](const ConfigTable& at, const materials::EquationOfState& eos) {
     if (eos.thermal() || !(eos.zero_pressure_density() > 0.0))
-      at.fail("eos", "several materials are liquids: each needs a liquid's equation of state with a rest density (tait or polynomial)");
+      at.fail("eos", "several materials are liquids or solids: each needs an equation of state with a rest density (tait or polynomial)");
   };
   if (!m.continuity)
     t.fail("materials", "several materials need density = \"continuity\": a summation density smears the jump between two rest densities over "
                         "the kernel range, which then pushes the interface apart");
-  if (m.solid) t.fail("materials", "several materials are liquids: a solid cannot be combined with them");
   liquid(t, m.eos);
   m.material_of_group.assign(scene.particles.group_names.size(), 0);
   for (const ConfigTable& mt : tables) {
     const GroupSelector groups = select_groups(mt, scene);
     if (groups.selects_all()) mt.fail("groups", "expected the groups of this material, not all of them: the others are the term's own material");
-    Material material{eos(mt.table("eos")), std::nullopt};
+    Material material{eos(mt.table("eos")), std::nullopt, std::nullopt};
     liquid(mt, material.eos);
     if (mt.has("start_density")) material.start_density = mt.number("start_density", Range::positive());
+    material.solid = solid(mt, material.eos);
     mt.finish();
     m.materials.push_back(std::move(material));
     for (std::size_t g = 0; g < m.material_of_group.size(); ++g) {
@@ -231,7 +240,8 @@ void register_terms(TermRegistry<D>& r) {
         t.fail("boundary_particles", "wall particles take their density from the pressure: they need a liquid's equation of state (tait or polynomial)");
       if (model.viscosity && model.viscosity_form != ViscosityForm::pair)
         t.table("viscosity").fail("form", "with wall particles the viscosity must take the pair form (form = \"pair\")");
-      if (model.solid || model.artificial_stress)
+      const bool solid = model.solid || std::any_of(model.materials.begin(), model.materials.end(), [](const Material& x) { return bool(x.solid); });
+      if (solid || model.artificial_stress)
         t.fail("boundary_particles", "wall particles are for a liquid: a solid or the artificial stress cannot be combined with them");
       if (model.boundary->selects_all()) b->fail("groups", "expected the groups of the wall particles, not all of them: the liquid must be another group");
       // Mirrors make no images of wall particles, nor wall particles of the mirrors' images: where

@@ -69,14 +69,16 @@ class SolidFields {
     return {damaged, total};
   }
 
-  /// The Jaumann rate of S into dydt from L = (grad v)^T (G holds d v_b / d x_a at (a, b)); a
-  /// damaged particle keeps S = 0.
-  /// Only the own particles [0, owned) get rates (a ghost's are its owner's).
-  void add_rates(const materials::ElasticPlastic& solid, const State<D>& y, const std::vector<Tensor>& G, std::size_t owned, State<D>& dydt) const {
+  /// The Jaumann rate of S into dydt from L = (grad v)^T (G holds d v_b / d x_a at (a, b)), by
+  /// each particle's solid model `solid_at(i)` (null: a liquid, which keeps S = 0); a damaged
+  /// particle keeps S = 0. Only the own particles [0, owned) get rates (a ghost's are its owner's).
+  template <class SolidAt>
+  void add_rates(SolidAt&& solid_at, const State<D>& y, const std::vector<Tensor>& G, std::size_t owned, State<D>& dydt) const {
     const auto damage = y.field(damage_);
     parallel_for(owned, [&](std::size_t i) {
-      if (damage[i] > 0.0) return;
-      const Tensor rate = materials::jaumann_rate<D>(solid, deviator(y, i), G[i].transpose());
+      const materials::ElasticPlastic* solid = solid_at(i);
+      if (!solid || damage[i] > 0.0) return;
+      const Tensor rate = materials::jaumann_rate<D>(*solid, deviator(y, i), G[i].transpose());
       for (std::size_t k = 0; k < components().size(); ++k) {
         const auto [a, b] = components()[k];
         dydt.field(stress_[k])[i] = rate(a, b);
@@ -86,21 +88,23 @@ class SolidFields {
 
   /// The radial return onto the yield surface, then the failure test, after a step at densities
   /// rho: the shear energy the return removes is added to plastic_work, the energy a failing
-  /// particle releases to failure_energy (both per unit mass); `failed_energy(rho)` is the
-  /// volumetric energy per unit mass of a damaged particle.
-  template <class FailedEnergy>
-  void return_to_yield(const materials::ElasticPlastic& solid, const materials::EquationOfState& eos, const std::vector<double>& rho,
-                       FailedEnergy&& failed_energy, State<D>& y) const {
+  /// particle releases to failure_energy (both per unit mass); `failed_energy(i, rho)` is the
+  /// volumetric energy per unit mass of a damaged particle. `solid_at(i)` and `eos_at(i)` are
+  /// particle i's models (a null solid: a liquid, left alone).
+  template <class SolidAt, class EosAt, class FailedEnergy>
+  void return_to_yield(SolidAt&& solid_at, EosAt&& eos_at, const std::vector<double>& rho, FailedEnergy&& failed_energy, State<D>& y) const {
     auto eps_p = y.field(plastic_strain_), work = y.field(plastic_work_);
     auto released = y.field(failure_), damage = y.field(damage_);
     parallel_for(y.particles(), [&](std::size_t i) {
-      if (damage[i] > 0.0) return;
+      const materials::ElasticPlastic* solid = solid_at(i);
+      if (!solid || damage[i] > 0.0) return;
+      const materials::EquationOfState& eos = eos_at(i);
       Tensor S = deviator(std::as_const(y), i);
-      work[i] += materials::radial_return<D>(solid, S, eps_p[i]) / rho[i];
+      work[i] += materials::radial_return<D>(*solid, S, eps_p[i]) / rho[i];
       const double p = eos.pressure(rho[i], 0.0);
-      if (solid.failure && materials::fails<D>(*solid.failure, p, S, eps_p[i], work[i])) {
+      if (solid->failure && materials::fails<D>(*solid->failure, p, S, eps_p[i], work[i])) {
         damage[i] = 1.0;
-        released[i] += materials::shear_energy_density<D>(solid, S) / rho[i] + eos.energy(rho[i]) - failed_energy(rho[i]);
+        released[i] += materials::shear_energy_density<D>(*solid, S) / rho[i] + eos.energy(rho[i]) - failed_energy(i, rho[i]);
         S.setZero();
       }
       set_deviator(y, i, S);
@@ -111,14 +115,14 @@ class SolidFields {
   struct Energies {
     double volumetric = 0.0, shear = 0.0, plastic = 0.0, failure = 0.0, heat = 0.0;
   };
-  template <class Mass, class Volumetric>
-  Energies energies(const materials::ElasticPlastic& solid, const State<D>& y, const std::vector<double>& rho, std::size_t owned, Mass&& mass,
+  template <class SolidAt, class Mass, class Volumetric>
+  Energies energies(SolidAt&& solid_at, const State<D>& y, const std::vector<double>& rho, std::size_t owned, Mass&& mass,
                     Volumetric&& volumetric) const {
     Energies s;
     const auto work = y.field(plastic_work_), released = y.field(failure_);
     for (std::size_t i = 0; i < owned; ++i) {
       s.volumetric += mass(i) * volumetric(i, rho[i]);
-      s.shear += mass(i) * materials::shear_energy_density<D>(solid, deviator(y, i)) / rho[i];
+      if (const materials::ElasticPlastic* solid = solid_at(i)) s.shear += mass(i) * materials::shear_energy_density<D>(*solid, deviator(y, i)) / rho[i];
       s.plastic += mass(i) * work[i];
       s.failure += mass(i) * released[i];
       s.heat += mass(i) * y.field(heat_)[i];

@@ -36,10 +36,13 @@
 
 namespace spam::sph {
 
-/// (grad v)_i at every particle into G (zeroed first), with the images of the mirrors.
+/// (grad v)_i = sum_j m_j (v_j - v_i) grad_i w_ij / rho_i at every particle into G (zeroed
+/// first), with the images of the mirrors; with `volumes` (several materials) the volume form
+/// sum_j (m_j / rho_j) (v_j - v_i) grad_i w_ij, which weighs a neighbour of another density by its
+/// own volume and so gives a linear velocity field its gradient across an interface.
 template <int D, class K>
 void velocity_gradients(const K& w, const Mirrors<D>& mirrors, const Context<D>& c, const State<D>& y, const std::vector<double>& rho,
-                        std::vector<Eigen::Matrix<double, D, D>>& G, ScatterScratch& scratch) {
+                        std::vector<Eigen::Matrix<double, D, D>>& G, ScatterScratch& scratch, bool volumes = false) {
   using Tensor = Eigen::Matrix<double, D, D>;
   static_assert(sizeof(Tensor) == D * D * sizeof(double), "tensors are scattered as plain arrays of doubles");
   const std::size_t n = y.particles();
@@ -51,12 +54,13 @@ void velocity_gradients(const K& w, const Mirrors<D>& mirrors, const Context<D>&
     for_kernel_pairs(w, c, y, begin, end, [&](std::size_t i, std::size_t j, const Vec<D>& r, double f) {
       const Vec<D> g = -f * r;  // grad_i w_ij; grad_j w_ji = -g
       const Vec<D> dv = v.col(Eigen::Index(j)) - v.col(Eigen::Index(i));
-      Gi(i) += mass(j) * g * dv.transpose();
-      Gi(j) += mass(i) * g * dv.transpose();  // (v_i - v_j) grad_j w_ji
+      const double to_i = volumes ? mass(j) * rho[i] / rho[j] : mass(j), to_j = volumes ? mass(i) * rho[j] / rho[i] : mass(i);
+      Gi(i) += to_i * g * dv.transpose();
+      Gi(j) += to_j * g * dv.transpose();  // (v_i - v_j) grad_j w_ji
     });
     for_images(w, mirrors, c, y, begin, end, [&](std::size_t i, std::size_t j, const auto& image, const Vec<D>& r, double f) {
       const Vec<D> g = -f * r;
-      Gi(i) += mass(j) * g * (image.velocity(v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
+      Gi(i) += (volumes ? mass(j) * rho[i] / rho[j] : mass(j)) * g * (image.velocity(v.col(Eigen::Index(j))) - v.col(Eigen::Index(i))).transpose();
     });
   }, c.neighbours->row_starts(), D * D);
   complete_pair_sums(c, std::span<double>(reinterpret_cast<double*>(G.data()), n * D * D), D * D);
