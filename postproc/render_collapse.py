@@ -20,37 +20,16 @@ by their kinetic energy m |v|^2 / 2 (computed from `velocity`). Writes OUT/colla
 time (NNN = 100 t*) and OUT/collapse_render.png, all times stacked (or --composite PATH).
 """
 import argparse
-import ctypes
-import ctypes.util
 import math
 import os
 import pathlib
 import sys
-import time
 
 
-def hold_x_display():
-    """Keeps one connection to the X server open for the whole run. An X server resets when its
-    last client leaves, and refuses connections meanwhile; ParaView opens and closes a display
-    connection while probing OpenGL and then opens the one it renders with, which under a fresh
-    Xvfb (xvfb-run without -noreset) then fails now and then ("bad X server connection")."""
-    if not os.environ.get("DISPLAY"):
-        return None
-    try:
-        x11 = ctypes.CDLL(ctypes.util.find_library("X11") or "libX11.so.6")
-    except OSError:
-        return None
-    x11.XOpenDisplay.restype = ctypes.c_void_p
-    for _ in range(50):
-        display = x11.XOpenDisplay(None)
-        if display:
-            return display
-        time.sleep(0.1)
-    return None
-
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from headless import hold_x_display  # noqa: E402
 
 _display = hold_x_display()
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from collapse_scaling import Column  # noqa: E402
 
 from paraview import servermanager  # noqa: E402

@@ -258,10 +258,21 @@ if(PVPYTHON AND XVFB_RUN)
            COMMAND ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/postproc/render_collapse.py ${render_dir}/md
                    ${render_dir}/spam -o ${render_dir}/png --md-release 20 --spam-release 10 --times 0 0.15)
   set_tests_properties(render_collapse PROPERTIES FIXTURES_REQUIRED render_runs)
+  # postproc/render_3d.py on the 3D tank of wall particles (2 + 2 time units): the liquid clipped
+  # open, its free surface, the walls hidden by name; the script refuses a nearly empty image.
+  add_test(NAME render_3d_run
+           COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/hydrostatic-tank/wall-particles-3d.toml -q -o ${render_dir}/tank-3d
+                   --set stages.0.duration=2 --set stages.0.frame_interval=2 --set stages.1.duration=2 --set stages.1.frame_interval=2)
+  set_tests_properties(render_3d_run PROPERTIES FIXTURES_SETUP render_3d_runs)
+  add_test(NAME render_3d
+           COMMAND ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/postproc/render_3d.py ${render_dir}/tank-3d -o ${render_dir}/png-3d
+                   --hide walls)
+  set_tests_properties(render_3d PROPERTIES FIXTURES_REQUIRED render_3d_runs)
 else()
   # Shown as not run (disabled) rather than left out: scripts/install-paraview.sh provides them.
   add_test(NAME render_collapse COMMAND ${CMAKE_COMMAND} -E echo "no pvpython or xvfb-run: the ParaView render cannot run")
-  set_tests_properties(render_collapse PROPERTIES DISABLED TRUE)
+  add_test(NAME render_3d COMMAND ${CMAKE_COMMAND} -E echo "no pvpython or xvfb-run: the ParaView render cannot run")
+  set_tests_properties(render_collapse render_3d PROPERTIES DISABLED TRUE)
 endif()
 
 # Every test runs on one OpenMP thread: CTest runs as many tests at once as there are cores, and
