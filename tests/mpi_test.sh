@@ -237,8 +237,30 @@ PY
 # (40 wide and 40 rows high, 1600 particles: four slabs are each wider than the halo.)
 check column-md 40,0 "$src/cases/column-md" --set particles.columns=40 --set particles.rows=40 --set 'box.hi=[40.0, 120.0]' \
     --set stages.0.duration=2 --set stages.0.frame_interval=2 --set stages.1.duration=3 --set stages.1.thermo_interval=0.5 \
-    --set stages.1.frame_interval=3
+    --set stages.1.frame_interval=3 --set 'output.formats=["vtk", "xyz"]'
 same_fields column-md 3
+# Its extended XYZ frames: one file a frame, every rank's particles gathered at rank 0 (in id
+# order), the serial run's rows (in its own order) to round-off.
+for n in $several; do
+  "$python" - "$work/column-md-serial" "$work/column-md-$n" <<'PY'
+import glob, os, sys
+import numpy as np
+def load(path):
+    lines = open(path).read().split("\n")
+    rows = [l.split() for l in lines[2:2 + int(lines[0])]]
+    values = np.array([[float(x) for x in r[1:]] for r in rows])
+    order = np.argsort(values[:, 3])  # by id
+    return lines[1], [rows[k][0] for k in order], values[order]
+a, b = sys.argv[1], sys.argv[2]
+files = sorted(glob.glob(a + "/frames/particles_*.xyz"))
+assert files and len(files) == len(glob.glob(b + "/frames/particles_*.xyz")), f"{b}: other .xyz frames than the serial run's"
+(ha, sa, va), (hb, sb, vb) = load(files[-1]), load(b + "/frames/" + os.path.basename(files[-1]))
+assert ha == hb and sa == sb, f"{b}: the last .xyz frame's header or species differ from the serial run's"
+worst = (np.abs(va - vb).max(axis=0) / np.maximum(np.abs(va).max(axis=0), 1e-300)).max()
+print(f"{b}: {len(va)} rows of the last .xyz frame, {worst:.2e} off the serial run")
+assert worst < 1e-8  # round-off, as the frames' (check above)
+PY
+done
 # The same for the SPAM column of the rho^3 - rho^2 fluid, with the surface and core terms, its
 # fields' pressure tensor from each particle's stress.
 check spam-collapse 40,0 "$src/cases/column-spam-collapse" --set particles.columns=40 --set 'box.hi=[40.0, 80.0]' \
@@ -280,8 +302,26 @@ PY
 lj_fluid="(2048/0.8)**(1/3)"
 check lj-fluid "$lj_fluid,$lj_fluid,$lj_fluid" "$src/cases/lj-fluid" --set 'particles.cells=[8, 8, 8]' --set stages.0.duration=0.5 \
     --set stages.1.duration=1.0 --set stages.1.frame_interval=1.0 --set diagnostics.2.start=0.5 --set diagnostics.3.start=0.5 \
-    --set diagnostics.3.window=0.4 --set checkpoint.interval_steps=60
+    --set diagnostics.3.window=0.4 --set checkpoint.interval_steps=60 --set output.lammps_data=true
 same_tables lj-fluid rdf.csv,diffusion.csv rdf_samples,diffusion_einstein_all,diffusion_gk_all
+# Its final.data: every rank's particles gathered at rank 0, in id order, as the serial run's.
+for n in $several; do
+  "$python" - "$work/lj-fluid-serial/final.data" "$work/lj-fluid-$n/final.data" <<'PY'
+import sys
+import numpy as np
+def load(path):
+    lines = open(path).read().split("\n")
+    atoms, velocities = lines.index("Atoms # atomic"), lines.index("Velocities")
+    rows = lambda a, b: np.array([[float(x) for x in l.split()] for l in lines[a:b] if l.strip()])
+    return lines[2:atoms], rows(atoms + 1, velocities), rows(velocities + 1, len(lines))
+(ha, xa, va), (hb, xb, vb) = load(sys.argv[1]), load(sys.argv[2])
+assert ha == hb, f"{sys.argv[2]}: its counts, box or masses differ from the serial run's"
+assert xa.shape == xb.shape and (xa[:, :2] == xb[:, :2]).all(), f"{sys.argv[2]}: other atoms or types than the serial run's"
+dx, dv = np.abs(xa[:, 2:] - xb[:, 2:]).max(), np.abs(va[:, 1:] - vb[:, 1:]).max()
+print(f"{sys.argv[2]}: {len(xa)} atoms, positions {dx:.2e}, velocities {dv:.2e} off the serial run")
+assert dx < 1e-8 and dv < 1e-8  # round-off, as the frames' (check above)
+PY
+done
 # The free expansions at a quarter of the side (1024 particles): the MD one's entropy estimates
 # (the particles' smooth averages completed on their owners, the grid's sums over the ranks) and
 # its grid fields; the SPAM one's mixing of the streams (each particle's unwrapped position travels

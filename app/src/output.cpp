@@ -222,7 +222,8 @@ void FrameSeries::write(const Frame& frame) {
   add(frame.time, file);
 }
 
-void FrameSeries::write_piece(const Frame& piece, int rank, int ranks, const std::function<void()>& all_written) {
+void FrameSeries::write_piece(const Frame& piece, int rank, int ranks, const std::function<void()>& all_written, const Frame* gathered) {
+  if (xyz_ && gathered) write_xyz(dir_ / fs::path(name(entries_.size())).replace_extension(".xyz"), *gathered);
   const fs::path whole = fs::path(name(entries_.size())).replace_extension(".pvtp");
   const std::string stem = whole.stem().string();
   write_vtp(dir_ / whole.parent_path() / fmt::format("{}_p{}.vtp", stem, rank), piece);

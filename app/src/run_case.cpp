@@ -297,11 +297,13 @@ class OutputObserver final : public Observer<D> {
     if (fields_) field_frames_->write(make_fields(s, y, *fields_, time, diagnostics_));
     thermo_->flush();
   }
-  /// An MPI run's frame: this rank's piece, with the arrays the case chose (RankObserver).
+  /// An MPI run's frame: this rank's piece, with the arrays the case chose (RankObserver); with
+  /// extended XYZ frames also the whole frame, gathered at rank 0, which writes it.
   void write_piece(Frame f, Communicator& comm) {
     if (!choices_.frames) return;
     if (choices_.arrays) f.arrays = chosen(std::move(f.arrays), *choices_.arrays, choices_.arrays_key);
-    frames_.write_piece(f, comm.rank(), comm.size(), [&] { comm.sum(0.0); });
+    const std::optional<Frame> whole = choices_.xyz ? gathered(f, comm) : std::nullopt;
+    frames_.write_piece(f, comm.rank(), comm.size(), [&] { comm.sum(0.0); }, whole ? &*whole : nullptr);
     if (thermo_) thermo_->flush();
   }
   /// An MPI run's grid fields: every rank samples its own particles into the sums of every rank
@@ -334,6 +336,41 @@ class OutputObserver final : public Observer<D> {
 
  private:
   double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+
+  // Every rank's piece of a frame gathered at rank 0, in the order of the ids (collective; the
+  // other ranks get nothing): the extended XYZ file is one file a frame.
+  static std::optional<Frame> gathered(const Frame& piece, Communicator& comm) {
+    std::size_t width = 5;  // id, group, x, y, z, then the arrays' components
+    for (const PointArray& a : piece.arrays) width += std::size_t(a.components);
+    std::vector<double> mine;
+    mine.reserve(piece.id.size() * width);
+    for (std::size_t i = 0; i < piece.id.size(); ++i) {
+      mine.insert(mine.end(), {double(piece.id[i]), double(piece.group[i]), piece.points[3 * i], piece.points[3 * i + 1], piece.points[3 * i + 2]});
+      for (const PointArray& a : piece.arrays)
+        for (int c = 0; c < a.components; ++c) mine.push_back(a.values[std::size_t(a.components) * i + std::size_t(c)]);
+    }
+    const std::vector<double> all = comm.gather(mine, 0);
+    if (comm.rank() != 0) return std::nullopt;
+    const std::size_t n = all.size() / width;
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), std::size_t(0));
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[width * a] < all[width * b]; });
+    Frame whole = piece;  // its time, box, group names and arrays' names
+    whole.points.resize(3 * n);
+    whole.id.resize(n);
+    whole.group.resize(n);
+    for (PointArray& a : whole.arrays) a.values.resize(std::size_t(a.components) * n);
+    for (std::size_t r = 0; r < n; ++r) {
+      const double* row = all.data() + width * order[r];
+      whole.id[r] = std::int64_t(row[0]);
+      whole.group[r] = std::int32_t(row[1]);
+      std::copy(row + 2, row + 5, whole.points.begin() + std::ptrdiff_t(3 * r));
+      std::size_t k = 5;
+      for (PointArray& a : whole.arrays)
+        for (int c = 0; c < a.components; ++c) a.values[std::size_t(a.components) * r + std::size_t(c)] = row[k++];
+    }
+    return whole;
+  }
 
   // The frame arrays the case asked for ([output] arrays), in its order; a name the frames do
   // not have is the case's error, found at the first frame (the arrays come from the terms and
@@ -457,24 +494,42 @@ void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bo
     if (!o.op->distributed()) refuse(fmt::format("operation {}", o.op->name()));
   for (const auto& d : sim.diagnostics)
     if (!d->distributed()) refuse(fmt::format("diagnostic {}", d->name()));
-  if (sim.output.lammps_data) refuse("output.lammps_data");
-  if (sim.output.xyz) refuse("extended XYZ frames (output.formats \"xyz\"; the .vtp pieces are written)");
   const NeighbourList<D>* list = sim.system.neighbours();
   if (!list) refuse("a model without pair forces (nothing to decompose)");
   cut(sim, comm, restored);
   sim.redecompose = [comm](Simulation<D>& s) { cut(s, comm, true); };
 }
 
-// The state as a LAMMPS data file (`write_data`, atom style atomic), which read_data and spam's
-// own reader take: ids from 1 in spam's id order, a type per group (type k + 1 is group k, its
-// name in the Masses comment), the box, the positions (wrapped into the box on periodic axes) and
-// the velocities. An open axis gets the box's bounds widened to hold every particle, since
-// LAMMPS drops atoms outside a data file's box; the unused axes of 1D and 2D get [-0.5, 0.5].
+// The particles a LAMMPS data file holds, a row each: id, group, mass, x (D), v (D). Under a
+// decomposition each rank packs its own and rank 0 gets every rank's (collective; the others get
+// theirs back).
 template <int D>
-std::string lammps_data(const Simulation<D>& sim, const std::string& name) {
+std::vector<double> data_rows(const Simulation<D>& sim) {
+  const Particles& p = sim.system.particles();
+  const std::size_t n = sim.system.owned(sim.state);
+  std::vector<double> rows;
+  rows.reserve(n * (3 + 2 * D));
+  for (std::size_t i = 0; i < n; ++i) {
+    rows.insert(rows.end(), {double(p.id[i]), double(p.group[i]), sim.system.mass(i)});
+    for (int a = 0; a < D; ++a) rows.push_back(sim.state.x()(a, Eigen::Index(i)));
+    for (int a = 0; a < D; ++a) rows.push_back(sim.state.v()(a, Eigen::Index(i)));
+  }
+  return sim.system.gather_at_root(std::move(rows));
+}
+
+// The particles `rows` (data_rows) as a LAMMPS data file (`write_data`, atom style atomic), which
+// read_data and spam's own reader take: ids from 1 in spam's id order, a type per group (type
+// k + 1 is group k, its name in the Masses comment), the box, the positions (wrapped into the box
+// on periodic axes) and the velocities. An open axis gets the box's bounds widened to hold every
+// particle, since LAMMPS drops atoms outside a data file's box; the unused axes of 1D and 2D get
+// [-0.5, 0.5].
+template <int D>
+std::string lammps_data(const Simulation<D>& sim, const std::vector<double>& rows, const std::string& name) {
+  constexpr std::size_t stride = 3 + 2 * D;
   const Box<D>& box = sim.system.box();
   const Particles& p = sim.system.particles();
-  const std::size_t n = sim.state.particles();
+  const std::size_t n = rows.size() / stride;
+  const auto row = [&](std::size_t i) { return rows.data() + stride * i; };
   std::array<double, 3> lo, hi;
   std::array<bool, 3> periodic;
   padded_box(box, lo, hi, periodic);
@@ -482,7 +537,7 @@ std::string lammps_data(const Simulation<D>& sim, const std::string& name) {
   for (int a = 0; a < D; ++a) {
     const double length = box.hi[a] - box.lo[a];
     for (std::size_t i = 0; i < n; ++i) {
-      double q = sim.state.x()(a, Eigen::Index(i));
+      double q = row(i)[3 + a];
       if (periodic[std::size_t(a)]) {
         q -= length * std::floor((q - box.lo[a]) / length);
         if (q >= box.hi[a]) q = box.lo[a];  // round-off at the upper face
@@ -498,24 +553,24 @@ std::string lammps_data(const Simulation<D>& sim, const std::string& name) {
   }
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t(0));
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return row(a)[0] < row(b)[0]; });
   std::string t = fmt::format("LAMMPS data file written by spam: case {}, t = {:.17g}, step {}\n\n{} atoms\n{} atom types\n\n", name, sim.time,
                               sim.step, n, p.group_names.size());
   for (std::size_t a = 0; a < 3; ++a) t += fmt::format("{:.17g} {:.17g} {}lo {}hi\n", lo[a], hi[a], "xyz"[a], "xyz"[a]);
   t += "\nMasses\n\n";
   std::vector<double> mass(p.group_names.size(), sim.system.mass());  // one a group (the loader checked)
-  for (std::size_t i = n; i-- > 0;) mass[std::size_t(p.group[i])] = sim.system.mass(i);
+  for (std::size_t i = n; i-- > 0;) mass[std::size_t(row(i)[1])] = row(i)[2];
   for (std::size_t g = 0; g < p.group_names.size(); ++g) t += fmt::format("{} {:.17g} # {}\n", g + 1, mass[g], p.group_names[g]);
   t += "\nAtoms # atomic\n\n";
   for (std::size_t r = 0; r < n; ++r) {
     const std::size_t i = order[r];
-    t += fmt::format("{} {} {:.17g} {:.17g} {:.17g}\n", r + 1, p.group[i] + 1, x[i][0], x[i][1], x[i][2]);
+    t += fmt::format("{} {} {:.17g} {:.17g} {:.17g}\n", r + 1, std::size_t(row(i)[1]) + 1, x[i][0], x[i][1], x[i][2]);
   }
   t += "\nVelocities\n\n";
   for (std::size_t r = 0; r < n; ++r) {
     const std::size_t i = order[r];
     std::array<double, 3> v{0.0, 0.0, 0.0};
-    for (int a = 0; a < D; ++a) v[std::size_t(a)] = sim.state.v()(a, Eigen::Index(i));
+    for (int a = 0; a < D; ++a) v[std::size_t(a)] = row(i)[3 + D + a];
     t += fmt::format("{} {:.17g} {:.17g} {:.17g}\n", r + 1, v[0], v[1], v[2]);
   }
   return t;
@@ -623,7 +678,10 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
     throw;
   }
   observer.finish();
-  if (sim.output.lammps_data && r.exit == "completed") write_atomically(o.out / "final.data", lammps_data(sim, info.name));
+  if (sim.output.lammps_data && r.exit == "completed") {  // (every rank: the rows are gathered)
+    const std::vector<double> rows = data_rows(sim);
+    if (root) write_atomically(o.out / "final.data", lammps_data(sim, rows, info.name));
+  }
   const std::size_t final_particles =
       distributed ? std::size_t(o.comm->sum(double(sim.system.owned(sim.state)))) : sim.state.particles();
   // The ghosts of every rank at the last rebuild, and the most on one (the halo's volume).

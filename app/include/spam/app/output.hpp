@@ -85,8 +85,9 @@ class FrameSeries {
   /// One rank's piece of a frame of `ranks` (an MPI run): frames/STEM_NNNNNN_pR.vtp. Once
   /// `all_written` returns (every rank has written its piece), rank 0 writes the frame's
   /// .pvtp, which lists the pieces, and the collection, which lists the .pvtp: ParaView opens
-  /// the frame as one dataset.
-  void write_piece(const Frame& piece, int rank, int ranks, const std::function<void()>& all_written);
+  /// the frame as one dataset. With extended XYZ frames rank 0 passes the `gathered` frame (every
+  /// rank's particles), which it writes as the frame's one .xyz file.
+  void write_piece(const Frame& piece, int rank, int ranks, const std::function<void()>& all_written, const Frame* gathered = nullptr);
   void write(const ImageFrame& frame);  ///< .vti
   std::size_t count() const { return entries_.size(); }
   /// The collection's entries (time, file name relative to the output directory).
