@@ -66,8 +66,9 @@ struct Layers : Observer<2> {
   }
 };
 
-void check_two_layers(double W, double H, double g) {
-  const double settle = 15 * std::sqrt(H / g), rest = 20 * std::sqrt(H / g);
+// Settled for `settle` sqrt(H / g), then free for `rest` sqrt(H / g).
+void check_two_layers(double W, double H, double g, double settle_times = 15, double rest_times = 20) {
+  const double settle = settle_times * std::sqrt(H / g), rest = rest_times * std::sqrt(H / g);
   const std::vector<std::string> set = {
       fmt::format("terms.0.gravity.acceleration=[0.0, -{}]", g), fmt::format("stages.0.duration={}", settle),
       fmt::format("stages.1.duration={}", rest), "stages.1.frame_interval=5", fmt::format("diagnostics.0.start={}", settle),
@@ -95,10 +96,13 @@ void check_two_layers(double W, double H, double g) {
                                  "largest speed {:.2e} sqrt(g H); heavy top {:.4f} (its row's spread {:.2e}), light bottom {:.4f}",
                                  W, H, floor, weight, worst / weight, alternation / weight, watch.speed, watch.heavy_top, watch.top_spread,
                                  watch.light_bottom));
-  // The single liquid's bounds (above): the floor within 1% of the weight, rows within 0.5%, no
-  // alternation above 1%, speeds below 1e-3 sqrt(g H). A heavy liquid's density 2% off (its
-  // weight is two thirds of the floor's) would move the floor by 1.3%, and the single liquid's
-  // forms push the interface with twice g (test_spam: two_liquids_at_one_pressure_stay_at_rest).
+  // The single liquid's bounds (test_hydrostatic_tank): the floor within 1% of the weight, rows
+  // within 0.5%, no alternation above 1%, speeds below 1e-3 sqrt(g H). A heavy liquid's density
+  // 2% off (its weight is two thirds of the floor's) would move the floor by 1.3%, and the single
+  // liquid's forms push the interface with twice g (test_spam:
+  // two_liquids_at_one_pressure_stay_at_rest). Measured (40 x 20; the suite's 20 x 20): floor
+  // 6e-4 (6e-4) below the weight, rows 0.37% (0.44%, the two beside the interface, where SPH
+  // smooths the jump of the gradient), alternation 0.40% (0.37%), speeds 1.1e-4 (2.2e-4).
   BOOST_TEST(std::abs(floor - weight) < 0.01 * weight);
   BOOST_TEST(worst < 0.005 * weight);
   BOOST_TEST(alternation < 0.01 * weight);
@@ -111,7 +115,9 @@ void check_two_layers(double W, double H, double g) {
 
 }  // namespace
 
-BOOST_AUTO_TEST_CASE(two_small_layers_stay_hydrostatic) { check_two_layers(20, 20, 0.05); }
+// The suite's: the same tank half as wide, settled for 10 sqrt(H / g) and free for 5 (a third of
+// the steps: its sanitized run is a minute).
+BOOST_AUTO_TEST_CASE(two_small_layers_stay_hydrostatic) { check_two_layers(20, 20, 0.05, 10, 5); }
 
 BOOST_AUTO_TEST_CASE(the_shipped_two_layers_stay_hydrostatic, *boost::unit_test::label("long")) { check_two_layers(40, 20, 0.05); }
 
