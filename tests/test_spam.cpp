@@ -484,6 +484,17 @@ BOOST_AUTO_TEST_CASE(two_liquids_take_colagrossi_and_landrinis_pair_terms) {
   BOOST_TEST(momentum.norm() < 1e-13 * size);
 }
 
+// The same two liquids on the liquid's vector path (liquid.hpp) against the plain path, as for
+// one liquid above: with Monaghan's artificial viscosity, delta-SPH within each material and
+// gravity, scrambled; the same 1e-14 of the largest rate.
+BOOST_AUTO_TEST_CASE(two_liquids_take_the_same_pair_terms_on_the_vector_path,
+                     *boost::unit_test::precondition([](boost::unit_test::test_unit_id) {
+                       return boost::test_tools::assertion_result(simd::avx2_supported());
+                     })) {
+  check_liquid_rows<2>(two_liquids("[terms.artificial_viscosity]\nalpha = 0.5\nbeta = 1.0\n[terms.density_diffusion]\ndelta = 0.1\n"
+                                   "[terms.gravity]\nacceleration = [0.0, -0.3]\n"));
+}
+
 // The energy K + sum_i m_i e_i(rho_i) of two liquids without dissipation is constant in time:
 // sum_i m_i v_i . a_i + sum_i m_i (p_i / rho_i^2) drho_i/dt = 0 pair by pair (phases.hpp), to
 // round-off against the sizes of the terms summed, on the scrambled configuration. A motion and a

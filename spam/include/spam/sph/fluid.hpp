@@ -267,6 +267,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         parallel_for(n, [&](std::size_t i) { cs_[i] = std::sqrt(c2_[i]); });
       }
       liquid_pairs = {p_.data(), rho_.data(), c2_.data(), cs_.data(), m_.artificial, m_.density_diffusion, c0_, g_};
+      if (several) liquid_pairs.material = phases_.materials_of_particles(), liquid_pairs.c0_of = phases_.rest_sound_speeds();
     }
     scatter_add(n, dydt.data(), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
       ColumnsMap<D> a(out.data() + at_v, D, Eigen::Index(n)), dx(out.data(), D, Eigen::Index(n));
@@ -617,7 +618,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   // shifting, wall particles, a solid's heat).
   bool liquid_rows(const Context<D>& c, std::size_t at_heat) const {
     return vector_rows<K, D>(c) && isotropic_stress() && !m_.viscosity && !m_.conduction && !m_.artificial_conductivity && !m_.eos.thermal() &&
-           !m_.xsph && !m_.shifting && !m_.boundary && at_heat == 0 && !phases_.several();
+           !m_.xsph && !m_.shifting && !m_.boundary && at_heat == 0;
   }
   // The stress over rho^2: the elastic part less the viscous stress of the tensor form.
   Tensor stress(const Tensor& elastic, double rho, const Tensor& G) const {

@@ -4,8 +4,11 @@
 // density diffusion (diffusion.hpp), and nothing else in the pair (Fluid::liquid_rows: no
 // viscosity, conduction, XSPH, shifting, energy equation, wall particles or solid). The pair
 // terms are the general loop's, four partners at a time (pairs.hpp's walk_rows_by_four); the
-// mirror images, gravity and the rest stay where they are. Its sums differ from the plain loop's
-// in their order alone (round-off).
+// mirror images, gravity and the rest stay where they are. With several materials (phases.hpp)
+// the pairs take the volume forms of the motion and the continuity, and the diffusion acts between
+// particles of one material. Its sums differ from the plain loop's in their order alone
+// (round-off).
+#include <cstdint>
 #include <optional>
 
 #include "spam/core/simd.hpp"
@@ -27,14 +30,16 @@ struct LiquidPairs {
   std::optional<DensityDiffusion> diffusion;
   double c0 = 0.0;             ///< the rest sound speed (diffusion)
   Vec<D> g = Vec<D>::Zero();   ///< gravity (the diffusion's hydrostatic correction)
+  const std::uint8_t* material = nullptr;  ///< several materials: each particle's (else null)
+  const double* c0_of = nullptr;           ///< and each material's rest sound speed
 };
 
 namespace detail {
 // The pair terms of the rows [begin, end): accelerations into a, the continuity density (rate
-// and diffusion) into drho where it is not null.
-template <int D, class K>
-SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Context<D>& c, const State<D>& y, const LiquidPairs<D>& q,
-                                                    std::size_t begin, std::size_t end, double* __restrict a, double* __restrict drho) {
+// and diffusion) into drho where it is not null; `Several`: of several materials.
+template <bool Several, int D, class K>
+SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_rows_avx2(const K& kernel, const Context<D>& c, const State<D>& y, const LiquidPairs<D>& q,
+                                                         std::size_t begin, std::size_t end, double* __restrict a, double* __restrict drho) {
   if constexpr (VectorKernel<K>) {
     using simd::Double4;
     const double* __restrict v = y.v().data();
@@ -47,7 +52,10 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
     const bool av = bool(q.artificial), diffuse = bool(q.diffusion) && drho;
     const double alpha = av ? q.artificial->alpha : 0.0, beta = av ? q.artificial->beta : 0.0, eps_h2 = av ? q.artificial->epsilon * h * h : 0.0;
     const bool hydrostatic = diffuse && q.diffusion->hydrostatic && !q.g.isZero(0.0);
-    const double psi = diffuse ? 2.0 * q.diffusion->delta * 0.5 * h * q.c0 : 0.0;  // delta-SPH's 2 delta (h/2) c0
+    const double psi0 = diffuse ? 2.0 * q.diffusion->delta * 0.5 * h : 0.0;  // delta-SPH's 2 delta (h/2), times c0
+    const std::uint8_t* const material = q.material;
+    double psi = psi0 * q.c0;
+    std::uint8_t mati = 0;
     double grav[D];
     for (int k = 0; k < D; ++k) grav[k] = q.g[k];
     const K w = kernel;
@@ -60,6 +68,7 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
           mi = own ? own[i] : m;
           pi = p[i], rhoi = rho[i];
           c2i = c2 ? c2[i] : 0.0, ci = cs ? cs[i] : 0.0;
+          if constexpr (Several) mati = material[i], psi = psi0 * q.c0_of[mati];
           for (int k = 0; k < D; ++k) {
             vi[k] = v[D * i + std::size_t(k)];
             sa[k] = 0.0;
@@ -73,7 +82,11 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
           const Double4 mj = four_masses(own, m, j), rhoj = gather(rho, j);
           Double4 vij[D];
           four_differences<D>(v, vi, j, vij);  // v_i - v_j
-          Double4 P = pi + gather(p, j);
+          Double4 P;
+          if constexpr (Several)  // (P_i + P_j) / (rho_i rho_j)
+            P = pi * (rhoi / rhoj) + gather(p, j) * (rhoj / rhoi);
+          else
+            P = pi + gather(p, j);
           if (av) {  // Pi_ij for the approaching pairs (v_ij . r < 0)
             Double4 vr = vij[0] * r[0];
             for (int k = 1; k < D; ++k) vr += vij[k] * r[k];
@@ -92,7 +105,11 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
           }
           subtract_at_four<D>(a, j, aj);
           if (!drho) return;
-          Double4 into_i = mj * dot, into_j = mi * dot;
+          Double4 into_i, into_j;
+          if constexpr (Several)  // rho_i V_j and rho_j V_i
+            into_i = mj / rhoj * rhoi * dot, into_j = mi / rhoi * rhoj * dot;
+          else
+            into_i = mj * dot, into_j = mi * dot;
           if (diffuse) {
             Double4 hydro = {};
             if (hydrostatic) {  // rho_ij g.(x_j - x_i) / c_ij^2
@@ -100,7 +117,12 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
               for (int k = 1; k < D; ++k) gr += grav[k] * -r[k];
               hydro = (rhoi + rhoj) * gr / (c2i + gather(c2, j));
             }
-            const Double4 s = psi * (rhoj - rhoi - hydro) * f;
+            Double4 s = psi * (rhoj - rhoi - hydro) * f;
+            if constexpr (Several) {  // between particles of one material only
+              const Double4 same = {material[j[0]] == mati ? 1.0 : 0.0, material[j[1]] == mati ? 1.0 : 0.0, material[j[2]] == mati ? 1.0 : 0.0,
+                                    material[j[3]] == mati ? 1.0 : 0.0};
+              s = s * same;
+            }
             into_i += mj / rhoj * s;
             into_j -= mi / rhoi * s;
           }
@@ -115,7 +137,7 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
             vij[k] = vi[k] - v[D * j + std::size_t(k)];
             vr += vij[k] * r[k];
           }
-          double P = pi + p[j];
+          double P = Several ? pi * (rhoi / rhoj) + p[j] * (rhoj / rhoi) : pi + p[j];
           if (av && vr < 0.0) {
             const double mu = h * vr / (r2 + eps_h2);
             P += (-alpha * 0.5 * (ci + cs[j]) * mu + beta * mu * mu) / (0.5 * (rhoi + rhoj));
@@ -128,8 +150,8 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
             dot += vij[k] * g;
           }
           if (!drho) return;
-          double into_i = mj * dot, into_j = mi * dot;
-          if (diffuse) {
+          double into_i = Several ? mj / rhoj * rhoi * dot : mj * dot, into_j = Several ? mi / rhoi * rhoj * dot : mi * dot;
+          if (diffuse && (!Several || material[j] == mati)) {
             double hydro = 0.0;
             if (hydrostatic) {
               double gr = 0.0;
@@ -148,6 +170,16 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void liquid_avx2(const K& kernel, const Contex
           if (drho) drho[i] += simd::sum(drhoi) + srho;
         });
   }
+}
+
+// The pair terms of the rows [begin, end), of one material or of several (LiquidPairs::material).
+template <int D, class K>
+void liquid_avx2(const K& kernel, const Context<D>& c, const State<D>& y, const LiquidPairs<D>& q, std::size_t begin, std::size_t end,
+                 double* a, double* drho) {
+  if (q.material)
+    liquid_rows_avx2<true>(kernel, c, y, q, begin, end, a, drho);
+  else
+    liquid_rows_avx2<false>(kernel, c, y, q, begin, end, a, drho);
 }
 }  // namespace detail
 

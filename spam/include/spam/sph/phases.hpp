@@ -1,6 +1,7 @@
 #pragma once
-// Several liquids in one SPAM term: groups of particles may each be a material of their own (an
-// equation of state and a start density; [[terms.materials]]), the term's own being material 0.
+// Several materials in one SPAM term: groups of particles may each be a material of their own (an
+// equation of state, a start density and, for a solid, its deviatoric model; [[terms.materials]]),
+// the term's own being material 0.
 // With more than one material the pair terms take the forms that see no interface in a uniform
 // pressure (Colagrossi & Landrini, J. Comput. Phys. 191, 448 (2003)):
 //   motion      dv_i/dt = -sum_j m_j (P_i + P_j) / (rho_i rho_j) . grad_i w_ij,
@@ -75,6 +76,10 @@ class Phases {
   /// The rest sound speed of i's material (density diffusion).
   double c0(std::size_t i) const { return c0_[material(i)]; }
   bool same(std::size_t i, std::size_t j) const { return !several() || at_[i] == at_[j]; }
+  /// Each particle's material as assigned (several materials), and each material's rest sound
+  /// speed: for the liquid's vector path (liquid.hpp).
+  const std::uint8_t* materials_of_particles() const { return at_.data(); }
+  const double* rest_sound_speeds() const { return c0_.data(); }
   /// i's solid model, or null where i is a liquid.
   const materials::ElasticPlastic* solid(std::size_t i) const {
     const auto& s = materials_[material(i)].solid;
