@@ -445,7 +445,7 @@ std::pair<Columns<2>, std::vector<double>> two_liquid_sums(const Simulation<2>& 
 // The term's rates for two liquids against the sums written out, on a scrambled configuration
 // (positions moved by up to 0.2, velocities up to 0.5, densities 30% either way), with density
 // diffusion: to 1e-12 of the largest rate (round-off: the loop and the written-out sums add the
-// same terms in different orders; measured 6e-16 and 2e-16). The single liquid's forms differ
+// same terms in different orders; measured 6e-16 and 3e-16). The single liquid's forms differ
 // from them by far more (measured: 0.63 and 0.18 of the largest rate), so the check tells the
 // two apart.
 BOOST_AUTO_TEST_CASE(two_liquids_take_colagrossi_and_landrinis_pair_terms) {
