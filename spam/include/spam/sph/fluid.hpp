@@ -303,7 +303,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
             return;
           }
           Effect x = with(isotropic, i, j, r, f);
-          if (!phases_.diffuse(i, j)) x.diffusion = 0.0;
+          if (m_.density_diffusion && !phases_.diffuse(i, j)) x.diffusion = 0.0;
           apply(i, x, 1.0, mass(j), rho_[j]);
           apply(j, x, -1.0, mass(i), rho_[i]);
         });
@@ -346,7 +346,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
           const double rho_o = rho_[j] * (1.0 + image.head(y.x().col(Eigen::Index(j)), g_) / c2_[j]);
           x.diffusion = density_diffusion<D>(*m_.density_diffusion, rho_[i], rho_o, c2_[i], c2_[j], r, f, h, phases_.c0(i), g_);
         }
-        if (!phases_.diffuse(i, j)) x.diffusion = 0.0;
+        if (m_.density_diffusion && !phases_.diffuse(i, j)) x.diffusion = 0.0;
         apply(i, x, 1.0, mass(j), rho_[j]);
       });
     }, c.neighbours->row_starts());
