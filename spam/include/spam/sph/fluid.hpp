@@ -84,7 +84,6 @@ class Fluid final : public Term<D>, public Continuum<D> {
     if (m_.artificial_stress) w_spacing_ = w_.value(m_.artificial_stress->spacing);
     if (m_.shifting) shift_weight_.emplace(w_, *m_.shifting);
     if (m_.viscosity && m_.viscosity_form == ViscosityForm::pair) pair_viscosity_.emplace(*m_.viscosity);
-    c0_ = std::sqrt(m_.eos.sound_speed2(m_.eos.zero_pressure_density(), 0.0));
     phases_ = Phases({m_.eos, m_.start_density, m_.solid}, m_.materials, m_.material_of_group);
     solid_ = phases_.any_solid();
   }
@@ -266,7 +265,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
         cs_.resize(n);
         parallel_for(n, [&](std::size_t i) { cs_[i] = std::sqrt(c2_[i]); });
       }
-      liquid_pairs = {p_.data(), rho_.data(), c2_.data(), cs_.data(), m_.artificial, m_.density_diffusion, c0_, g_};
+      liquid_pairs = {p_.data(), rho_.data(), c2_.data(), cs_.data(), m_.artificial, m_.density_diffusion, phases_.rest_sound_speeds()[0], g_};
       if (several) liquid_pairs.material = phases_.materials_of_particles(), liquid_pairs.c0_of = phases_.rest_sound_speeds();
     }
     scatter_add(n, dydt.data(), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
@@ -637,7 +636,6 @@ class Fluid final : public Term<D>, public Continuum<D> {
   bool solid_ = false;  // whether any material is a solid: the term carries the solid's fields
   std::optional<PairViscosity<D>> pair_viscosity_;
   std::optional<ShiftWeight> shift_weight_;
-  double c0_ = 0.0;  // a liquid's sound speed at its rest density (density diffusion's vector path)
   Phases phases_;    // each particle's material
   Vec<D> g_ = Vec<D>::Zero();
   double w_spacing_ = 1.0;  // w(spacing), for the artificial stress

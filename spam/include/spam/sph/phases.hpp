@@ -77,7 +77,7 @@ class Phases {
   double c0(std::size_t i) const { return c0_[material(i)]; }
   bool same(std::size_t i, std::size_t j) const { return !several() || at_[i] == at_[j]; }
   /// Each particle's material as assigned (several materials), and each material's rest sound
-  /// speed: for the liquid's vector path (liquid.hpp).
+  /// speed (the term's own first): for the liquid's vector path (liquid.hpp).
   const std::uint8_t* materials_of_particles() const { return at_.data(); }
   const double* rest_sound_speeds() const { return c0_.data(); }
   /// i's solid model, or null where i is a liquid.
