@@ -5,7 +5,7 @@
 # Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures,
 # under a Nose-Hoover and a Langevin thermostat, tethered to its sites, and with its g(r) and
 # diffusion tables, an open 2D box under gravity whose particles cross the slabs, integrated by
-# verlet, leapfrog and rk4, a walled box with friction, a reflecting wall and its shape's
+# verlet, leapfrog, rk4 and gear, an fcc crystal's FIRE minimisation, a walled box with friction, a reflecting wall and its shape's
 # quantiles, the MD free expansion's entropies; the SPAM term on fourteen scenes (a gas with and without XSPH, the Taylor-Green
 # vortices, the dam break with its gauge and level probes, Sod's tube in 1D, Rayleigh-Benard, a
 # yielding and failing solid, a tank of wall particles, the lid-driven cavity with its sliding
@@ -120,6 +120,34 @@ check lj-tether "$lj,$lj,$lj" "$src/tests/mpi/lj-tether.toml"
 # whichever rank holds it.
 check lj-langevin "$lj,$lj,$lj" "$src/tests/mpi/lj-thermo.toml" --set operations.0.type=langevin --set operations.0.damping=0.5 \
     --set operations.0.seed=3
+# A minimize stage (FIRE, core/fire.hpp): its power F . v, the norms |F| and |v| and the largest
+# step are sums and maxima over every rank's particles, and its forces travel with them. The
+# shaken crystal returns to its perfect fcc lattice, whose energy is a lattice sum (below).
+lj_crystal=$(awk 'BEGIN { printf "%.17g", 8 * 4 ^ (1 / 3) }')
+check lj-minimize "$lj_crystal,$lj_crystal,$lj_crystal" "$src/tests/mpi/lj-minimize.toml"
+for n in serial $ranks; do
+  "$python" - "$work/lj-minimize-serial" "$work/lj-minimize-$n" <<'PY'
+import itertools, json, sys
+import numpy as np
+serial, run = (json.load(open(d + "/run.json"))["minimize"]["quench"] for d in sys.argv[1:])
+assert run["converged"] == 1 and run["iterations"] == serial["iterations"], (run, serial)
+with open(sys.argv[2] + "/thermo.csv") as f:
+    energy = float(f.readlines()[-1].split(",")[3])
+# The cut and shifted Lennard-Jones energy of the perfect lattice: 2048 atoms, each with half its
+# pair energies to the 54 neighbours within 2.5 sigma (fcc at number density 1).
+a, rc = 4 ** (1 / 3), 2.5
+basis = a * np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+cells = a * np.array(list(itertools.product(range(-3, 4), repeat=3)), dtype=float)
+r = np.linalg.norm((cells[:, None, :] + basis[None, :, :]).reshape(-1, 3), axis=1)
+r = r[(r > 0) & (r < rc)]
+u = lambda r: 4 * (r ** -12 - r ** -6)
+lattice = 2048 * 0.5 * (u(r) - u(rc)).sum()
+# At |F| < 1e-6 the energy is within about |F|^2 / k of the minimum (measured 3e-9, 2e-13 of
+# it); one atom left a hundredth of sigma off its site costs k 1e-4 / 2, about 3e-3.
+print(f"{sys.argv[2]}: {run['iterations']} FIRE iterations, energy {energy:.12f} against the lattice's {lattice:.12f}")
+assert abs(energy - lattice) < 1e-10 * abs(lattice), (energy, lattice)
+PY
+done
 check open-2d 0,0 "$src/tests/mpi/open-box.toml"
 # One-body terms (a wall, friction), a reflecting wall and quantile diagnostics, on leapfrog: its
 # rates of the last step's end (at the predicted velocity, with friction) migrate with the
@@ -135,6 +163,9 @@ check open-2d-tall 0,0 "$src/tests/mpi/open-box.toml" --set particles.columns=30
 # Methods that may rebuild the list within a step (on each rank alone, with a skin more of ghosts).
 check open-2d-leapfrog 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=leapfrog
 check open-2d-rk4 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=rk4 --set stages.0.duration=2
+# Gear's predictor-corrector: its five Nordsieck vectors travel with the particles (as states of
+# the particles' shape, core/gear.hpp), the fields' among them on Rayleigh-Benard below.
+check open-2d-gear 0,0 "$src/tests/mpi/open-box.toml" --set integrator.type=gear --set stages.0.duration=2
 
 # The SPAM term (spam/sph/fluid.hpp), whose later passes read what its first summed over pairs:
 # the summation density, the velocity gradient, a wall particle's extrapolation, the surface
@@ -158,6 +189,8 @@ check spam-sod 0 "$src/cases/sod-shock-tube" --set stages.0.duration=0.02 --set 
 # Heated mirrors, the tensor viscosity (the velocity-gradient pass), conduction, the walls' heat
 # flows and the Nusselt number (sums over the ranks).
 check spam-rayleigh-benard 40,0 "$src/cases/rayleigh-benard/small.toml" --set stages.0.duration=10 --set stages.0.thermo_interval=2 --set stages.0.frame_interval=10
+check spam-rayleigh-benard-gear 40,0 "$src/cases/rayleigh-benard/small.toml" --set stages.0.duration=10 --set stages.0.thermo_interval=2 \
+    --set stages.0.frame_interval=10 --set integrator.type=gear
 # The elastic-plastic solid (the velocity gradient, the deviator's Jaumann rate on the own
 # particles, the radial return and failure after each step; its energies and damaged fraction
 # summed over the ranks), struck hard enough to yield and fail: 7.5% of the mass has failed at
@@ -322,6 +355,28 @@ print(f"{sys.argv[2]}: {len(xa)} atoms, positions {dx:.2e}, velocities {dv:.2e} 
 assert dx < 1e-8 and dv < 1e-8  # round-off, as the frames' (check above)
 PY
 done
+# The shipped case as it is (6 x 6 x 6 cells, 864 atoms: two slabs, each 1.6 halos wide) through
+# t = 4 of its rescaling stage, 1000 steps. Verlet's ghosts hold no skin to spare, so its rebuild
+# must come before the step whose drift would pass half the skin; each rescaling changes the
+# velocities after the second kick measured that drift, and Verlet measures it again before the
+# step (VelocityVerlet::look_ahead). A look-ahead guessed from the last step's growth let a particle near a face
+# pass the ghosts' cover near step 850 here. The trajectory is chaotic over 1000 steps, so this
+# checks that it runs to the end with the rescaling's temperature (to round-off).
+mpi 2 "$src/cases/lj-fluid" -o "$work/lj-fluid-shipped" -q --threads 1 --set stages.0.duration=4.0 --set stages.1.duration=0.004
+"$python" - "$work/lj-fluid-shipped" <<'PY'
+import json, sys
+import numpy as np
+out = sys.argv[1]
+run = json.load(open(out + "/run.json"))
+assert run["exit"] == "completed", run["exit"]
+with open(out + "/thermo.csv") as f:
+    names = f.readline().strip().split(",")
+rows = np.loadtxt(out + "/thermo.csv", delimiter=",", skiprows=1)
+t, temperature = rows[:, names.index("time")], rows[:, names.index("T_kinetic_all")]
+assert abs(t[-1] - 4.004) < 1e-12, t[-1]
+assert np.abs(temperature[t <= 4.0] - 2.0).max() < 1e-12, temperature
+print(f"lj-fluid as shipped on 2 ranks: to t = {t[-1]}, kT = 2 to {np.abs(temperature[t <= 4.0] - 2.0).max():.1e}")
+PY
 # The free expansions at a quarter of the side (1024 particles): the MD one's entropy estimates
 # (the particles' smooth averages completed on their owners, the grid's sums over the ranks) and
 # its grid fields; the SPAM one's mixing of the streams (each particle's unwrapped position travels
@@ -346,9 +401,11 @@ check plate-penetration 0,0 "$src/cases/plate-penetration" --set stages.0.durati
 # caught at an early one.
 ckpt=(--set particles.columns=240 --set 'box.hi=[240.0, 20.0]' --set stages.0.duration=20
       --set stages.0.thermo_interval=0.25 --set stages.0.frame_interval=0.5 --set checkpoint.interval_steps=200)
-copy_at_checkpoint() { # copy_at_checkpoint RANKS RUN COPY: runs the open box, copies RUN at its first checkpoint
+copy_at_checkpoint() { # copy_at_checkpoint RANKS RUN COPY [CASE ARGS...]: runs CASE (the open box), copies RUN at its first checkpoint
   local n=$1 run=$2 copy=$3
-  "$mpiexec" -np "$n" "$spam" "$src/tests/mpi/open-box.toml" -o "$run" -q --threads 1 "${ckpt[@]}" &
+  shift 3
+  (($#)) || set -- "$src/tests/mpi/open-box.toml" "${ckpt[@]}"
+  "$mpiexec" -np "$n" "$spam" "$@" -o "$run" -q --threads 1 &
   local launcher=$!
   for _ in $(seq 400); do [[ -e "$run/checkpoint.bin" ]] && break; sleep 0.02; done
   # Frozen while copied (its writes are atomic; a temporary file copied half-written is removed
@@ -412,6 +469,31 @@ assert energy < 1e-10 and dx < 1e-8 and dv < 1e-8
 PY
 done
 
+# A checkpoint within a minimize stage (tests/mpi/lj-minimize.toml, FIRE's 2500 iterations to an
+# unreachable ftol, a checkpoint at its hundredth): FIRE's forces are gathered with the particles,
+# and the resting Verlet's accelerations with them, so that the checkpoint is the one-process
+# file. Restarted on 2 ranks, the outputs are the uninterrupted 2-rank run's byte for byte; on
+# the last rank count, its minimum to round-off.
+fire=("$src/tests/mpi/lj-minimize.toml" --set stages.1.duration=10 --set stages.1.minimize.ftol=1e-14 --set checkpoint.interval_steps=200)
+copy_at_checkpoint 2 "$work/fire-2" "$work/fire-2-copy" "${fire[@]}"
+cp -r "$work/fire-2-copy" "$work/fire-2-other"
+mpi 2 --restart "$work/fire-2-copy" -q --threads 1
+mpi "${ranks##* }" --restart "$work/fire-2-other" -q --threads 1
+"$python" - "$work/fire-2" "$work/fire-2-copy" "$work/fire-2-other" <<'PY'
+import json, sys
+import numpy as np
+whole, same, other = sys.argv[1:]
+restarted = json.load(open(same + "/run.json"))["restarted_at_step"]
+assert 100 < restarted < 2600, f"{same}: restarted at step {restarted}, not within its quench"
+for f in ("thermo.csv", "particles.pvd"):
+    assert open(f"{whole}/{f}", "rb").read() == open(f"{same}/{f}", "rb").read(), f"{same}/{f} differs from {whole}'s"
+a, b = (np.loadtxt(d + "/thermo.csv", delimiter=",", skiprows=1) for d in (whole, other))
+# At the minimum (|F| ~ 1e-12 after 2500 iterations) another cut's round-off: 1e-13 of the energy.
+off = np.abs(a[-1, 2:] - b[-1, 2:]).max() / np.abs(a[-1, 2:]).max()
+print(f"{same}: restarted at step {restarted} on 2 ranks, byte for byte; {other}: its last row {off:.1e} off")
+assert a.shape == b.shape and off < 1e-10
+PY
+
 # Refusals: every rank stops with the same message (no rank hangs), exit status 2 as for any
 # bad case (mpirun passes on the status the ranks ended with).
 refused() { # refused RANKS EXPECTED CASE [ARGS...]
@@ -425,7 +507,6 @@ refused() { # refused RANKS EXPECTED CASE [ARGS...]
   [[ $status -eq 2 ]] || { echo "a refused case exited $status, not 2"; exit 1; }
 }
 refused 2 "term harmonic_bonds is not distributed over ranks yet" "$src/cases/phi4-heat-flow"
-refused 2 "integrator gear (its Nordsieck history does not migrate" "$src/tests/mpi/open-box.toml" --set integrator.type=gear
 refused 4 "narrower than cutoff + skin" "$src/benchmarks/lammps/lj3d.toml" --set "particles.cells=[5,5,5]"
 # SIGINT to mpirun reaches every rank; all stop at the same step, with complete outputs: the
 # last frame's pieces, its .pvtp in the collection, run.json saying so.

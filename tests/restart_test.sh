@@ -56,6 +56,11 @@ check_scene column-wall-clock KILL "$source/cases/column-md" --set particles.col
 check_scene chain-verlet INT "$source/cases/harmonic-chain" --set integrator.type=verlet --set stages.0.duration=32000 \
   --set stages.0.frame_interval=3200
 
+# A minimize stage after the dynamics: the checkpoint of a stage before it holds FIRE not yet
+# begun (no forces), and the restart takes it so (before, it stopped: "fire forces: expected
+# 12288 values, found 0").
+check_scene verlet-then-fire KILL "$source/tests/mpi/lj-minimize.toml" --set stages.0.duration=8 --set checkpoint.interval_steps=200
+
 # The leapfrog (the rates of the last step kept), dissipative SPAM with the energy equation,
 # mirror walls and reflecting operations (each a sync that evaluates anew).
 check_scene rb-leapfrog KILL "$source/cases/rayleigh-benard/small.toml" --set integrator.type=leapfrog \

@@ -464,14 +464,16 @@ void cut(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bool reb
   const double from = box.periodic[axis] ? box.lo[axis] : lo[axis], to = box.periodic[axis] ? box.hi[axis] : hi[axis];
   std::shared_ptr<Domain<D>> domain;
   try {
-    // Verlet rebuilds only at a step's start; a method that may rebuild within a step has the
-    // ghosts of one more skin, for the list it rebuilds there (Domain::coverage).
-    const double halo = list->list_radius() + (sim.integrator->name() == "verlet" ? 0.0 : list->skin());
+    // Verlet rebuilds only at a step's start; a method that may rebuild within a step (a
+    // minimize stage's FIRE among them) has the ghosts of one more skin, for the list it rebuilds
+    // there (Domain::coverage).
+    const bool within = sim.integrator->name() != "verlet" || !sim.stage_methods.empty();
+    const double halo = list->list_radius() + (within ? list->skin() : 0.0);
     domain = std::make_shared<Domain<D>>(comm, box, axis, from, to, list->cutoff(), halo);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(fmt::format("mpirun -np {}: {}", comm->size(), e.what()));
   }
-  const std::vector<State<D>*> carried = sim.carried(*sim.integrator);
+  const std::vector<State<D>*> carried = sim.carried();
   sim.system.decompose(std::move(domain), sim.state, carried);
   if (rebuild) sim.system.begin_step(sim.state, carried);
 }
@@ -485,9 +487,6 @@ void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bo
     throw ConfigError(fmt::format("mpirun -np {}: {} is not distributed over ranks yet; run this case in one process (without mpirun)",
                                   comm->size(), what));
   };
-  const std::string method(sim.integrator->name());
-  if (method == "gear") refuse("integrator gear (its Nordsieck history does not migrate; verlet, leapfrog or rk4 do)");
-  if (!sim.stage_methods.empty()) refuse("a minimize stage");
   for (const Term<D>* t : sim.system.terms())
     if (!t->traits().distributed) refuse(fmt::format("term {}", t->name()));
   for (const auto& o : sim.operations)

@@ -79,11 +79,7 @@ class Fire final : public Integrator<D> {
     double* const v = x + m;
     const double* const a = a_.data().data() + m;
     if (iteration_ == 0) parallel_for(m, [&](std::size_t c) { v[c] = 0.0; });  // from rest, as LAMMPS's minimize
-    const auto dot = [&](auto&& f) { return parallel_sum(y.particles(), [&](std::size_t b, std::size_t e) {
-                                       double sum = 0.0;
-                                       for (std::size_t i = b; i < e; ++i) sum += f(i);
-                                       return sum;
-                                     }); };
+    const auto dot = [&](auto&& f) { return total(s, y, f); };
     const double power = dot([&](std::size_t i) {
       double p = 0.0;
       for (int k = 0; k < D; ++k) p += s.mass(i) * a[D * i + std::size_t(k)] * v[D * i + std::size_t(k)];
@@ -108,11 +104,11 @@ class Fire final : public Integrator<D> {
     // The step this iteration takes: dt, or less where the kicked velocity would carry a
     // particle further than dmax along an axis (an overlap's force, thousands of times the usual,
     // would otherwise throw it across the box), as LAMMPS limits it.
-    const double fastest = parallel_max(m, [&](std::size_t b, std::size_t e) {
+    const double fastest = s.max_over_ranks(parallel_max(std::size_t(D) * s.owned(y), [&](std::size_t b, std::size_t e) {
       double q = 0.0;
       for (std::size_t c = b; c < e; ++c) q = std::max(q, std::abs(v[c] + dt_ * a[c]));
       return q;
-    });
+    }));
     taken_ = fastest * dt_ > set_.dmax ? set_.dmax / fastest : dt_;
     parallel_for(m, [&](std::size_t c) { v[c] += taken_ * a[c]; });
     const double v_norm = std::sqrt(dot([&](std::size_t i) {
@@ -143,6 +139,10 @@ class Fire final : public Integrator<D> {
   }
 
   void permute(std::span<const std::size_t> perm) override { a_.permute(perm); }
+  std::vector<State<D>*> history(const State<D>& y) override {
+    if (!a_.same_shape(y)) return {};
+    return {&a_};
+  }
   void sync(System<D>& s, const State<D>& y, double t, bool rates_changed) override {
     if (rates_changed) evaluate(s, y, t);
   }
@@ -159,9 +159,11 @@ class Fire final : public Integrator<D> {
     w.u64(iteration_);
     w.boolean(converged_);
   }
+  // (A minimisation whose stage has not begun has no forces yet: an empty array.)
   void load(ArchiveReader& r, const State<D>& y) override {
-    a_ = y;
-    const std::vector<double> a = r.array<double>("fire forces", y.data().size());
+    const std::vector<double> a = r.array<double>("fire forces");
+    if (!a.empty() && a.size() != y.data().size()) r.fail("fire forces: expected " + std::to_string(y.data().size()) + " values, found " + std::to_string(a.size()));
+    a_ = a.empty() ? State<D>() : y;
     std::copy(a.begin(), a.end(), a_.data().begin());
     dt0_ = r.f64("fire dt0");
     dt_ = r.f64("fire dt");
@@ -180,12 +182,23 @@ class Fire final : public Integrator<D> {
     s.rates(t, y, a_);
     const std::size_t m = std::size_t(D) * y.particles();
     const double* const a = a_.data().data() + m;
-    force_norm_ = std::sqrt(parallel_sum(y.particles(), [&](std::size_t b, std::size_t e) {
+    force_norm_ = std::sqrt(total(s, y, [&](std::size_t i) {
       double q = 0.0;
-      for (std::size_t i = b; i < e; ++i)
-        for (int k = 0; k < D; ++k) q += std::pow(s.mass(i) * a[D * i + std::size_t(k)], 2);
+      for (int k = 0; k < D; ++k) q += std::pow(s.mass(i) * a[D * i + std::size_t(k)], 2);
       return q;
     }));
+  }
+  // The sum of f(i) over the particles, on every rank: this rank's own, then over the ranks
+  // (under a decomposed domain the norms and the power are of the whole vectors).
+  template <class F>
+  static double total(const System<D>& s, const State<D>& y, F&& f) {
+    double sum = parallel_sum(s.owned(y), [&](std::size_t b, std::size_t e) {
+      double part = 0.0;
+      for (std::size_t i = b; i < e; ++i) part += f(i);
+      return part;
+    });
+    s.sum_over_ranks(std::span<double>(&sum, 1));
+    return sum;
   }
 
   FireSettings set_;

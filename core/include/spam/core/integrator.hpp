@@ -59,6 +59,9 @@ class Integrator {
   /// migrate with the particles (System::begin_step); empty where there is none, or none yet for
   /// y (then the method evaluates its history anew after a migration, sync).
   virtual std::vector<State<D>*> history(const State<D>&) { return {}; }
+  /// Before a step of dt, ahead of System::begin_step: a method that can tell how far the step
+  /// will move the particles says so (System::measured_displacement) where it has not yet.
+  virtual void look_ahead(System<D>&, const State<D>&, double /*dt*/) {}
   /// A step operation changed y between steps; `rates_changed` is false when f is known to be
   /// unchanged (e.g. a periodic wrap).
   virtual void sync(System<D>&, const State<D>&, double /*t*/, bool /*rates_changed*/) {}

@@ -196,11 +196,14 @@ struct Simulation {
     return c;
   }
 
-  /// What travels with the particles under a decomposition besides the state: the method's
-  /// per-particle history (Integrator::history), then the diagnostics' data
-  /// (Diagnostic::companions).
-  std::vector<State<D>*> carried(Integrator<D>& method) {
-    std::vector<State<D>*> c = method.history(state);
+  /// What travels with the particles under a decomposition besides the state: the methods'
+  /// per-particle history (Integrator::history: the integrator's, then each minimize stage's,
+  /// the resting ones too, so that a checkpoint holds each whole, as one process writes it), then
+  /// the diagnostics' data (Diagnostic::companions).
+  std::vector<State<D>*> carried() {
+    std::vector<State<D>*> c = integrator->history(state);
+    for (auto& [stage, m] : stage_methods)
+      for (State<D>* h : m->history(state)) c.push_back(h);
     for (auto& d : diagnostics)
       for (State<D>* s : d->companions()) c.push_back(s);
     return c;
@@ -341,7 +344,7 @@ void enter(Simulation<D>& sim, const Stage& stage) {
     for (int a = 0; a < D; ++a) (*periodic)[a] = stage.periodic[std::size_t(a)];
   }
   const bool recut = sim.redecompose && periodic && *periodic != sim.system.box().periodic;
-  if (recut) sim.system.gather_whole(sim.state, sim.carried(*sim.integrator));
+  if (recut) sim.system.gather_whole(sim.state, sim.carried());
   sim.system.enter_stage(stage.name, periodic);
   if (recut) sim.redecompose(sim);
 }
@@ -366,7 +369,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
   // ids, the method's history with it), then cut anew (Simulation::redecompose).
   const auto checkpoint = [&](const ResumePoint& at) {
     if (!sim.redecompose) return observer.checkpoint(sim, at);
-    sim.system.gather_whole(sim.state, sim.carried(*sim.integrator));
+    sim.system.gather_whole(sim.state, sim.carried());
     observer.checkpoint(sim, at);
     sim.redecompose(sim);
   };
@@ -379,7 +382,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
   } else {
     if (!sim.stages.empty()) detail::enter(sim, sim.stages.front());
     // (Under a domain the diagnostics' data migrates with the particles at every rebuild.)
-    if (const auto perm = sim.system.begin_step(sim.state, sim.carried(*sim.integrator)); !perm.empty()) detail::permute_all(sim, perm);
+    if (const auto perm = sim.system.begin_step(sim.state, sim.carried()); !perm.empty()) detail::permute_all(sim, perm);
     sim.system.take_migrated();  // no method has started yet
     if (sim.adaptive && !sim.stages.empty()) sim.next_dt = detail::adaptive_step(sim, sim.stages.front().dt, true);  // for the first row
     const ThermoRow start = measure(sim);  // once: diagnostics may keep the first row as their origin
@@ -414,7 +417,7 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
     if (!resumed) {
       at.done = 0;
       at.stage_start = sim.time;
-      if (const auto perm = sim.system.begin_step(sim.state, sim.carried(method)); !perm.empty()) detail::permute_all(sim, perm);
+      if (const auto perm = sim.system.begin_step(sim.state, sim.carried()); !perm.empty()) detail::permute_all(sim, perm);
       sim.system.take_migrated();  // the method starts below
       // (Not before a stage of its own method: a minimiser keeps itself stable, by its resets and
       // its cap on each iteration's displacement, from a start as overlapped as it comes.)
@@ -458,7 +461,8 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       }
       // Under a domain, the method's history and the diagnostics' data migrate with the particles.
       const bool history = sim.system.domain() && !method.history(sim.state).empty();
-      const std::vector<State<D>*> carried = sim.system.domain() ? sim.carried(method) : std::vector<State<D>*>{};
+      const std::vector<State<D>*> carried = sim.system.domain() ? sim.carried() : std::vector<State<D>*>{};
+      method.look_ahead(sim.system, sim.state, dt);
       if (const auto perm = sim.system.begin_step(sim.state, carried); !perm.empty()) {
         detail::permute_all(sim, perm);
         method.sync(sim.system, sim.state, sim.time, false);

@@ -89,8 +89,45 @@ class VelocityVerlet final : public Integrator<D> {
         s.face_displacement(x, v, a, dt, now, ahead);  // under a decomposed domain
       }
       s.measured_displacement(now, ahead);
+      measured_dt_ = dt;
     }
     return true;
+  }
+
+  // Under a decomposed domain the ghosts hold no skin to spare (Domain::coverage is half the
+  // skin), so the rebuild must come before the drift that would pass it: where the second kick's
+  // measurement is gone (an operation changed the velocities, as a rescaling does every step) or
+  // was made for another dt (an adaptive step), the same measurement is made here, before the
+  // step, from x, v and the accelerations at x. (One process rebuilds within the step instead.)
+  // A measurement a checkpoint restored (its dt unknown here, 0) stands, so that the restarted
+  // run rebuilds where the first did.
+  void look_ahead(System<D>& s, const State<D>& y, double dt) override {
+    if (!s.domain() || !a_.same_shape(y)) return;
+    if (s.pending_displacement() && (dt == measured_dt_ || measured_dt_ == 0.0)) return;
+    const std::size_t n = y.particles(), m = D * n;
+    const double* const built = s.build_positions(n);
+    if (!built) return;
+    const double* const x = y.data().data();
+    const double* const v = x + m;
+    const double* const a = a_.data().data() + m;
+    std::array<double, 3> most{0.0, 0.0, 0.0};  // squared: now, ahead, the coming drift
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto [d2, n2] = displacements(x, v, a, built, i, dt);
+      double drift2 = 0.0;
+      for (int k = 0; k < D; ++k) drift2 += std::pow(dt * (v[D * i + std::size_t(k)] + 0.5 * dt * a[D * i + std::size_t(k)]), 2);
+      most = {std::max(most[0], d2), std::max(most[1], n2), std::max(most[2], drift2)};
+    }
+    double now = std::sqrt(most[0]), ahead = std::sqrt(most[1]);
+    const double half = 0.5 * s.neighbours()->skin(), low = std::max(0.0, half - 1.5 * std::sqrt(most[2]));
+    if (ahead > half) {
+      const auto vectors = [=](std::size_t i) { return displaced(x, v, a, built, i, dt); };
+      const std::array<double, 2> both = s.neighbours()->template staleness<2>({now, ahead}, {low, half}, vectors);
+      now = both[0];
+      ahead = both[1];
+      s.face_displacement(x, v, a, dt, now, ahead);
+    }
+    s.measured_displacement(now, ahead);
+    measured_dt_ = dt;
   }
 
   void permute(std::span<const std::size_t> perm) override { a_.permute(perm); }
@@ -106,9 +143,15 @@ class VelocityVerlet final : public Integrator<D> {
   }
 
   void save(ArchiveWriter& w) const override { w.array(a_.data()); }
+  // (A method whose stage has not begun has no accelerations yet: an empty array.)
   void load(ArchiveReader& r, const State<D>& y) override {
+    const std::vector<double> a = r.array<double>("verlet accelerations");
+    if (a.empty()) {
+      a_ = State<D>();
+      return;
+    }
+    if (a.size() != y.data().size()) r.fail("verlet accelerations: expected " + std::to_string(y.data().size()) + " values, found " + std::to_string(a.size()));
     a_ = y;
-    const std::vector<double> a = r.array<double>("verlet accelerations", y.data().size());
     std::copy(a.begin(), a.end(), a_.data().begin());
   }
 
@@ -282,6 +325,7 @@ class VelocityVerlet final : public Integrator<D> {
     }, join);
   }
 
+  double measured_dt_ = 0.0;  // the dt of the last measurement ahead (look_ahead; 0: not known, not checkpointed)
   double last_ahead_ = 0.0;  // the last step's plain displacement ahead: whether to collect, which changes no result (not checkpointed)
   State<D> a_;       // rates at the current state: a_.v() are the accelerations
   State<D> before_;  // step()'s other buffer (advance()'s caller keeps its own)
