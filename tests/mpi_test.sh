@@ -5,7 +5,7 @@
 # Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures,
 # under a Nose-Hoover and a Langevin thermostat, tethered to its sites, and with its g(r) and
 # diffusion tables, an open 2D box under gravity whose particles cross the slabs, integrated by
-# verlet, leapfrog, rk4 and gear, an fcc crystal's FIRE minimisation, a walled box with friction, a reflecting wall and its shape's
+# verlet, leapfrog, rk4 and gear, an fcc crystal's FIRE minimisation, a walled box with friction, bodies moved by a law with their loads, a reflecting wall and its shape's
 # quantiles, the MD free expansion's entropies; the SPAM term on fourteen scenes (a gas with and without XSPH, the Taylor-Green
 # vortices, the dam break with its gauge and level probes, Sod's tube in 1D, Rayleigh-Benard, a
 # yielding and failing solid, a tank of wall particles, the lid-driven cavity with its sliding
@@ -154,6 +154,12 @@ check open-2d 0,0 "$src/tests/mpi/open-box.toml"
 # particles; evaluated anew at the velocity itself, they had departed from the one-process run by
 # the method's own error (3e-4 in positions), not by round-off.
 check walled-2d 40,0 "$src/tests/mpi/walled-box.toml"
+# Bodies moved by a law (an oscillating paddle, a turning stirrer: `moving`; a block at constant
+# velocity: `driven`) through a SPAM liquid, each with its load: a ghost of a body keeps no
+# acceleration of its own, so that its owner's is the law's (before, the ghost's law came back
+# on top of it, twice the law's acceleration, and the trajectory left the serial one at once),
+# and the loads are the own particles' shares summed over the ranks.
+check moving-bodies 0,0 "$src/tests/mpi/moving-bodies.toml"
 # A tall block, cut along y (the list's highest axis: split builds, outer slabs open to
 # infinity): a particle that enters a face's band within a step counts in the look-ahead
 # (Domain::face_displacement). Before it did, four ranks stopped within 50 steps ("moved further

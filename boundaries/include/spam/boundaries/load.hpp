@@ -6,6 +6,7 @@
 // accelerations, one extra evaluation at each thermo row) and g the terms' uniform field, so
 // that the body's own weight is left out. Thermo columns <name>_fx, _fy (, _fz) and the torque
 // about the centre c: <name>_torque in 2D, <name>_tx, _ty, _tz in 3D.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@ class Load final : public Diagnostic<D> {
  public:
   Load(std::string name, GroupSelector groups, Vec<D> centre) : name_(std::move(name)), groups_(std::move(groups)), centre_(centre) {}
   std::string_view name() const override { return "load"; }
+  bool distributed() const override { return true; }  // (the own particles' shares, summed over the ranks)
   std::vector<std::string> columns() const override {
     std::vector<std::string> c;
     for (int a = 0; a < D; ++a) c.push_back(name_ + "_f" + "xyz"[a]);
@@ -33,7 +35,7 @@ class Load final : public Diagnostic<D> {
     for (const Term<D>* term : s.terms()) g += term->field_acceleration();
     Vec<D> force = Vec<D>::Zero();
     Eigen::Vector3d torque = Eigen::Vector3d::Zero();
-    for (std::size_t i = 0; i < y.particles(); ++i) {
+    for (std::size_t i = 0; i < s.owned(y); ++i) {
       if (!groups_(s.particles().group[i])) continue;
       const Vec<D> f = s.mass(i) * (dydt.v().col(Eigen::Index(i)) - g);
       force += f;
@@ -42,10 +44,14 @@ class Load final : public Diagnostic<D> {
       f3.head<D>() = f;
       torque += r.cross(f3);
     }
-    for (int a = 0; a < D; ++a) out.push_back(force[a]);
-    if (D == 2) out.push_back(torque.z());
+    std::array<double, D + 3> sums{};
+    for (int a = 0; a < D; ++a) sums[std::size_t(a)] = force[a];
+    for (int a = 0; a < 3; ++a) sums[std::size_t(D + a)] = torque[a];
+    s.sum_over_ranks(sums);
+    for (int a = 0; a < D; ++a) out.push_back(sums[std::size_t(a)]);
+    if (D == 2) out.push_back(sums[D + 2]);
     if (D == 3)
-      for (int a = 0; a < 3; ++a) out.push_back(torque[a]);
+      for (int a = 0; a < 3; ++a) out.push_back(sums[std::size_t(D + a)]);
   }
 
  private:

@@ -32,15 +32,22 @@ class Moving final : public Term<D> {
   Moving(Rotation r, GroupSelector groups) : rotation_(r), groups_(std::move(groups)) {}
 
   std::string_view name() const override { return "moving"; }
-  // Nothing stored per particle: any order, any masses, any rezoning.
-  TermTraits traits() const override { return {.changes_dxdt = true, .constraint = true, .unequal_masses = true}; }
+  // Nothing stored per particle: any order, any masses, any rezoning, any rank.
+  TermTraits traits() const override { return {.changes_dxdt = true, .constraint = true, .unequal_masses = true, .distributed = true}; }
 
+  // A ghost of the body (a particle of the rank above, core/domain.hpp) keeps dx/dt = v and no
+  // acceleration, so that what goes back to its owner adds nothing to the law's rates there.
   void add_rates(const Context<D>& c, const State<D>& y, State<D>& dydt) const override {
     auto dx = dydt.x();
     auto dv = dydt.v();
     for (std::size_t i = 0; i < c.particles.size(); ++i) {
       if (!groups_(c.particles.group[i])) continue;
       const auto k = Eigen::Index(i);
+      if (i >= c.owned_count()) {
+        dx.col(k) = y.v().col(k);
+        dv.col(k).setZero();
+        continue;
+      }
       const auto [u, a] = motion(y.x().col(k), c.time);
       dx.col(k) = u;
       dv.col(k) = a;

@@ -106,7 +106,8 @@ class Driven final : public Term<D> {
  public:
   Driven(Vec<D> velocity, GroupSelector groups) : u_(velocity), groups_(std::move(groups)) {}
   std::string_view name() const override { return "driven"; }
-  TermTraits traits() const override { return {.constraint = true, .unequal_masses = true}; }
+  // (A ghost's zero acceleration adds nothing to its owner's.)
+  TermTraits traits() const override { return {.constraint = true, .unequal_masses = true, .distributed = true}; }
   void add_rates(const Context<D>& c, const State<D>&, State<D>& dydt) const override {
     auto dx = dydt.x();
     auto dv = dydt.v();
