@@ -3,7 +3,7 @@
 # 3 and 4 ranks (oversubscribed where they outnumber the cores) must give the trajectory and the
 # thermo columns of a run without mpirun to round-off, on a periodic 2D scene, a periodic 3D
 # Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures,
-# under a Nose-Hoover and a Langevin thermostat, tethered to its sites, and with its g(r) and
+# each particle's share of its pressure tensor, under a Nose-Hoover and a Langevin thermostat, tethered to its sites, and with its g(r) and
 # diffusion tables, an open 2D box under gravity whose particles cross the slabs, integrated by
 # verlet, leapfrog, rk4 and gear, an fcc crystal's FIRE minimisation, a walled box with friction, bodies moved by a law with their loads, a reflecting wall and its shape's
 # quantiles, the MD free expansion's entropies; the SPAM term on fourteen scenes (a gas with and without XSPH, the Taylor-Green
@@ -108,6 +108,30 @@ print(f"lj-3d-4: imbalance {b['largest_imbalance']:.3f} -> {b['imbalance']:.3f} 
 PY
 lj=$(awk 'BEGIN { printf "%.17g", 8 * (4 / 0.8) ^ (1 / 3) }')
 check lj-thermo "$lj,$lj,$lj" "$src/tests/mpi/lj-thermo.toml"
+# Each particle's share of the pressure tensor in the frames (`per_particle`): a pair across a
+# face, listed by the rank below, gives its half to a ghost, which goes back to the owner.
+check lj-stress-atom "$lj,$lj,$lj" "$src/tests/mpi/lj-thermo.toml" --set diagnostics.0.per_particle=true
+for n in $several; do
+  "$python" - "$work/lj-stress-atom-serial" "$work/lj-stress-atom-$n" "$n" <<'PY'
+import os, re, sys
+import numpy as np
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkIOXML import vtkXMLPolyDataReader, vtkXMLPPolyDataReader
+def shares(out, ranks):
+    path = os.path.join(out, re.findall(r'file="([^"]+)"', open(out + "/particles.pvd").read())[-1])
+    r = vtkXMLPPolyDataReader() if ranks > 1 else vtkXMLPolyDataReader()
+    r.SetFileName(path)
+    r.Update()
+    d = r.GetOutput().GetPointData()
+    ids = vtk_to_numpy(d.GetArray("id"))
+    return vtk_to_numpy(d.GetArray("pressure_volume"))[np.argsort(ids)]
+a, b = shares(sys.argv[1], 1), shares(sys.argv[2], int(sys.argv[3]))
+# Round-off, as the trajectory's (check above); a half share lost at a face is of the order of a share.
+off = np.abs(a - b).max() / np.abs(a).max()
+print(f"{sys.argv[2]}: {len(a)} particles' pressure_volume {off:.1e} of the largest off the serial run's")
+assert a.shape == b.shape and off < 1e-8
+PY
+done
 # A Nose-Hoover thermostat: its zeta, integrated alike on every rank, from sum m v^2 over all;
 # its reservoir energy (a thermo column) counted once, not once a rank.
 check lj-nose-hoover "$lj,$lj,$lj" "$src/tests/mpi/lj-nose-hoover.toml"

@@ -29,8 +29,8 @@ class PressureTensor final : public Diagnostic<D> {
                                   " has none in this model (the pair forms of viscosity, artificial viscosity and artificial stress)");
   }
   std::string_view name() const override { return "pressure"; }
-  // (Not its per-particle shares: a pair's half on a ghost would have to go back to its owner.)
-  bool distributed() const override { return !per_particle_; }
+  // (A pair's half on a ghost goes back to its owner: particle_arrays.)
+  bool distributed() const override { return true; }
 
   std::vector<std::string> columns() const override {
     std::vector<std::string> c{"pressure"};
@@ -48,6 +48,7 @@ class PressureTensor final : public Diagnostic<D> {
     if (!per_particle_) return {};
     std::vector<double> w(D * D * y.particles(), 0.0);
     tensor(s, y, t, w);
+    s.add_ghosts_to_owners(w, D * D);  // a pair across a face, listed on one rank, gives half to a ghost
     ParticleArray a{"pressure_volume", 9, std::vector<double>(9 * y.particles(), 0.0)};
     for (std::size_t i = 0; i < y.particles(); ++i)
       for (int r = 0; r < D; ++r)
