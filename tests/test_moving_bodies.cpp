@@ -1,6 +1,7 @@
 // Bodies of particles whose motion is prescribed (the `moving` term) or held (`fixed`), and
 // the load the rest of the model puts on them (the `load` diagnostic). The laws against their
-// closed forms; the load on a body held in a liquid at rest against Archimedes' principle.
+// closed forms; the load on a body held in a liquid at rest against Archimedes' principle; a
+// shaken tank of wall particles against the accelerated frame's hydrostatics.
 #define BOOST_TEST_MODULE moving_bodies
 #include <boost/test/unit_test.hpp>
 
@@ -9,6 +10,7 @@
 #include <numbers>
 #include <numeric>
 
+#include <Eigen/Dense>
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
@@ -193,4 +195,131 @@ thermo_interval = 2.0
   BOOST_TEST(std::abs(mean(watch.fy) / buoyancy - 1.0) < 0.015);
   BOOST_TEST(std::abs(mean(watch.fx)) < 0.01 * buoyancy);
   BOOST_TEST(std::abs(mean(watch.torque)) < 0.01 * buoyancy * 2.0);  // 1% of the force at the body's half-width
+}
+
+// A closed tank of wall particles (Adami et al.'s boundary, three layers) full of liquid, shaken
+// sideways by `moving`: x_tank = A (sin(w t - pi/2) + 1), a(t) = a0 cos(w t), a0 = A w^2 = 0.0987,
+// slow beside sound (period T = 40: twenty crossings of the tank at c0 = 10). The liquid moves
+// with the tank, and its pressure is the accelerated frame's hydrostatics, dp/dx = -rho a: the
+// interior's slope is Newton's, and each wall particle's extrapolated pressure
+// p_w = [sum p_f w + (g - a_w) . sum rho_f (x_w - x_f) w] / sum w (Adami et al.'s Eq. 27) lies on
+// the liquid's profile only with its wall's acceleration a_w in it: without, it misses
+// rho a (x_w - x_f), about rho |a| times 1.5 spacings. The liquid starts at rest on the t = 0
+// profile, so that nothing rings; frames every T/8 to T/2 (a from +a0 through 0 to -a0); the
+// profile a quadratic fit of the interior (the Tait pressure of a density linear in x bends by
+// about 0.03 over the extrapolation, a third of rho a0 a spacing).
+// Measured: the interior slope within 0.0013 of -rho a (1.3% of rho a0); the side walls' mean
+// |p_w - profile| 5-12% of rho a0 (with a_w taken as 0, as before: 47-154% wherever |a| >= a0/2).
+// Bounds: the slope within 2% of rho a0 (an acceleration or a pressure 5% off fails at the
+// peaks); the walls within 25% of rho a0.
+// Not met later: over the second half period a disturbance grows in the interior (its slope
+// 8-11% off by t = 35-40, with a_w or without, at alpha 0.1 or 0.3, dt 0.05 or 0.02); the test
+// stops at T/2.
+BOOST_AUTO_TEST_CASE(a_shaken_tank_of_wall_particles_holds_the_accelerated_hydrostatics) {
+  const double A = 4.0, T = 40.0, w = 2.0 * std::numbers::pi / T, c0 = 10.0, rho_c = 1.02, a0 = A * w * w;
+  const double c2 = c0 * c0 * std::pow(rho_c, 6.0);  // dp/drho of the Tait liquid at rho_c
+  const std::string text = fmt::format(R"(
+[[particles]]
+group = "walls"
+spacing = 1.0
+density = 1.0
+origin = [0.5, 0.5]
+region = {{ type = "difference", regions = [ {{ type = "box", lo = [-3.0, -3.0], hi = [23.0, 13.0] }},
+                                           {{ type = "box", lo = [0.0, 0.0], hi = [20.0, 10.0] }} ] }}
+[[particles]]
+group = "liquid"
+spacing = 1.0
+density = 1.0
+origin = [0.5, 0.5]
+region = {{ type = "box", lo = [0.0, 0.0], hi = [20.0, 10.0] }}
+[box]
+lo = [-10.0, -10.0]
+hi = [40.0, 20.0]
+[[terms]]
+type = "spam"
+kernel = "wendland_c2"
+h = 3.0
+density = "continuity"
+[terms.eos]
+type = "tait"
+rho0 = 1.0
+c0 = {c0}
+gamma = 7.0
+[terms.artificial_viscosity]
+alpha = 0.1
+beta = 0.0
+[terms.boundary_particles]
+groups = "walls"
+[[terms]]
+type = "moving"
+groups = "walls"
+motion = "oscillation"
+amplitude = [{A}, 0.0]
+period = {T}
+phase = {phase}
+[[initial]]
+type = "field"
+name = "density"                 # (the walls' is their fluid's, made anew at each evaluation)
+value = {rho_left}
+gradient = [{slope}, 0.0]
+[neighbour]
+skin = 0.5
+[integrator]
+type = "leapfrog"
+dt = 0.05
+[[stages]]
+name = "shake"
+duration = {half}
+thermo_interval = {half}
+frame_interval = {eighth}
+)",
+                                       fmt::arg("c0", c0), fmt::arg("A", A), fmt::arg("T", T), fmt::arg("phase", -0.5 * std::numbers::pi),
+                                       fmt::arg("rho_left", rho_c + rho_c * a0 / c2 * 10.0), fmt::arg("slope", -rho_c * a0 / c2), fmt::arg("half", 0.5 * T), fmt::arg("eighth", 0.125 * T));
+  Simulation<2> sim = build<2>(text);
+  struct Watch : Observer<2> {
+    double A, w;
+    std::vector<double> times, slopes, walls;  // the interior's dp/dx; the side walls' mean |p_w - line|
+    void frame(System<2>& s, const State<2>& y, std::uint64_t, double t) override {
+      const double shift = A * (std::sin(w * t - 0.5 * std::numbers::pi) + 1.0);
+      std::vector<double> p;
+      for (auto& [name, values] : s.particle_arrays(t, y))
+        if (name == "pressure") p = values;
+      const auto& group = s.particles().group;
+      const std::uint32_t liquid = std::uint32_t(std::find(s.particles().group_names.begin(), s.particles().group_names.end(), "liquid") -
+                                                 s.particles().group_names.begin());
+      // The interior (a kernel range from every wall): p = p0 + p1 x + p2 x^2 by least squares
+      // (the Tait pressure of a density linear in x bends by about 0.03 over the extrapolation
+      // to the walls, a third of rho |a| a spacing).
+      Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const double x = y.x()(0, Eigen::Index(i)) - shift, z = y.x()(1, Eigen::Index(i));
+        if (group[i] != liquid || x < 3.0 || x > 17.0 || z < 3.0 || z > 7.0) continue;
+        const Eigen::Vector3d b(1.0, x - 10.0, (x - 10.0) * (x - 10.0));
+        normal += b * b.transpose(), rhs += b * p[i];
+      }
+      const Eigen::Vector3d q = normal.ldlt().solve(rhs);
+      const double slope = q[1];  // at the middle, x = 10
+      double off = 0.0, m = 0.0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const double x = y.x()(0, Eigen::Index(i)) - shift, z = y.x()(1, Eigen::Index(i));
+        // The side walls' two inner layers (the third, a kernel range h from the liquid, has no
+        // fluid neighbour and no pressure), away from the corners.
+        if (group[i] == liquid || (x > 0.0 && x < 20.0) || x < -2.0 || x > 22.0 || z < 3.0 || z > 7.0) continue;
+        off += std::abs(p[i] - (q[0] + q[1] * (x - 10.0) + q[2] * (x - 10.0) * (x - 10.0))), m += 1;
+      }
+      times.push_back(t), slopes.push_back(slope), walls.push_back(off / m);
+    }
+  } watch;
+  watch.A = A, watch.w = w;
+  BOOST_REQUIRE(run(sim, watch).exit == "completed");
+  BOOST_REQUIRE(watch.times.size() == 5);
+  for (std::size_t k = 0; k < 5; ++k) {
+    const double a = a0 * std::cos(w * watch.times[k]), newton = -rho_c * a;
+    BOOST_TEST_MESSAGE(fmt::format("t = {}: a = {:.5f}, interior dp/dx {:.6f} against -rho a = {:.6f} (off by {:.1f}% of rho a0); side walls |p_w - profile| {:.5f} = {:.1f}% of rho a0",
+                                   watch.times[k], a, watch.slopes[k], newton, 100.0 * (watch.slopes[k] - newton) / (rho_c * a0), watch.walls[k],
+                                   100.0 * watch.walls[k] / (rho_c * a0)));
+    BOOST_TEST(std::abs(watch.slopes[k] - newton) < 0.02 * rho_c * a0);
+    BOOST_TEST(watch.walls[k] < 0.25 * rho_c * a0);
+  }
 }

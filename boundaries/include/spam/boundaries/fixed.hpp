@@ -28,6 +28,11 @@ class Fixed final : public Term<D> {
     }
   }
 
+  std::optional<Vec<D>> prescribed_acceleration(const Context<D>& c, const State<D>&, std::size_t i) const override {
+    if (!groups_(c.particles.group[i])) return std::nullopt;
+    return Vec<D>::Zero();
+  }
+
   /// Sets the selected particles' velocities (zero, or the sliding velocity).
   void initialise(const Particles& p, State<D>& y) const override {
     auto v = y.v();

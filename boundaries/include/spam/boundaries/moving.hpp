@@ -53,6 +53,10 @@ class Moving final : public Term<D> {
       dv.col(k) = a;
     }
   }
+  std::optional<Vec<D>> prescribed_acceleration(const Context<D>& c, const State<D>& y, std::size_t i) const override {
+    if (!groups_(c.particles.group[i])) return std::nullopt;
+    return motion(y.x().col(Eigen::Index(i)), c.time).second;
+  }
   void initialise(const Particles& p, State<D>& y) const override {
     for (std::size_t i = 0; i < p.size(); ++i)
       if (groups_(p.group[i])) y.v().col(Eigen::Index(i)) = motion(y.x().col(Eigen::Index(i)), 0.0).first;

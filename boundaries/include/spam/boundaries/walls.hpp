@@ -117,6 +117,10 @@ class Driven final : public Term<D> {
       dv.col(Eigen::Index(i)).setZero();
     }
   }
+  std::optional<Vec<D>> prescribed_acceleration(const Context<D>& c, const State<D>&, std::size_t i) const override {
+    if (!groups_(c.particles.group[i])) return std::nullopt;
+    return Vec<D>::Zero();
+  }
   void initialise(const Particles& p, State<D>& y) const override {
     auto v = y.v();
     for (std::size_t i = 0; i < p.size(); ++i) {

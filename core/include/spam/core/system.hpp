@@ -39,6 +39,7 @@ class System {
     const int p = phase(*term);
     const auto at = std::find_if(terms_.begin(), terms_.end(), [&](const Entry& e) { return phase(*e.term) > p; });
     terms_.insert(at, Entry{std::move(term), std::move(stages), true});
+    collect_constraints();
   }
 
   /// The layout every term asked for, in term order. Throws std::invalid_argument if two terms
@@ -59,6 +60,7 @@ class System {
   /// Activates the terms of this stage, and sets the periodicity of the box if given.
   void enter_stage(const std::string& stage, const std::optional<std::array<bool, D>>& periodic = std::nullopt) {
     for (Entry& e : terms_) e.active = e.stages.empty() || std::find(e.stages.begin(), e.stages.end(), stage) != e.stages.end();
+    collect_constraints();
     if (periodic && *periodic != box_.periodic) {
       box_.periodic = *periodic;
       if (neighbours_) neighbours_->check_box(box_);
@@ -552,6 +554,7 @@ class System {
   Context<D> context(double t) const {
     Context<D> c{domain_ ? list_box_ : box_, particles_, neighbours(), mass_, t};
     c.whole = &box_;
+    c.constraints = constraints_;
     if (domain_) {
       c.owned = domain_->owned();
       c.halo = domain_.get();
@@ -617,6 +620,11 @@ class System {
       for (State<D>* c : e.term->companions()) all.push_back(c);
     return all;
   }
+  void collect_constraints() {
+    constraints_.clear();
+    for (const Entry& e : terms_)
+      if (e.active && phase(*e.term) == 2) constraints_.push_back(e.term.get());
+  }
   // 0: conservative forces, 1: other terms, 2: constraints.
   static int phase(const Term<D>& t) {
     const TermTraits tr = t.traits();
@@ -670,6 +678,7 @@ class System {
   double mass_;
   std::optional<double> skin_;
   std::vector<Entry> terms_;
+  std::vector<const Term<D>*> constraints_;  // the active constraints (Context::constraints)
   std::optional<NeighbourList<D>> neighbours_;
   std::size_t evaluations_ = 0;
   std::size_t sorts_ = 0;

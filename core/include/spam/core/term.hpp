@@ -18,6 +18,9 @@
 
 namespace spam {
 
+template <int D>
+class Term;
+
 /// What a term sees besides the state: geometry, bookkeeping, the shared neighbour list.
 template <int D>
 struct Context {
@@ -43,6 +46,12 @@ struct Context {
   const Box<D>& whole_box() const { return whole ? *whole : box; }
   /// Particle i's mass: `mass`, or its own where the masses differ (Particles::mass).
   double mass_of(std::size_t i) const { return particles.mass.empty() ? mass : particles.mass[i]; }
+  /// The active constraints (fixed, driven, moving: Term::prescribed_acceleration), for a term
+  /// that needs the motion they impose (a wall of boundary particles, sph/boundary.hpp).
+  std::span<const Term<D>* const> constraints = {};
+  /// Particle i's acceleration as a constraint prescribes it at y and this time: zero where no
+  /// constraint holds i.
+  Vec<D> prescribed_acceleration(const State<D>& y, std::size_t i) const;
 };
 
 /// The virial of the interparticle forces, W = sum over pairs r_ij f_ij^T (r_ij = x_i - x_j, f_ij
@@ -126,6 +135,9 @@ class Term {
   /// that is not a rate, such as the radial return of a plastic solid onto its yield surface.
   /// Returns true if it changed y.
   virtual bool after_step(const Context<D>&, State<D>&) const { return false; }
+  /// A constraint that holds particle i: the acceleration it prescribes at y and c.time (zero for
+  /// particles held in place or driven at constant velocity); nothing where it does not hold i.
+  virtual std::optional<Vec<D>> prescribed_acceleration(const Context<D>&, const State<D>&, std::size_t /*i*/) const { return std::nullopt; }
   /// The potential energy this term contributes (0 for kinematic or dissipative terms).
   virtual double potential_energy(const Context<D>&, const State<D>&) const { return 0.0; }
   /// Energy held by a thermostat's own variables, such that the total energy plus every
@@ -178,5 +190,12 @@ class Term {
   /// with the particles (System appends them to the companions it migrates and gathers).
   virtual std::vector<State<D>*> companions() { return {}; }
 };
+
+template <int D>
+Vec<D> Context<D>::prescribed_acceleration(const State<D>& y, std::size_t i) const {
+  for (const Term<D>* t : constraints)
+    if (const std::optional<Vec<D>> a = t->prescribed_acceleration(*this, y, i)) return *a;
+  return Vec<D>::Zero();
+}
 
 }  // namespace spam

@@ -5,8 +5,9 @@
 // of their own; at every evaluation each wall particle w takes from its fluid neighbours f
 //   pressure   p_w = [sum_f p_f w_wf + (g - a_w) . sum_f rho_f (x_w - x_f) w_wf] / sum_f w_wf
 //              (their Eq. 27: the fluid's pressure extrapolated into the wall along the
-//              hydrostatic gradient that the body force g holds; a_w, the wall's acceleration, is
-//              taken as 0: exact for walls at rest and at constant velocity),
+//              hydrostatic gradient that the body force g holds; a_w is the wall particle's
+//              acceleration as its constraint prescribes it: zero for `fixed` and `driven`, the
+//              law's for `moving`, Context::prescribed_acceleration),
 //   density    rho_w = rho(p_w) from the liquid's equation of state,
 //   velocity   v~_w = 2 v_w - sum_f v_f w_wf / sum_f w_wf (their Eq. 22-23: no slip at the wall
 //              for the viscous and artificial viscous terms; the continuity density sees the
@@ -76,7 +77,7 @@ void wall_values(const K& w, const Context<D>& c, const State<D>& y, const std::
     p[i] = 0.0;
     if (s[0] > 0.0) {
       const Eigen::Map<const Vec<D>> rho_r(s + 2), vw(s + 2 + D);
-      p[i] = (s[1] + g.dot(rho_r)) / s[0];
+      p[i] = (s[1] + (g - c.prescribed_acceleration(y, i)).dot(rho_r)) / s[0];
       vtilde[i] = 2.0 * v.col(Eigen::Index(i)) - vw / s[0];
     }
     rho[i] = density_at(i, p[i]);
