@@ -52,6 +52,26 @@ thermo_interval = {}
   return sim;
 }
 
+// A SPAM term of a Tait liquid (rho0 = 1, gamma = 7) with a continuity density and artificial
+// viscosity (alpha 0.1), Wendland's kernel of range h: the liquid of the tanks below.
+std::string tait_liquid(double h, double c0) {
+  return fmt::format(R"([[terms]]
+type = "spam"
+kernel = "wendland_c2"
+h = {}
+density = "continuity"
+[terms.eos]
+type = "tait"
+rho0 = 1.0
+c0 = {}
+gamma = 7.0
+[terms.artificial_viscosity]
+alpha = 0.1
+beta = 0.0
+)",
+                     h, c0);
+}
+
 // The index now of the particle with id i.
 Eigen::Index now(const Simulation<2>& sim, Eigen::Index i) {
   const auto& id = sim.system.particles().id;
@@ -116,20 +136,7 @@ region = {{ type = "difference", regions = [ {{ type = "box", lo = [0.0, 0.0], h
 [box]
 lo = [0.0, 0.0]
 hi = [{W}, 30.0]
-[[terms]]
-type = "spam"
-kernel = "wendland_c2"
-h = 4.0
-density = "continuity"
-[terms.eos]
-type = "tait"
-rho0 = 1.0
-c0 = {c0}
-gamma = 7.0
-[terms.artificial_viscosity]
-alpha = 0.1
-beta = 0.0
-[terms.density_diffusion]
+{liquid}[terms.density_diffusion]
 delta = 0.1
 [[terms.mirrors]]
 normal = [0.0, 1.0]
@@ -170,7 +177,7 @@ name = "rest"
 duration = 100.0
 thermo_interval = 2.0
 )",
-                                       fmt::arg("W", W), fmt::arg("H", H), fmt::arg("g", g), fmt::arg("c0", c0),
+                                       fmt::arg("W", W), fmt::arg("H", H), fmt::arg("g", g), fmt::arg("liquid", tait_liquid(4.0, c0)),
                                        fmt::arg("rho_floor", 1.0 + g * H / (c0 * c0)), fmt::arg("slope", -g / (c0 * c0)));
   Simulation<2> sim = build<2>(text);
   struct Watch : Observer<2> {
@@ -235,20 +242,7 @@ region = {{ type = "box", lo = [0.0, 0.0], hi = [20.0, 10.0] }}
 [box]
 lo = [-10.0, -10.0]
 hi = [40.0, 20.0]
-[[terms]]
-type = "spam"
-kernel = "wendland_c2"
-h = 3.0
-density = "continuity"
-[terms.eos]
-type = "tait"
-rho0 = 1.0
-c0 = {c0}
-gamma = 7.0
-[terms.artificial_viscosity]
-alpha = 0.1
-beta = 0.0
-[terms.boundary_particles]
+{liquid}[terms.boundary_particles]
 groups = "walls"
 [[terms]]
 type = "moving"
@@ -273,7 +267,7 @@ duration = {half}
 thermo_interval = {half}
 frame_interval = {eighth}
 )",
-                                       fmt::arg("c0", c0), fmt::arg("A", A), fmt::arg("T", T), fmt::arg("phase", -0.5 * std::numbers::pi),
+                                       fmt::arg("liquid", tait_liquid(3.0, c0)), fmt::arg("A", A), fmt::arg("T", T), fmt::arg("phase", -0.5 * std::numbers::pi),
                                        fmt::arg("rho_left", rho_c + rho_c * a0 / c2 * 10.0), fmt::arg("slope", -rho_c * a0 / c2), fmt::arg("half", 0.5 * T), fmt::arg("eighth", 0.125 * T));
   Simulation<2> sim = build<2>(text);
   struct Watch : Observer<2> {
