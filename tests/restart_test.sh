@@ -59,7 +59,7 @@ check_scene chain-verlet INT "$source/cases/harmonic-chain" --set integrator.typ
 # A minimize stage after the dynamics: the checkpoint of a stage before it holds FIRE not yet
 # begun (no forces), and the restart takes it so (before, it stopped: "fire forces: expected
 # 12288 values, found 0").
-check_scene verlet-then-fire KILL "$source/tests/mpi/lj-minimize.toml" --set stages.0.duration=8 --set checkpoint.interval_steps=200
+check_scene verlet-then-fire KILL "$source/tests/mpi/lj-minimize.toml" --set stages.0.duration=4 --set checkpoint.interval_steps=200
 
 # The leapfrog (the rates of the last step kept), dissipative SPAM with the energy equation,
 # mirror walls and reflecting operations (each a sync that evaluates anew).
