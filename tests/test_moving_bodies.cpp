@@ -317,3 +317,56 @@ frame_interval = {eighth}
     BOOST_TEST(watch.walls[k] < 0.25 * rho_c * a0);
   }
 }
+
+// A rotation across a periodic face: a 4 x 2 block turned a quarter turn about a centre beside
+// the face, so that half its particles cross it and are wrapped to the far side (at the
+// neighbour rebuilds of a pair term beside it). Each turns about the image of the centre it is
+// near (the nearest image of x - c): rigid to the integrator's order, as in the open box above
+// (here omega dt = 0.002, for the pair term's stiff vibration, which the law overrides).
+// Taking x - c as it stands, a wrapped particle would turn about a centre a period away and leave
+// the block at once.
+BOOST_AUTO_TEST_CASE(a_rotating_body_turns_rigidly_across_a_periodic_face) {
+  Simulation<2> sim = build<2>(R"(
+[[particles]]
+group = "body"
+spacing = 1.0
+region = { type = "box", lo = [0.0, 0.0], hi = [4.0, 2.0] }
+[box]
+periodic = [true, true]
+lo = [0.25, -5.0]
+hi = [10.25, 5.0]
+[[terms]]
+type = "pair"
+potential = "hoover"
+[[terms]]
+type = "moving"
+groups = "body"
+motion = "rotation"
+centre = [0.3, 1.0]
+omega = 0.1
+[neighbour]
+skin = 0.1
+[integrator]
+type = "leapfrog"
+dt = 0.02
+[[stages]]
+name = "run"
+duration = 15.7
+thermo_interval = 15.7
+)");
+  const Columns<2> x0 = sim.state.x();
+  Observer<2> quiet;
+  const RunResult result = run(sim, quiet);
+  BOOST_REQUIRE_MESSAGE(result.exit == "completed", result.exit << ": " << (result.stop ? result.stop->reason : ""));
+  const double turn = 0.1 * 15.7;
+  const Vec<2> c(0.3, 1.0);
+  int crossed = 0;
+  for (Eigen::Index i = 0; i < x0.cols(); ++i) {
+    const Vec<2> x = sim.state.x().col(now(sim, i));
+    crossed += x.x() > 5.25;  // wrapped to the far side
+    const Vec<2> r0 = x0.col(i) - c, r = sim.system.box().minimum_image(x - c);
+    const Vec<2> exact(std::cos(turn) * r0.x() - std::sin(turn) * r0.y(), std::sin(turn) * r0.x() + std::cos(turn) * r0.y());
+    BOOST_TEST((r - exact).norm() < 1e-4 * r0.norm());
+  }
+  BOOST_TEST(crossed > 0);
+}

@@ -48,32 +48,35 @@ class Moving final : public Term<D> {
         dv.col(k).setZero();
         continue;
       }
-      const auto [u, a] = motion(y.x().col(k), c.time);
+      const auto [u, a] = motion(c, y.x().col(k));
       dx.col(k) = u;
       dv.col(k) = a;
     }
   }
   std::optional<Vec<D>> prescribed_acceleration(const Context<D>& c, const State<D>& y, std::size_t i) const override {
     if (!groups_(c.particles.group[i])) return std::nullopt;
-    return motion(y.x().col(Eigen::Index(i)), c.time).second;
+    return motion(c, y.x().col(Eigen::Index(i))).second;
   }
   void initialise(const Particles& p, State<D>& y) const override {
     for (std::size_t i = 0; i < p.size(); ++i)
       if (groups_(p.group[i])) y.v().col(Eigen::Index(i)) = motion(y.x().col(Eigen::Index(i)), 0.0).first;
   }
 
-  /// The law's velocity and acceleration at position x and time t.
-  std::pair<Vec<D>, Vec<D>> motion(const Vec<D>& x, double t) const {
+  /// The law's velocity and acceleration at position x and time t; `box`, where given, takes the
+  /// nearest image of x - c on its periodic axes (a body across a periodic face, or a ghost's
+  /// image of it under a decomposition, turns about the centre it is near).
+  std::pair<Vec<D>, Vec<D>> motion(const Vec<D>& x, double t, const Box<D>* box = nullptr) const {
     if (oscillation_) {
       const double w = 2.0 * std::numbers::pi / oscillation_->period, s = w * t + oscillation_->phase;
       return {oscillation_->amplitude * (w * std::cos(s)), oscillation_->amplitude * (-w * w * std::sin(s))};
     }
     const auto& r = *rotation_;
     Eigen::Vector3d d = Eigen::Vector3d::Zero();
-    d.head<D>() = x - r.centre;
+    d.head<D>() = box ? box->minimum_image(x - r.centre) : Vec<D>(x - r.centre);
     const Eigen::Vector3d u = r.omega.cross(d), a = r.omega.cross(u);
     return {u.head<D>(), a.head<D>()};
   }
+  std::pair<Vec<D>, Vec<D>> motion(const Context<D>& c, const Vec<D>& x) const { return motion(x, c.time, &c.whole_box()); }
 
  private:
   std::optional<Oscillation> oscillation_;
