@@ -9,6 +9,8 @@
 #include <numbers>
 #include <random>
 
+#include <omp.h>
+
 #include <fmt/format.h>
 
 #include "spam/app/case_loader.hpp"
@@ -162,6 +164,119 @@ thermo_interval = 0.01
     const double kt = sim.state.v().squaredNorm() / (2.0 * n);
     BOOST_TEST(row(sim)[0] == n * kt / sim.system.box().length().prod(), boost::test_tools::tolerance(1e-13));
   }
+}
+
+namespace {
+
+// The last row of a run against the brute-force sums over all pairs of its final state.
+template <int D, class Force, class Energy>
+void check_tallied_row(Simulation<D>& sim, const test::ThermoRows<D>& rows, double cutoff, Force force, Energy energy) {
+  const auto expected = brute_force<D>(sim, cutoff, force);
+  const auto x = sim.state.x();
+  double u = 0.0;
+  for (Eigen::Index i = 0; i < x.cols(); ++i)
+    for (Eigen::Index j = i + 1; j < x.cols(); ++j) {
+      const double r2 = sim.system.box().minimum_image(Vec<D>(x.col(i) - x.col(j))).squaredNorm();
+      if (r2 < cutoff * cutoff) u += energy(r2);
+    }
+  const std::size_t last = rows.rows.size() - 1;
+  const double scale = expected.cwiseAbs().maxCoeff();
+  BOOST_TEST(std::abs(rows.rows[last].potential - u) < 1e-12 * std::abs(u));
+  BOOST_TEST(std::abs(rows.at(last, "pressure") - expected.trace() / D) < 1e-12 * scale);
+  for (int a = 0; a < D; ++a) BOOST_TEST(std::abs(rows.at(last, fmt::format("P_{}{}", "xyz"[a], "xyz"[a])) - expected(a, a)) < 1e-12 * scale);
+  BOOST_TEST(std::abs(rows.at(last, "P_xy") - expected(0, 1)) < 1e-12 * scale);
+  // Two reads a row (the energy, the virial), one term.
+  BOOST_TEST(sim.system.tallies_read() == 2 * (rows.rows.size() - 1));
+}
+
+}  // namespace
+
+// The steps that end on a thermo row sum the energy and the virial inside the force loop, as
+// LAMMPS's pair styles do on the steps its eflag and vflag ask for (System::tally_evaluations):
+// each row then reads those sums instead of passing over the pairs twice more. A Lennard-Jones
+// liquid stepped by Verlet with a row every step, on one thread and on two (each with a part of
+// its own), and Eq. 27's 2D lattice on the general loop (a pair term on a named group): the last
+// row's energy and pressure tensor are the brute-force sums over all pairs of the state it
+// describes, to round-off (1e-12 of the largest term: sums of ~10^4 terms of either sign), and
+// every row after the first read both from the tally (the first, at t = 0, follows no step).
+BOOST_AUTO_TEST_CASE(the_force_loop_tallies_what_a_thermo_row_reads) {
+  const std::string lj_body = R"(
+[particles]
+lattice = "fcc"
+cells = [5, 5, 5]
+density = 0.8
+[box]
+periodic = [true, true, true]
+[[terms]]
+type = "pair"
+potential = "lennard_jones"
+cutoff = 2.5
+[[initial]]
+type = "maxwell"
+temperature = 1.5
+[[diagnostics]]
+type = "pressure"
+[integrator]
+type = "verlet"
+dt = 0.004
+[[stages]]
+name = "run"
+duration = 0.08
+thermo_interval = 0.004
+)";
+  const auto lj_force = [](double r2) {
+    const double s6 = 1.0 / (r2 * r2 * r2);
+    return 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
+  };
+  const auto lj_energy = [](double r2) {
+    const auto phi = [](double q2) {
+      const double s6 = 1.0 / (q2 * q2 * q2);
+      return 4.0 * (s6 * s6 - s6);
+    };
+    return phi(r2) - phi(2.5 * 2.5);
+  };
+  for (const int threads : {1, 2}) {
+    BOOST_TEST_CONTEXT("threads " << threads) {
+      omp_set_num_threads(threads);
+      particles_per_thread() = 1;
+      Simulation<3> sim = build<3>(lj_body);
+      test::ThermoRows<3> rows;
+      BOOST_REQUIRE(run(sim, rows).exit == "completed");
+      omp_set_num_threads(1);
+      particles_per_thread() = 2000;
+      BOOST_REQUIRE(rows.rows.size() == 21);
+      check_tallied_row(sim, rows, 2.5, lj_force, lj_energy);
+    }
+  }
+  Simulation<2> sim = build<2>(R"(
+[particles]
+lattice = "triangular"
+columns = 12
+rows = 12
+spacing = 1.0
+[box]
+periodic = [true, true]
+[[terms]]
+type = "pair"
+potential = "hoover"
+groups = ["bulk"]
+[[initial]]
+type = "maxwell"
+temperature = 0.3
+[[diagnostics]]
+type = "pressure"
+[integrator]
+type = "verlet"
+dt = 0.01
+[[stages]]
+name = "run"
+duration = 0.1
+thermo_interval = 0.01
+)");
+  test::ThermoRows<2> rows;
+  BOOST_REQUIRE(run(sim, rows).exit == "completed");
+  check_tallied_row(sim, rows, std::sqrt(2.0), [](double r2) { return 16.0 * (std::pow(2.0 - r2, 7) - std::pow(2.0 - r2, 3)); },
+        [](double r2) { return std::pow(2.0 - r2, 8) - 2.0 * std::pow(2.0 - r2, 4); });
 }
 
 // The virial theorem on a harmonic chain: N = 64 particles in a periodic box of length N a,

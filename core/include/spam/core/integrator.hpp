@@ -48,6 +48,10 @@ class Integrator {
     step(s, y, t, dt);
     return false;
   }
+  /// True where the step's last rate evaluation is of the state the step ends in (Verlet,
+  /// leapfrog: at the new positions), so that a thermo row after it may read the energy and
+  /// virial tallied there (System::tally_evaluations); RK4's and Gear's are not.
+  virtual bool evaluates_at_end() const { return false; }
   /// True once the method has reached its goal (a minimiser's convergence): the stage ends there.
   virtual bool finished() const { return false; }
   /// What the method reports in run.json at the end of its stage (a minimiser: converged,

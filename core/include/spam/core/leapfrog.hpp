@@ -29,6 +29,7 @@ class Leapfrog final : public Integrator<D> {
  public:
   std::string_view name() const override { return "leapfrog"; }
   int evaluations_per_step() const override { return 1; }
+  bool evaluates_at_end() const override { return true; }
 
   void start(System<D>& s, const State<D>& y, double t, double) override { evaluate(s, y, t); }
 

@@ -469,7 +469,11 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       }
       // Particles changed ranks without their history (a method that keeps none for them): it is made anew.
       if (sim.system.take_migrated() && !history) method.sync(sim.system, sim.state, sim.time, true);
+      // A step that ends on a thermo row tallies the energy and virial the row reads.
+      const bool row_ahead = adaptive ? lands && (target == thermo_at || target == stage_end) : k % stage.thermo_every == 0 || k == stage.steps;
+      sim.system.tally_evaluations(row_ahead && method.evaluates_at_end());
       const bool finite = method.advance(sim.system, sim.state, good, sim.time, dt);
+      sim.system.tally_evaluations(false);
       ++sim.step;
       at.done = k;
       // Time from the step count, not by summing dt, so that rows of runs with different dt

@@ -4,6 +4,8 @@
 // begin_step() once per step.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -99,6 +101,7 @@ class System {
       parallel_for(after_dx.size(), [=](std::size_t k) { after_dx[k] = 0.0; });
     }
     Context<D> c = context(t);
+    if (tally_on_) c.tally = ++tally_counter_;
     auto e = terms_.begin();
     for (; e != terms_.end() && phase(*e->term) == 0; ++e) {
       if (e->active) e->term->add_rates(c, y, dydt);
@@ -125,6 +128,11 @@ class System {
       });
       max_acceleration_ = std::sqrt(max_acceleration_);
     }
+    if (c.tally) {
+      tally_stamp_ = c.tally;
+      const std::span<const double> x = y.data().subspan(0, std::size_t(D) * y.particles());
+      tally_x_.assign(x.begin(), x.end());
+    }
     ++evaluations_;
   }
 
@@ -149,16 +157,53 @@ class System {
     for (std::size_t i = 0; i < y.particles(); ++i) forces.col(Eigen::Index(i)) *= mass(i);
   }
 
-  double potential_energy(double t, const State<D>& y) { return sum_over_terms(t, y, &Term<D>::potential_energy); }
-  /// The active terms' virial at y (Term::add_virial).
+  /// The active terms' potential energy at y, summed over the ranks: where a term tallied it in
+  /// an evaluation of this very state (tally_evaluations), that sum, else a pass of its own.
+  double potential_energy(double t, const State<D>& y) {
+    refresh_ghosts(y);
+    refresh_neighbours(y);
+    const Context<D> c = context(t);
+    const bool tallied = tally_matches(y);
+    double u = 0.0;
+    for (const Entry& e : terms_) {
+      if (!e.active) continue;
+      double tu = 0.0;
+      typename Virial<D>::Matrix tw;
+      if (tallied && e.term->tallied(tally_stamp_, tu, tw)) {
+        u += tu;
+        ++tallies_read_;
+      } else {
+        u += e.term->potential_energy(c, y);
+      }
+    }
+    return domain_ ? domain_->comm().sum(u) : u;
+  }
+  /// The active terms' virial at y (Term::add_virial); its total alone, where a term tallied it
+  /// in an evaluation of this state, from that tally.
   void virial(double t, const State<D>& y, Virial<D>& w) {
     refresh_ghosts(y);  // (the last evaluation may have been at another state: RK4's stages)
     refresh_neighbours(y);
     const Context<D> c = context(t);
+    const bool tallied = w.per_particle.empty() && !w.on_pair && !w.on_particle && tally_matches(y);
     for (const Entry& e : terms_) {
-      if (e.active) e.term->add_virial(c, y, w);
+      if (!e.active) continue;
+      double tu = 0.0;
+      typename Virial<D>::Matrix tw;
+      if (tallied && e.term->tallied(tally_stamp_, tu, tw)) {
+        w.total += tw;
+        ++tallies_read_;
+      } else {
+        e.term->add_virial(c, y, w);
+      }
     }
   }
+  /// Whether the rates evaluations from now on tally the terms' energy and virial beside the
+  /// forces (Context::tally): on for a step that ends on a thermo row, where the method's last
+  /// evaluation is of the state it ends in (Integrator::evaluates_at_end), so that the row reads
+  /// the sums instead of passing over the pairs again.
+  void tally_evaluations(bool on) { tally_on_ = on; }
+  /// How many terms' energies and virials were read from tallies so far (for tests and profiles).
+  std::size_t tallies_read() const { return tallies_read_; }
   /// The first term of the model, active or not, whose interparticle forces report no virial.
   std::string term_without_virial() const {
     for (const Entry& e : terms_) {
@@ -637,6 +682,15 @@ class System {
     names.push_back(v);
   }
   // The active terms' f, summed over the ranks unless `over_ranks` is false.
+  // The last tallied evaluation was of y: bit for bit the same positions, ghosts included (a
+  // term tallies only what depends on positions alone, Term::tallied; the time is not compared,
+  // since an integrator's t + dt and the run's row time may differ in the last bit). Anything
+  // that moved a particle since (a reflection, a migration, another state such as an RK4 stage)
+  // fails it, and the terms pass over y instead.
+  bool tally_matches(const State<D>& y) const {
+    const std::size_t m = std::size_t(D) * y.particles();
+    return tally_stamp_ != 0 && tally_x_.size() == m && std::memcmp(tally_x_.data(), y.data().data(), m * sizeof(double)) == 0;
+  }
   double sum_over_terms(double t, const State<D>& y, double (Term<D>::*f)(const Context<D>&, const State<D>&) const, bool over_ranks = true) {
     refresh_ghosts(y);
     refresh_neighbours(y);
@@ -681,6 +735,12 @@ class System {
   std::vector<const Term<D>*> constraints_;  // the active constraints (Context::constraints)
   std::optional<NeighbourList<D>> neighbours_;
   std::size_t evaluations_ = 0;
+  // Tallies (tally_evaluations): asked for, the stamps given out, the last tallied evaluation's
+  // stamp and positions.
+  bool tally_on_ = false;
+  std::uint64_t tally_counter_ = 0, tally_stamp_ = 0;
+  std::size_t tallies_read_ = 0;
+  std::vector<double> tally_x_;
   std::size_t sorts_ = 0;
   double last_displacement_ = 0.0;  // largest displacement since the build, at the last step
   std::optional<double> at_begin_;  // the displacement at begin_step(), until moved_at_most() takes it

@@ -2,6 +2,7 @@
 // A model is a sum of terms. Each term adds its contribution to dy/dt; a scene lists the terms
 // it needs and nothing else.
 #include <algorithm>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <span>
@@ -39,6 +40,10 @@ struct Context {
   std::size_t owned_count() const { return std::min(owned, particles.size()); }
   /// The decomposition's exchange between a term's passes (core/halo.hpp); null in one process.
   Halo* halo = nullptr;
+  /// Nonzero: the evaluation that a thermo row will read (System::tally_evaluations). A term
+  /// that can sums its potential energy and virial beside its forces and keeps them under this
+  /// stamp (Term::tallied), as LAMMPS's pair styles do on the steps its eflag and vflag ask.
+  std::uint64_t tally = 0;
   /// The whole box. Under a decomposition `box` is the rank's list box, open along the cut axis
   /// (its ghosts carry shifted positions); a term that measures a particle against a fixed
   /// point (a tether's site) takes the periodic images of the whole box.
@@ -154,6 +159,11 @@ class Term {
   /// pressure diagnostic refuses the model rather than report a wrong pressure.
   virtual void add_virial(const Context<D>&, const State<D>&, Virial<D>&) const {}
   virtual bool has_virial() const { return !traits().interparticle; }
+  /// The potential energy and the virial total that the evaluation stamped `stamp` summed beside
+  /// the forces (Context::tally), each as potential_energy and add_virial would give them at
+  /// that state to round-off; false where this term kept none for it. Only a term whose energy
+  /// and virial depend on the positions alone (not on the time or the velocities) may keep them.
+  virtual bool tallied(std::uint64_t /*stamp*/, double& /*energy*/, Eigen::Matrix<double, D, D>& /*virial*/) const { return false; }
   /// A particle the term finds where it must not be (past a wall, through it): its index and a
   /// description; the run stops on it. Empty when all is well.
   virtual std::optional<std::pair<std::size_t, std::string>> violation(const Context<D>&, const State<D>&) const { return {}; }

@@ -24,6 +24,7 @@ class VelocityVerlet final : public Integrator<D> {
  public:
   std::string_view name() const override { return "verlet"; }
   int evaluations_per_step() const override { return 1; }
+  bool evaluates_at_end() const override { return true; }
 
   void check(const System<D>& s) const override {
     for (const auto& t : s.terms()) {

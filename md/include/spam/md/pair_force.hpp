@@ -29,22 +29,41 @@ class PairForce final : public Term<D> {
     const std::size_t n = y.particles();
     const double inv_m = 1.0 / c.mass;
     auto v = dydt.v();
+    // On a step that a thermo row reads (Context::tally) each thread also sums the energy and
+    // the virial of its pairs, in a part of its own (scatter_add's threads, in their order).
+    const bool tally = c.tally != 0;
+    if (tally) tally_parts_.assign(std::size_t(std::max(1, omp_get_max_threads())), Tally{});
     scatter_add(n, std::span<double>(v.data(), std::size_t(v.size())), scratch_, [&](std::size_t begin, std::size_t end, std::span<double> out) {
+      Tally* const t = tally ? &tally_parts_[std::size_t(omp_get_thread_num())] : nullptr;
       // Every pair, and the list's fixed images exact (positions never far outside the box at a
       // build): the hand-written loop; otherwise the general one below, with the minimum image.
       if (a_.selects_all() && b_.selects_all() && c.neighbours->exact_images()) {
         if constexpr (vectorisable) {
-          if (simd::avx2()) return accelerate_avx2(c, y, begin, end, out.data(), inv_m);
+          if (simd::avx2()) return t ? accelerate_avx2<true>(c, y, begin, end, out.data(), inv_m, t) : accelerate_avx2<false>(c, y, begin, end, out.data(), inv_m, t);
         }
-        return accelerate<false>(c, y, begin, end, out.data(), inv_m);
+        return t ? accelerate<false, true>(c, y, begin, end, out.data(), inv_m, t) : accelerate<false, false>(c, y, begin, end, out.data(), inv_m, t);
       }
       ColumnsMap<D> a(out.data(), D, Eigen::Index(n));
       for_each_pair(c, y, begin, end, [&](std::size_t i, std::uint32_t j, const Vec<D>& r, const Pair& e) {
         const Vec<D> f = (e.force_over_r * inv_m) * r;
         a.col(Eigen::Index(i)) += f;
         a.col(j) -= f;
+        if (t) t->add(e.energy, e.force_over_r, r.data());
       });
     }, c.neighbours->row_starts(), D);  // rows write to i and j > i: D entries a particle
+    if (tally) {
+      tally_ = tally_parts_[0];
+      for (std::size_t k = 1; k < tally_parts_.size(); ++k) tally_.add(tally_parts_[k]);
+      tally_stamp_ = c.tally;
+    }
+  }
+
+  bool tallied(std::uint64_t stamp, double& energy, typename Virial<D>::Matrix& virial) const override {
+    if (stamp == 0 || stamp != tally_stamp_) return false;
+    energy = tally_.energy;
+    for (int a = 0; a < D; ++a)
+      for (int b = a; b < D; ++b) virial(a, b) = virial(b, a) = tally_.w[std::size_t(D * a + b)];
+    return true;
   }
 
   double potential_energy(const Context<D>& c, const State<D>& y) const override {
@@ -103,6 +122,23 @@ class PairForce final : public Term<D> {
   }
 
  private:
+  // A thread's tally: the energy and the virial's upper triangle (entry D a + b, a <= b).
+  struct Tally {
+    double energy = 0.0;
+    std::array<double, D * D> w{};
+    [[gnu::always_inline]] void add(double e, double f, const auto& r) {
+      energy += e;
+      for (int k = 0; k < D; ++k) {
+        const double fk = f * r[k];
+        for (int l = k; l < D; ++l) w[std::size_t(D * k + l)] += fk * r[l];
+      }
+    }
+    void add(const Tally& o) {
+      energy += o.energy;
+      for (std::size_t k = 0; k < w.size(); ++k) w[k] += o.w[k];
+    }
+  };
+
   // The hot loop of MD, for a term on every pair: accelerations a (D x N) of the particles
   // i in [begin, end) and their partners, i's sum kept in registers, a partner's added at once.
   // Written on the list's arrays, with a, x and the potential's parameters known not to alias
@@ -118,15 +154,21 @@ class PairForce final : public Term<D> {
   // (simd::load_pairs, subtract_pairs): Eq. 27's short rows (~5 listed) gained 7% by it.
   //
   // Rows with no pair across a periodic face (most, NeighbourList::Row::wraps) add no offsets.
-  template <bool Vectorised>
+  //
+  // With Tallies, the energy and the upper triangle of the virial r f r^T of the pairs within the
+  // cutoff are summed too (in four lanes where the forces are, added into t at the end), with
+  // the force factor before the division by the mass, as add_virial takes it.
+  template <bool Vectorised, bool Tallies>
   [[gnu::always_inline]] void accelerate(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* __restrict a,
-                                         double inv_m) const {
+                                         double inv_m, Tally* t) const {
     using simd::Double4;
     const NeighbourList<D>& nl = *c.neighbours;
     const double* __restrict x = y.x().data();
     const Vec<D>* __restrict offset = nl.image_offsets();
     const P p = p_;
     const double rc2 = rc2_;
+    [[maybe_unused]] Double4 lane_energy{}, lane_w[D * D] = {};
+    [[maybe_unused]] Tally scalar;
     for (std::size_t i = begin; i < end; ++i) {
       double xi[D], ai[D];
       for (int k = 0; k < D; ++k) {
@@ -141,7 +183,19 @@ class PairForce final : public Term<D> {
           std::size_t j[4];
           Double4 r[D], r2;
           four_partners<D>(x, xi, row, offset, n, j, r, r2);
-          const Double4 f = r2 < rc2 ? p.force_over_r(r2) * inv_m : Double4{};
+          Double4 f;
+          if constexpr (Tallies) {
+            const auto within = r2 < rc2;
+            const Double4 fo = within ? p.force_over_r(r2) : Double4{};
+            f = fo * inv_m;
+            lane_energy += within ? energy4(p, r2) : Double4{};
+            for (int k = 0; k < D; ++k) {
+              const Double4 fk = fo * r[k];
+              for (int l = k; l < D; ++l) lane_w[D * k + l] += fk * r[l];
+            }
+          } else {
+            f = r2 < rc2 ? p.force_over_r(r2) * inv_m : Double4{};
+          }
           Double4 fr[D];
           for (int k = 0; k < D; ++k) {
             fr[k] = f * r[k];
@@ -167,7 +221,8 @@ class PairForce final : public Term<D> {
         }
         for (int k = 0; k < D; ++k) r2 += r[k] * r[k];
         if (r2 >= rc2) continue;  // ~30% of the list: skipping their stores pays for the branch
-        const double f = force_over_r(p, r2) * inv_m;
+        const double fo = force_over_r(p, r2), f = fo * inv_m;
+        if constexpr (Tallies) scalar.add(energy(p, r2), fo, r);
         for (int k = 0; k < D; ++k) {
           ai[k] += f * r[k];
           a[D * j + k] -= f * r[k];
@@ -175,10 +230,19 @@ class PairForce final : public Term<D> {
       }
       for (int k = 0; k < D; ++k) a[D * i + k] += ai[k];
     }
+    if constexpr (Tallies) {
+      if constexpr (Vectorised) {
+        scalar.energy += simd::sum(lane_energy);
+        for (int k = 0; k < D * D; ++k) scalar.w[std::size_t(k)] += simd::sum(lane_w[k]);
+      }
+      t->add(scalar);
+    }
   }
   // flatten: so that the potential's AVX2-only instructions (simd::sqrt) inline here.
-  SPAM_TARGET_AVX2 [[gnu::flatten]] void accelerate_avx2(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* a, double inv_m) const {
-    accelerate<true>(c, y, begin, end, a, inv_m);
+  template <bool Tallies>
+  SPAM_TARGET_AVX2 [[gnu::flatten]] void accelerate_avx2(const Context<D>& c, const State<D>& y, std::size_t begin, std::size_t end, double* a, double inv_m,
+                                                         Tally* t) const {
+    accelerate<true, Tallies>(c, y, begin, end, a, inv_m, t);
   }
 
   // f(r2) below the cutoff: the potential's force_over_r where it has one, else from evaluate().
@@ -190,6 +254,23 @@ class PairForce final : public Term<D> {
     }
   }
   static constexpr bool vectorisable = requires(const P& p, simd::Double4 r2) { p.force_over_r(r2); };
+  // phi(r2) below the cutoff: the potential's energy where it has one, else from evaluate(); on
+  // four lanes, lane by lane where the potential has no energy on four.
+  [[gnu::always_inline]] static double energy(const P& p, double r2) {
+    if constexpr (requires { p.energy(r2); }) {
+      return p.energy(r2);
+    } else {
+      return p.evaluate(r2).energy;
+    }
+  }
+  [[gnu::always_inline]] static simd::Double4 energy4(const P& p, simd::Double4 r2) {
+    if constexpr (requires { p.energy(r2); }) {
+      return p.energy(r2);
+    } else {
+      return simd::Double4{p.evaluate(r2[0]).energy, p.evaluate(r2[1]).energy, p.evaluate(r2[2]).energy, p.evaluate(r2[3]).energy};
+    }
+  }
+
 
   // Calls f(i, j, r_ij = x_i - x_j, pair) for every listed pair within the cutoff with i in
   // [begin, end); with ForceOnly, f(i, j, r_ij, -phi'/r) instead.
@@ -233,6 +314,9 @@ class PairForce final : public Term<D> {
   GroupSelector a_, b_;
   double rc2_;
   mutable ScatterScratch scratch_;
+  mutable std::vector<Tally> tally_parts_;  // one a thread, for the evaluation being tallied
+  mutable Tally tally_;                     // the sum of the last tallied evaluation, and its stamp
+  mutable std::uint64_t tally_stamp_ = 0;
 };
 
 }  // namespace spam::md

@@ -8,7 +8,10 @@
 // lambda nested in the loop otherwise tips the compiler into a call per pair). A potential whose
 // force needs nothing but arithmetic also has
 //   force_over_r(r2)        f alone, for r2 below the cutoff, on a double or on four lanes
-//                           (simd::Double4), which the force loop's vector path uses.
+//                           (simd::Double4), which the force loop's vector path uses,
+// and most also
+//   energy(r2)              phi alone, likewise, for the energy the force loop tallies on the
+//                           steps a thermo row reads (pair_force.hpp).
 // Units: reduced (the paper's m = 1, and each potential's own energy and length scale).
 #include <cmath>
 #include <numbers>
@@ -35,11 +38,16 @@ struct HooverPolynomial {
     const T s = 2.0 - r2, s3 = s * s * s;
     return 16.0 * (s3 * s3 * s - s3);
   }
+  template <class T>
+  [[gnu::always_inline]] T energy(T r2) const {
+    const T s = 2.0 - r2, s2 = s * s, s4 = s2 * s2;
+    return s4 * s4 - 2.0 * s4;
+  }
   [[gnu::always_inline]] Pair evaluate(double r2) const {
     if (r2 >= 2.0) return {};
     const double s = 2.0 - r2, s2 = s * s, s4 = s2 * s2, s6 = s4 * s2;
     const double f = force_over_r(r2);
-    return {s4 * s4 - 2.0 * s4, f, -f + 4.0 * r2 * (56.0 * s6 - 24.0 * s2)};
+    return {energy(r2), f, -f + 4.0 * r2 * (56.0 * s6 - 24.0 * s2)};
   }
 };
 
@@ -76,11 +84,16 @@ struct CorePotential {
     const T s = sigma * sigma - r2;
     return 8.0 * A * (s * s * s);
   }
+  template <class T>
+  [[gnu::always_inline]] T energy(T r2) const {
+    const T s = sigma * sigma - r2, s2 = s * s;
+    return A * s2 * s2;
+  }
   [[gnu::always_inline]] Pair evaluate(double r2) const {
     const double s = sigma * sigma - r2;
     if (s <= 0.0) return {};
     const double s2 = s * s, f = force_over_r(r2);
-    return {A * s2 * s2, f, -f + 48.0 * A * r2 * s2};
+    return {energy(r2), f, -f + 48.0 * A * r2 * s2};
   }
 };
 
@@ -102,11 +115,16 @@ struct LennardJones {
     const T inv = 1.0 / r2, s6 = sigma2 * sigma2 * sigma2 * inv * inv * inv;
     return 24.0 * eps * inv * (2.0 * s6 * s6 - s6);
   }
+  template <class T>
+  [[gnu::always_inline]] T energy(T r2) const {
+    const T inv = 1.0 / r2, s6 = sigma2 * sigma2 * sigma2 * inv * inv * inv;
+    return 4.0 * eps * (s6 * s6 - s6) - shift;
+  }
   [[gnu::always_inline]] Pair evaluate(double r2) const {
     if (r2 >= rc2) return {};
     const double inv = 1.0 / r2, s6 = sigma2 * sigma2 * sigma2 * inv * inv * inv, s12 = s6 * s6;
     // phi'' = 4 eps (156 s12 - 42 s6) / r^2
-    return {4.0 * eps * (s12 - s6) - shift, force_over_r(r2), 4.0 * eps * inv * (156.0 * s12 - 42.0 * s6)};
+    return {energy(r2), force_over_r(r2), 4.0 * eps * inv * (156.0 * s12 - 42.0 * s6)};
   }
 };
 
