@@ -309,3 +309,19 @@ if(SPAM_SANITIZE AND MPI_CXX_FOUND)
   # Two and four ranks: every exchange path (mpi_test.sh says why) in 60% of the time.
   set_tests_properties(spam_run_mpi PROPERTIES ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=set:detect_leaks=0;SPAM_MPI_RANKS=set:2 4")
 endif()
+
+# The postproc scripts and the ParaView renders, with the runs they read: label `script`. They
+# test Python and pvpython against spam-run's files; the sanitized suite leaves them out, since
+# the C++ paths of their runs are stepped there by test_shipped_cases and the scene tests (the
+# cavity's run and the work-precision runs alone took about four minutes of CPU under the
+# sanitizers).
+foreach(t IN LISTS all_tests)
+  if(t MATCHES "^(postproc|render)_")
+    get_test_property(${t} LABELS labels)
+    if(NOT labels)
+      set(labels "")
+    endif()
+    list(APPEND labels script)
+    set_tests_properties(${t} PROPERTIES LABELS "${labels}")
+  endif()
+endforeach()
