@@ -160,42 +160,15 @@ class System {
   /// The active terms' potential energy at y, summed over the ranks: where a term tallied it in
   /// an evaluation of this very state (tally_evaluations), that sum, else a pass of its own.
   double potential_energy(double t, const State<D>& y) {
-    refresh_ghosts(y);
-    refresh_neighbours(y);
-    const Context<D> c = context(t);
-    const bool tallied = tally_matches(y);
     double u = 0.0;
-    for (const Entry& e : terms_) {
-      if (!e.active) continue;
-      double tu = 0.0;
-      typename Virial<D>::Matrix tw;
-      if (tallied && e.term->tallied(tally_stamp_, tu, tw)) {
-        u += tu;
-        ++tallies_read_;
-      } else {
-        u += e.term->potential_energy(c, y);
-      }
-    }
+    over_terms(t, y, true, [&](double tu, const auto&) { u += tu; }, [&](const Context<D>& c, const Term<D>& term) { u += term.potential_energy(c, y); });
     return domain_ ? domain_->comm().sum(u) : u;
   }
   /// The active terms' virial at y (Term::add_virial); its total alone, where a term tallied it
   /// in an evaluation of this state, from that tally.
   void virial(double t, const State<D>& y, Virial<D>& w) {
-    refresh_ghosts(y);  // (the last evaluation may have been at another state: RK4's stages)
-    refresh_neighbours(y);
-    const Context<D> c = context(t);
-    const bool tallied = w.per_particle.empty() && !w.on_pair && !w.on_particle && tally_matches(y);
-    for (const Entry& e : terms_) {
-      if (!e.active) continue;
-      double tu = 0.0;
-      typename Virial<D>::Matrix tw;
-      if (tallied && e.term->tallied(tally_stamp_, tu, tw)) {
-        w.total += tw;
-        ++tallies_read_;
-      } else {
-        e.term->add_virial(c, y, w);
-      }
-    }
+    const bool total = w.per_particle.empty() && !w.on_pair && !w.on_particle;
+    over_terms(t, y, total, [&](double, const auto& tw) { w.total += tw; }, [&](const Context<D>& c, const Term<D>& term) { term.add_virial(c, y, w); });
   }
   /// Whether the rates evaluations from now on tally the terms' energy and virial beside the
   /// forces (Context::tally): on for a step that ends on a thermo row, where the method's last
@@ -682,6 +655,33 @@ class System {
     names.push_back(v);
   }
   // The active terms' f, summed over the ranks unless `over_ranks` is false.
+  // Each active term's share at y: take(energy, virial) from its tally where it has one for y
+  // (and `may_tally`), else pass(context, term). The ghosts are refreshed first (the last
+  // evaluation may have been at another state: RK4's stages); the neighbour list only before a
+  // pass, in one process (under a domain always: a rebuild is decided with the other ranks).
+  template <class Take, class Pass>
+  void over_terms(double t, const State<D>& y, bool may_tally, Take&& take, Pass&& pass) {
+    refresh_ghosts(y);
+    bool fresh = domain_ != nullptr;
+    if (fresh) refresh_neighbours(y);
+    const bool tallied = may_tally && tally_matches(y);
+    const Context<D> c = context(t);
+    for (const Entry& e : terms_) {
+      if (!e.active) continue;
+      double tu = 0.0;
+      typename Virial<D>::Matrix tw;
+      if (tallied && e.term->tallied(tally_stamp_, tu, tw)) {
+        take(tu, tw);
+        ++tallies_read_;
+        continue;
+      }
+      if (!fresh) {
+        refresh_neighbours(y);
+        fresh = true;
+      }
+      pass(c, *e.term);
+    }
+  }
   // The last tallied evaluation was of y: bit for bit the same positions, ghosts included (a
   // term tallies only what depends on positions alone, Term::tallied; the time is not compared,
   // since an integrator's t + dt and the run's row time may differ in the last bit). Anything

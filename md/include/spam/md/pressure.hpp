@@ -63,9 +63,21 @@ class PressureTensor final : public Diagnostic<D> {
     w.per_particle = per_particle;
     s.virial(t, y, w);
     const auto v = y.v();
-    for (std::size_t i = 0; i < s.owned(y); ++i) {
-      const Vec<D> vi = v.col(Eigen::Index(i));
-      w.add_particle(i, s.mass(i) * vi * vi.transpose());
+    const std::size_t n = s.owned(y);
+    if (per_particle.empty()) {
+      // The total alone, in a plain loop (through Virial::add_particle it was an eighth of a 2D
+      // run with a row every step).
+      Matrix k = Matrix::Zero();
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec<D> vi = v.col(Eigen::Index(i));
+        k.noalias() += (s.mass(i) * vi) * vi.transpose();
+      }
+      w.total += k;
+    } else {
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec<D> vi = v.col(Eigen::Index(i));
+        w.add_particle(i, s.mass(i) * vi * vi.transpose());
+      }
     }
     s.sum_over_ranks(std::span<double>(w.total.data(), D * D));  // each pair's share is on one rank alone
     return w.total;
