@@ -55,6 +55,14 @@ Eigen::Matrix<double, D, D> brute_force(const Simulation<D>& sim, double cutoff,
   return p / box.length().prod();
 }
 
+// -phi'(r) / r: Lennard-Jones (epsilon = sigma = 1), and the paper's Eq. 27, phi = s^8 - 2 s^4
+// with s = 2 - r^2, so 16 (s^7 - s^3), within r^2 < 2.
+double lj_force_over_r(double r2) {
+  const double s6 = 1.0 / (r2 * r2 * r2);
+  return 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
+}
+double hoover_force_over_r(double r2) { return 16.0 * (std::pow(2.0 - r2, 7) - std::pow(2.0 - r2, 3)); }
+
 }  // namespace
 
 // A Lennard-Jones configuration off its lattice (random displacements up to 0.15 sigma, random
@@ -91,11 +99,7 @@ thermo_interval = 0.005
   std::uniform_real_distribution<double> u(-0.15, 0.15);
   for (Eigen::Index i = 0; i < sim.state.x().cols(); ++i)
     for (int a = 0; a < 3; ++a) sim.state.x()(a, i) += u(rng);
-  const auto lj = [](double r2) {
-    const double s6 = 1.0 / (r2 * r2 * r2);
-    return 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
-  };
-  const Eigen::Matrix3d expected = brute_force<3>(sim, 2.5, lj);
+  const Eigen::Matrix3d expected = brute_force<3>(sim, 2.5, lj_force_over_r);
   const std::vector<double> got = row(sim);
   const double scale = expected.cwiseAbs().maxCoeff();
   BOOST_TEST(std::abs(got[0] - expected.trace() / 3.0) < 1e-12 * scale);
@@ -148,8 +152,7 @@ thermo_interval = 0.01
 )";
   {
     Simulation<2> sim = build<2>(fmt::format(fmt::runtime(body), 0.9));
-    // Eq. 27: phi = s^8 - 2 s^4 with s = 2 - r^2, so -phi'/r = 16 (s^7 - s^3), within r^2 < 2.
-    const Eigen::Matrix2d expected = brute_force<2>(sim, std::sqrt(2.0), [](double r2) { return 16.0 * (std::pow(2.0 - r2, 7) - std::pow(2.0 - r2, 3)); });
+    const Eigen::Matrix2d expected = brute_force<2>(sim, std::sqrt(2.0), hoover_force_over_r);
     const std::vector<double> got = row(sim);
     const double scale = expected.cwiseAbs().maxCoeff();
     BOOST_TEST(std::abs(got[0] - expected.trace() / 2.0) < 1e-12 * scale);
@@ -224,10 +227,6 @@ name = "run"
 duration = 0.08
 thermo_interval = 0.004
 )";
-  const auto lj_force = [](double r2) {
-    const double s6 = 1.0 / (r2 * r2 * r2);
-    return 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
-  };
   const auto lj_energy = [](double r2) {
     const auto phi = [](double q2) {
       const double s6 = 1.0 / (q2 * q2 * q2);
@@ -245,7 +244,7 @@ thermo_interval = 0.004
       omp_set_num_threads(1);
       particles_per_thread() = 2000;
       BOOST_REQUIRE(rows.rows.size() == 21);
-      check_tallied_row(sim, rows, 2.5, lj_force, lj_energy);
+      check_tallied_row(sim, rows, 2.5, lj_force_over_r, lj_energy);
     }
   }
   Simulation<2> sim = build<2>(R"(
@@ -275,7 +274,7 @@ thermo_interval = 0.01
 )");
   test::ThermoRows<2> rows;
   BOOST_REQUIRE(run(sim, rows).exit == "completed");
-  check_tallied_row(sim, rows, std::sqrt(2.0), [](double r2) { return 16.0 * (std::pow(2.0 - r2, 7) - std::pow(2.0 - r2, 3)); },
+  check_tallied_row(sim, rows, std::sqrt(2.0), hoover_force_over_r,
         [](double r2) { return std::pow(2.0 - r2, 8) - 2.0 * std::pow(2.0 - r2, 4); });
 }
 
