@@ -654,7 +654,6 @@ class System {
     }
     names.push_back(v);
   }
-  // The active terms' f, summed over the ranks unless `over_ranks` is false.
   // Each active term's share at y: take(energy, virial) from its tally where it has one for y
   // (and `may_tally`), else pass(context, term). The ghosts are refreshed first (the last
   // evaluation may have been at another state: RK4's stages); the neighbour list only before a
@@ -691,6 +690,7 @@ class System {
     const std::size_t m = std::size_t(D) * y.particles();
     return tally_stamp_ != 0 && tally_x_.size() == m && std::memcmp(tally_x_.data(), y.data().data(), m * sizeof(double)) == 0;
   }
+  // The active terms' f, summed over the ranks unless `over_ranks` is false.
   double sum_over_terms(double t, const State<D>& y, double (Term<D>::*f)(const Context<D>&, const State<D>&) const, bool over_ranks = true) {
     refresh_ghosts(y);
     refresh_neighbours(y);

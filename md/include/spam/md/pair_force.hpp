@@ -1,7 +1,9 @@
 #pragma once
-// The one pair loop: forces, energy and Laplacian of any pair potential P (pair_potentials.hpp)
-// over the shared half neighbour list. Templated on P so that evaluate() inlines; no virtual call
-// per pair. Threaded by particle chunks (parallel.hpp): bitwise repeatable for a thread count.
+// The one pair loop: forces, energy, virial and Laplacian of any pair potential P
+// (pair_potentials.hpp) over the shared half neighbour list, the energy and virial also summed
+// beside the forces on the steps a thermo row reads (Context::tally). Templated on P so that
+// evaluate() inlines; no virtual call per pair. Threaded by particle chunks (parallel.hpp):
+// bitwise repeatable for a thread count.
 #include <array>
 #include <string>
 #include <utility>
@@ -270,7 +272,6 @@ class PairForce final : public Term<D> {
       return simd::Double4{p.evaluate(r2[0]).energy, p.evaluate(r2[1]).energy, p.evaluate(r2[2]).energy, p.evaluate(r2[3]).energy};
     }
   }
-
 
   // Calls f(i, j, r_ij = x_i - x_j, pair) for every listed pair within the cutoff with i in
   // [begin, end); with ForceOnly, f(i, j, r_ij, -phi'/r) instead.
