@@ -234,15 +234,25 @@ thermo_interval = 0.004
     };
     return phi(r2) - phi(2.5 * 2.5);
   };
-  for (const int threads : {1, 2}) {
-    BOOST_TEST_CONTEXT("threads " << threads) {
-      omp_set_num_threads(threads);
+  // Threads and chunks as asked, the suite's one thread and default chunks again at the end.
+  struct Threads {
+    explicit Threads(int n) {
+      omp_set_num_threads(n);
       particles_per_thread() = 1;
-      Simulation<3> sim = build<3>(lj_body);
-      test::ThermoRows<3> rows;
-      BOOST_REQUIRE(run(sim, rows).exit == "completed");
+    }
+    ~Threads() {
       omp_set_num_threads(1);
       particles_per_thread() = 2000;
+    }
+  };
+  for (const int threads : {1, 2}) {
+    BOOST_TEST_CONTEXT("threads " << threads) {
+      Simulation<3> sim = build<3>(lj_body);
+      test::ThermoRows<3> rows;
+      {
+        const Threads on(threads);
+        BOOST_REQUIRE(run(sim, rows).exit == "completed");
+      }
       BOOST_REQUIRE(rows.rows.size() == 21);
       check_tallied_row(sim, rows, 2.5, lj_force_over_r, lj_energy);
     }
