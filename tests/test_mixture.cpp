@@ -78,9 +78,10 @@ double brute_force(const Simulation<3>& s, const std::map<std::string, Coefficie
 }  // namespace
 
 // Kob-Andersen with its unlike pair given (`pairs`), and the two mixing rules of the like pairs:
-// the term's energy is the brute-force sum's to round-off (1e-12 relative), at the start and
-// after 100 steps of motion (so that the neighbour list's group pairing is exercised on a
-// changed configuration).
+// the term's energy is the brute-force sum's to round-off (1e-12 relative), at the start (a pass
+// over the pairs) and after 100 steps of motion (so that the neighbour list's group pairing is
+// exercised on a changed configuration), there read from what the last step's force loops
+// tallied for the run's last thermo row (System::tally_evaluations).
 BOOST_AUTO_TEST_CASE(mixture_energies_are_the_pairwise_sums) {
   const std::string types = R"(
 [[terms]]
@@ -115,7 +116,9 @@ sigma = 0.88
       const double u0 = s.system.potential_energy(0.0, s.state), e0 = brute_force(s, by_pair);
       Observer<3> none;
       BOOST_REQUIRE(run(s, none).exit == "completed");
+      const std::size_t reads = s.system.tallies_read();
       const double u1 = s.system.potential_energy(0.0, s.state), e1 = brute_force(s, by_pair);
+      BOOST_TEST(s.system.tallies_read() == reads + 1);  // u1 from the tally
       BOOST_TEST_MESSAGE(v.name << ": energy " << u0 << " against " << e0 << "; after 100 steps " << u1 << " against " << e1);
       BOOST_TEST(u0 == e0, boost::test_tools::tolerance(1e-12));
       BOOST_TEST(u1 == e1, boost::test_tools::tolerance(1e-12));

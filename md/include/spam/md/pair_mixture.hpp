@@ -6,6 +6,7 @@
 // epsilon_j) always; sigma_ij and the cutoff by the geometric mean (`geometric`, LAMMPS's default
 // for lj/cut) or the arithmetic one (`arithmetic`, Lorentz-Berthelot).
 #include <algorithm>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,6 +38,19 @@ class PairMixture final : public Term<D> {
     for (const auto& p : parts_) p->add_virial(c, y, w);
   }
   bool has_virial() const override { return true; }
+  /// Each part's tally (its PairForce sums them when the evaluation asks), all or none.
+  bool tallied(std::uint64_t stamp, double& energy, typename Virial<D>::Matrix& virial) const override {
+    energy = 0.0;
+    virial.setZero();
+    for (const auto& p : parts_) {
+      double u = 0.0;
+      typename Virial<D>::Matrix w;
+      if (!p->tallied(stamp, u, w)) return false;
+      energy += u;
+      virial += w;
+    }
+    return true;
+  }
   void add_laplacian(const Context<D>& c, const State<D>& y, std::span<double> lap) const override {
     for (const auto& p : parts_) p->add_laplacian(c, y, lap);
   }
