@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The domain decomposition (core/domain.hpp) against one process: spam-run under mpirun with 1, 2,
-# 3 and 4 ranks (oversubscribed where they outnumber the cores) must give the trajectory and the
+# 3 and 4 ranks (oversubscribed where they outnumber the cores), in slabs and on grids of bricks
+# (--grid: 2 x 2, 3 x 2, 2 x 2 x 2), must give the trajectory and the
 # thermo columns of a run without mpirun to round-off, on a periodic 2D scene, a periodic 3D
 # Lennard-Jones fluid (with rebalancing), the same with rescaling, pressure and temperatures,
 # each particle's share of its pressure tensor, under a Nose-Hoover and a Langevin thermostat, tethered to its sites, and with its g(r) and
@@ -32,13 +33,8 @@ mpi() { local n=$1; shift; "$mpiexec" -np "$n" "$spam" "$@"; }
 ranks=${SPAM_MPI_RANKS:-1 2 3 4}
 several=$(for n in $ranks; do [ "$n" -gt 1 ] && echo "$n"; done)
 
-check() { # check TAG PERIODS CASE [--set ...]: one process, then 1-4 ranks, compared
-  local tag=$1 periods=$2 case=$3
-  shift 3
-  "$spam" "$case" -o "$work/$tag-serial" -q --threads 1 "$@"
-  for n in $ranks; do
-    mpi "$n" "$case" -o "$work/$tag-$n" -q --threads 1 "$@"
-    "$python" - "$work/$tag-serial" "$work/$tag-$n" "$n" "$periods" <<'PY'
+compare() { # compare SERIAL RANKS N PERIODS [GRID]: the run in RANKS (N ranks, on GRID if given) against SERIAL's
+    "$python" - "$@" <<'PY'
 import json, os, re, sys
 import numpy as np
 from vtkmodules.util.numpy_support import vtk_to_numpy
@@ -64,7 +60,7 @@ def frame(out, ranks):
 def thermo(out):
     return np.loadtxt(out + "/thermo.csv", delimiter=",", skiprows=1)
 
-serial, ranks, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+serial, ranks, n, grid = sys.argv[1], sys.argv[2], int(sys.argv[3]), (sys.argv[5:] or [None])[0]
 periods = np.array([eval(p) for p in sys.argv[4].split(",")] + [0.0] * 2)[:3]  # the box's periods, 0 on open axes
 # Round-off only: the ranks sum each particle's forces in another order, and a chaotic
 # trajectory grows that difference (about 1e-12 in positions after 500 steps here, 1e-14 of the
@@ -88,10 +84,32 @@ run = json.load(open(ranks + "/run.json"))
 want = n if n > 1 else None
 got = run.get("decomposition", {}).get("ranks")
 assert got == want, f"{ranks}: run.json's decomposition says {got} ranks, not {want}"
+if grid:
+    got = run["decomposition"]["grid"]
+    assert got == grid, f"{ranks}: run.json's decomposition says grid {got}, not {grid}"
 print(f"{ranks}: {len(ia)} particles, thermo columns {energy:.2e} of their scale, positions {dx:.2e}, velocities {dv:.2e} off the serial run")
 assert energy < 1e-10 and dx < 1e-8 and dv < 1e-8, f"{ranks}: not the serial trajectory"
 PY
+}
+check() { # check TAG PERIODS CASE [--set ...]: one process, then 1-4 ranks, compared
+  local tag=$1 periods=$2 case=$3
+  shift 3
+  "$spam" "$case" -o "$work/$tag-serial" -q --threads 1 "$@"
+  for n in $ranks; do
+    mpi "$n" "$case" -o "$work/$tag-$n" -q --threads 1 "$@"
+    compare "$work/$tag-serial" "$work/$tag-$n" "$n" "$periods"
   done
+}
+# bricks TAG PERIODS GRID CASE [--set ...]: as check, on the ranks of GRID (--grid: several axes
+# cut, ghosts from edge and corner neighbours through the stages of the exchange), against the
+# serial run check TAG made with the same arguments (or a new one).
+bricks() {
+  local tag=$1 periods=$2 grid=$3 case=$4
+  shift 4
+  [[ -d "$work/$tag-serial" ]] || "$spam" "$case" -o "$work/$tag-serial" -q --threads 1 "$@"
+  local n=$(( ${grid//x/*} ))
+  mpi "$n" "$case" -o "$work/$tag-$grid" -q --threads 1 --grid "$grid" "$@"
+  compare "$work/$tag-serial" "$work/$tag-$grid" "$n" "$periods" "$grid"
 }
 
 check periodic-2d 50,86.60254037844386 "$src/benchmarks/lammps/hoover2d.toml" --set stages.0.duration=5 --set stages.0.thermo_interval=0.5
@@ -211,8 +229,9 @@ check spam-gas-xsph 64,64 "$src/tests/mpi/spam-gas.toml" --set terms.0.xsph.epsi
 check spam-taylor-green 100,100 "$src/cases/taylor-green" --set stages.0.duration=1.0 --set stages.0.thermo_interval=0.2
 # Mirror walls with their corner images and gravity's hydrostatic images, the artificial
 # viscosity, reflecting walls and the front; an adaptive step (the least over the ranks).
-check spam-dam-break 0,0 "$src/cases/dam-break" --set stages.0.duration=4.0 --set stages.0.thermo_interval=0.5 --set stages.0.frame_interval=4.0 \
-  --set integrator.adaptive.courant=0.2 --set integrator.dt=0.05
+dam_break=(--set stages.0.duration=4.0 --set stages.0.thermo_interval=0.5 --set stages.0.frame_interval=4.0
+           --set integrator.adaptive.courant=0.2 --set integrator.dt=0.05)
+check spam-dam-break 0,0 "$src/cases/dam-break" "${dam_break[@]}"
 # One dimension, particles of two masses (which migrate with them), the ideal gas's energy
 # equation, artificial viscosity and conductivity.
 check spam-sod 0 "$src/cases/sod-shock-tube" --set stages.0.duration=0.02 --set stages.0.thermo_interval=0.005 --set stages.0.frame_interval=0.02
@@ -427,6 +446,26 @@ same_tables free-expansion-spam "" mixing_fraction
 check plate-penetration-rezone 0,0 "$src/cases/plate-penetration/rezone.toml" --set operations.0.merge_radius=14 \
     --set stages.0.duration=9 --set stages.0.frame_interval=9
 
+# Bricks: several axes cut (--grid), against the serial runs above. On 2 x 2 each axis has the
+# same rank on both sides; on 3 x 2 and 2 x 2 x 2 the edge and corner neighbours are distinct,
+# and their particles arrive through two and three stages (the half shells of 4 and 13
+# neighbours). The periodic 2D scene and the LJ liquid with its pressure tensor and
+# temperatures; the open box by leapfrog (domains open at both ends of both axes, migration
+# across both, rebuilds within a step, rebalancing); the SPAM gas with XSPH (its density
+# completed between the passes, the drift sent back through the stages; imbalance 4 at the
+# start, rebalanced) and the dam break (mirrors, the probes). A 5-cell fcc box on 4 ranks is
+# too thin for slabs (2.1 < 3.1) and gets the 2 x 2 x 1 grid by itself.
+bricks periodic-2d 50,86.60254037844386 3x2 "$src/benchmarks/lammps/hoover2d.toml" --set stages.0.duration=5 --set stages.0.thermo_interval=0.5
+bricks lj-thermo "$lj,$lj,$lj" 2x2x2 "$src/tests/mpi/lj-thermo.toml"
+bricks open-2d-leapfrog 0,0 3x2 "$src/tests/mpi/open-box.toml" --set integrator.type=leapfrog
+bricks spam-gas-xsph 64,64 2x2 "$src/tests/mpi/spam-gas.toml" --set terms.0.xsph.epsilon=0.5
+bricks spam-dam-break 0,0 2x2 "$src/cases/dam-break" "${dam_break[@]}"
+small=(--set "particles.cells=[5,5,5]" --set stages.0.duration=0.5)
+"$spam" "$src/benchmarks/lammps/lj3d.toml" -o "$work/lj-small-serial" -q --threads 1 "${small[@]}"
+mpi 4 "$src/benchmarks/lammps/lj3d.toml" -o "$work/lj-small-4" -q --threads 1 "${small[@]}"
+lj_small=$(awk 'BEGIN { printf "%.17g", 5 * (4 / 0.8442) ^ (1 / 3) }')
+compare "$work/lj-small-serial" "$work/lj-small-4" 4 "$lj_small,$lj_small,$lj_small" 2x2x1
+
 # Checkpoints under mpirun hold the whole simulation in the one-process format (the ranks'
 # particles gathered in the order of their ids, with the method's history); after each, the run
 # is cut into its ranks anew, as a restart from the checkpoint is, so that a restart on the same
@@ -452,23 +491,32 @@ copy_at_checkpoint() { # copy_at_checkpoint RANKS RUN COPY [CASE ARGS...]: runs 
   grep -q '"completed"' "$copy/run.json" && { echo "$copy: copied after the run completed, not at a checkpoint"; exit 1; }
   return 0
 }
-copy_at_checkpoint 2 "$work/ckpt-2" "$work/ckpt-2-copy"
-cp -r "$work/ckpt-2-copy" "$work/ckpt-2-serial"
-mpi 2 --restart "$work/ckpt-2-copy" -q --threads 1
-"$python" - "$work/ckpt-2" "$work/ckpt-2-copy" <<'PY'
+identical() { # identical WHOLE RESTARTED: the restarted run's outputs byte for byte the uninterrupted run's
+  "$python" - "$@" <<'PY'
 import filecmp, glob, json, os, sys
 a, b = sys.argv[1:]
 restarted = json.load(open(b + "/run.json"))["restarted_at_step"]
 names = ["thermo.csv", "particles.pvd"] + [os.path.relpath(f, a) for f in sorted(glob.glob(a + "/frames/*"))]
 for f in names:
     assert filecmp.cmp(os.path.join(a, f), os.path.join(b, f), shallow=False), f"{b}/{f} differs from the uninterrupted run's"
-print(f"{b}: restarted on 2 ranks at step {restarted}: {len(names)} files byte for byte the uninterrupted run's")
+print(f"{b}: restarted at step {restarted}: {len(names)} files byte for byte the uninterrupted run's")
 PY
+}
+copy_at_checkpoint 2 "$work/ckpt-2" "$work/ckpt-2-copy"
+cp -r "$work/ckpt-2-copy" "$work/ckpt-2-serial"
+mpi 2 --restart "$work/ckpt-2-copy" -q --threads 1
+identical "$work/ckpt-2" "$work/ckpt-2-copy"
+# A 2 x 2 grid's checkpoint on the same grid (byte for byte), and on 3 slabs (round-off, below).
+copy_at_checkpoint 4 "$work/ckpt-bricks" "$work/ckpt-bricks-copy" "$src/tests/mpi/open-box.toml" "${ckpt[@]}" --grid 2x2
+cp -r "$work/ckpt-bricks-copy" "$work/ckpt-bricks-other"
+mpi 4 --restart "$work/ckpt-bricks-copy" -q --threads 1 --grid 2x2
+identical "$work/ckpt-bricks" "$work/ckpt-bricks-copy"
+mpi 3 --restart "$work/ckpt-bricks-other" -q --threads 1
 # The same checkpoint in one process, and a 4-rank run's on 2 ranks: the trajectory to round-off.
 "$spam" --restart "$work/ckpt-2-serial" -q --threads 1
 copy_at_checkpoint 4 "$work/ckpt-4" "$work/ckpt-4-copy"
 mpi 2 --restart "$work/ckpt-4-copy" -q --threads 1
-for pair in "ckpt-2 ckpt-2-serial 2 1" "ckpt-4 ckpt-4-copy 4 2"; do
+for pair in "ckpt-2 ckpt-2-serial 2 1" "ckpt-4 ckpt-4-copy 4 2" "ckpt-bricks ckpt-bricks-other 4 3"; do
   set -- $pair
   "$python" - "$work/$1" "$work/$2" "$3" "$4" <<'PY'
 import json, re, sys
@@ -538,11 +586,16 @@ refused() { # refused RANKS EXPECTED CASE [ARGS...]
   msg=$(mpi "$n" "$case" -o "$work/refused" -q "$@" 2>&1)
   status=$?
   set -e
-  echo "$msg" | grep -qF "$expected" || { echo "not refused with \"$expected\": $msg"; exit 1; }
+  echo "$msg" | grep -qF -- "$expected" || { echo "not refused with \"$expected\": $msg"; exit 1; }
   [[ $status -eq 2 ]] || { echo "a refused case exited $status, not 2"; exit 1; }
 }
 refused 2 "term harmonic_bonds is not distributed over ranks yet" "$src/cases/phi4-heat-flow"
-refused 4 "narrower than cutoff + skin" "$src/benchmarks/lammps/lj3d.toml" --set "particles.cells=[5,5,5]"
+# 5 ranks can only cut slabs, and 5 slabs of a 5-cell fcc box are narrower than the halo; a grid
+# asked for is held to the same; and a grid must have one domain a rank.
+refused 5 "narrower than cutoff + skin" "$src/benchmarks/lammps/lj3d.toml" --set "particles.cells=[5,5,5]"
+refused 4 "narrower than cutoff + skin" "$src/benchmarks/lammps/lj3d.toml" --set "particles.cells=[5,5,5]" --grid 4x1x1
+refused 4 "--grid 3x2 makes 6 domains, not one for each of the 4 ranks" "$src/benchmarks/lammps/lj3d.toml" --grid 3x2
+refused 4 "--grid 2x2 names 2 axes; the case is 3D" "$src/benchmarks/lammps/lj3d.toml" --grid 2x2
 # SIGINT to mpirun reaches every rank; all stop at the same step, with complete outputs: the
 # last frame's pieces, its .pvtp in the collection, run.json saying so.
 # (mpirun itself in the background, not a function's subshell, so that the signal goes to it.)

@@ -86,6 +86,12 @@ int run_ranks(int argc, char** argv) {
   cli.add_option("--checkpoint-minutes", checkpoint_minutes,
                  "wall-clock minutes between checkpoints (default: the case's [checkpoint] wall_minutes, else 15; 0: none)")
       ->check(CLI::NonNegativeNumber);
+  std::string grid;
+  cli.add_option("--grid", grid, "under mpirun, the domains along each axis, as 2x2 or 4x2x1 (LAMMPS's processors; default: the grid with the fewest ghosts)")
+      ->type_name("NxM[xK]")
+      ->check([](const std::string& g) {
+        return spam::app::parse_grid(g).empty() ? std::string("give positive counts joined by x, as 2x2 or 4x2x1") : std::string();
+      });
   bool force = false;
   cli.add_flag("--force", force, "write into an output directory spam-run did not make, or that holds another case's output");
   try {
@@ -116,6 +122,10 @@ int run_ranks(int argc, char** argv) {
   if (checkpoint_minutes >= 0.0) options.checkpoint_minutes = checkpoint_minutes;
   options.interrupt = &interrupt_requested;
   options.comm = comm;
+  options.grid = spam::app::parse_grid(grid);
+  if (!grid.empty() && spam::app::domains(options.grid) != (comm ? comm->size() : 1)) {
+    return fail(2, fmt::format("--grid {} makes {} domains, not one for each of the {} ranks", grid, spam::app::domains(options.grid), comm ? comm->size() : 1));
+  }
   options.quiet = quiet || !speaks;
   options.progress = options.progress && speaks;
   try {

@@ -450,18 +450,20 @@ class RankObserver final : public Observer<D> {
 };
 
 // Cuts the whole simulation, which every rank holds alike (built from the case, restored from a
-// checkpoint, or gathered at one), into one slab a rank (core/domain.hpp), along the axis and
-// at the cuts its particles ask for now; each rank keeps its slab's particles and their rows of
-// the method's history and of the diagnostics' and terms' per-particle data. With `rebuild` the ghosts and the neighbour list are made at once (a
+// checkpoint, or gathered at one), into one domain a rank (core/domain.hpp): the grid `asked`
+// (--grid), else the one with the fewest ghosts, at the cuts its particles ask for now; each rank
+// keeps its domain's particles and their rows of the method's history and of the diagnostics'
+// and terms' per-particle data. With `rebuild` the ghosts and the neighbour list are made at once (a
 // checkpoint's run goes on from here, as a restart from it does), else at the first step.
 template <int D>
-void cut(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bool rebuild) {
+void cut(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, const std::vector<int>& asked, bool rebuild) {
   const NeighbourList<D>* list = sim.system.neighbours();
   const Box<D>& box = sim.system.box();
   const auto x = sim.state.x();
   const Vec<D> lo = x.rowwise().minCoeff(), hi = x.rowwise().maxCoeff();
-  const int axis = Domain<D>::choose_axis(box, hi - lo, comm->size() * (list->list_radius() + list->skin()));
-  const double from = box.periodic[axis] ? box.lo[axis] : lo[axis], to = box.periodic[axis] ? box.hi[axis] : hi[axis];
+  Vec<D> from = lo, to = hi;
+  for (int a = 0; a < D; ++a)
+    if (box.periodic[a]) from[a] = box.lo[a], to[a] = box.hi[a];
   std::shared_ptr<Domain<D>> domain;
   try {
     // Verlet rebuilds only at a step's start; a method that may rebuild within a step (a
@@ -469,7 +471,16 @@ void cut(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bool reb
     // there (Domain::coverage).
     const bool within = sim.integrator->name() != "verlet" || !sim.stage_methods.empty();
     const double halo = list->list_radius() + (within ? list->skin() : 0.0);
-    domain = std::make_shared<Domain<D>>(comm, box, axis, from, to, list->cutoff(), halo);
+    typename Domain<D>::Grid grid{};
+    if (asked.empty()) {
+      grid = Domain<D>::choose_grid(box, hi - lo, comm->size(), list->list_radius() + list->skin());
+    } else {
+      if (asked.size() != std::size_t(D)) {
+        throw std::invalid_argument(fmt::format("--grid {} names {} axes; the case is {}D", fmt::join(asked, "x"), asked.size(), D));
+      }
+      std::copy(asked.begin(), asked.end(), grid.begin());
+    }
+    domain = std::make_shared<Domain<D>>(comm, box, grid, from, to, list->cutoff(), halo);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(fmt::format("mpirun -np {}: {}", comm->size(), e.what()));
   }
@@ -479,10 +490,10 @@ void cut(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bool reb
 }
 
 // Under mpirun: refuses what a decomposed run cannot do yet, naming it, and cuts the box into
-// one slab a rank (cut()). Every rank built the whole case the same way; each keeps its slab's
-// particles.
+// one domain a rank (cut()). Every rank built the whole case the same way; each keeps its
+// domain's particles.
 template <int D>
-void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bool restored) {
+void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, const std::vector<int>& grid, bool restored) {
   const auto refuse = [&](const std::string& what) {
     throw ConfigError(fmt::format("mpirun -np {}: {} is not distributed over ranks yet; run this case in one process (without mpirun)",
                                   comm->size(), what));
@@ -495,8 +506,8 @@ void decompose(Simulation<D>& sim, const std::shared_ptr<Communicator>& comm, bo
     if (!d->distributed()) refuse(fmt::format("diagnostic {}", d->name()));
   const NeighbourList<D>* list = sim.system.neighbours();
   if (!list) refuse("a model without pair forces (nothing to decompose)");
-  cut(sim, comm, restored);
-  sim.redecompose = [comm](Simulation<D>& s) { cut(s, comm, true); };
+  cut(sim, comm, grid, restored);
+  sim.redecompose = [comm, grid](Simulation<D>& s) { cut(s, comm, grid, true); };
 }
 
 // The particles a LAMMPS data file holds, a row each: id, group, mass, x (D), v (D). Under a
@@ -600,7 +611,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   const bool distributed = o.comm && o.comm->size() > 1;
   const bool root = !distributed || o.comm->rank() == 0;  // the rank that writes
   const std::size_t initial_particles = sim.state.particles();
-  if (distributed && !checkpoint) decompose(sim, o.comm, false);
+  if (distributed && !checkpoint) decompose(sim, o.comm, o.grid, false);
   std::optional<ResumePoint> resume;
   std::optional<OutputState> output;
   bool finished = false;  // restored from the final checkpoint of a run that completed
@@ -610,7 +621,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
     checkpoint->expect_end();
     // A checkpoint holds the whole simulation, in the one-process format whatever wrote it:
     // under mpirun it is cut into this run's ranks.
-    if (distributed) decompose(sim, o.comm, true);
+    if (distributed) decompose(sim, o.comm, o.grid, true);
     finished = resume->stage + 1 == sim.stages.size() && resume->done == sim.stages.back().steps;
     // The final checkpoint comes before the diagnostics' tables and run.json: a run killed
     // between them has its results written now; one whose run.json says so is left alone.
@@ -644,7 +655,7 @@ std::string run_dimension(const CaseDocument& doc, const CaseInfo& info, const R
   if (distributed) {
     JsonObject ranks;
     ranks.add("ranks", std::uint64_t(o.comm->size()))
-        .add("axis", std::string(1, "xyz"[sim.system.domain()->axis()]))
+        .add("grid", Domain<D>::name(sim.system.domain()->grid()))
         .add("checkpoints", "gathered: the whole simulation in the one-process format, cut anew after each");
     head.add("decomposition", ranks);
   }
@@ -842,5 +853,21 @@ void check_case(const CaseDocument& doc) {
     default: build_simulation<3>(doc.root()); break;
   }
 }
+
+std::vector<int> parse_grid(const std::string& text) {
+  std::vector<int> grid;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = std::min(text.find('x', at), text.size());
+    const std::string count = text.substr(at, end - at);
+    if (count.empty() || count.size() > 6 || count.find_first_not_of("0123456789") != std::string::npos || std::stoi(count) < 1) return {};
+    grid.push_back(std::stoi(count));
+    at = end + 1;
+    if (end + 1 == text.size()) return {};  // a trailing x
+  }
+  return grid;
+}
+
+int domains(const std::vector<int>& grid) { return std::accumulate(grid.begin(), grid.end(), 1, std::multiplies<>()); }
 
 }  // namespace spam::app

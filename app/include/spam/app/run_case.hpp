@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "spam/core/communicator.hpp"
 #include "spam/core/config.hpp"
@@ -23,6 +24,9 @@ struct RunOptions {
   const volatile std::sig_atomic_t* interrupt = nullptr;
   /// The ranks of an MPI run (app/mpi.hpp); null or one rank: the whole case in this process.
   std::shared_ptr<Communicator> comm;
+  /// Domains along each axis under mpirun (--grid, LAMMPS's `processors`); empty: the grid with
+  /// the fewest ghosts (Domain::choose_grid).
+  std::vector<int> grid;
 };
 
 /// Makes `out` this case's output directory. Refuses (ConfigError) a non-empty directory that
@@ -47,5 +51,11 @@ void check_checkpoint(std::string_view bytes, const std::string& source);
 
 /// Builds the case without running it (spam-run --check). Throws ConfigError.
 void check_case(const CaseDocument& doc);
+
+/// A grid of domains as --grid takes it, "2x2" or "4x2x1": the counts, or empty if `text` is
+/// not positive integers joined by x (empty text: empty).
+std::vector<int> parse_grid(const std::string& text);
+/// The domains of a grid: the product of its counts.
+int domains(const std::vector<int>& grid);
 
 }  // namespace spam::app

@@ -598,10 +598,11 @@ class System {
       particles_.permute(p);
       domain_->reorder(p);
     };
-    const double face = domain_->upper_face();
-    if (domain_->axis() == D - 1 && std::isfinite(face)) {
-      // Cut on the highest axis with a cell face at the slab's: in cell order the ghosts follow
-      // the own particles, and the list is built sorted, on its quick path.
+    const bool slabs_on_top = domain_->slab_axis() == D - 1;
+    const double face = slabs_on_top ? domain_->upper_face() : 0.0;
+    if (slabs_on_top && std::isfinite(face)) {
+      // Slabs on the highest axis with a cell face at the slab's: in cell order the ghosts
+      // follow the own particles, and the list is built sorted, on its quick path.
       domain_->add_ghosts(y, particles_, companions);
       neighbours_->split_at(D - 1, face);
       neighbours_->sort_and_build(list_box_, std::as_const(y).x(), [&](std::span<const std::size_t> p) {
