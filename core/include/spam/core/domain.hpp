@@ -88,7 +88,9 @@ class Domain final : public Halo {
         cuts.front() = -std::numeric_limits<double>::infinity();
         cuts.back() = std::numeric_limits<double>::infinity();
       }
-      stages_.emplace_back().axis = a;
+      Stage& s = stages_.emplace_back();
+      s.axis = a;
+      s.first = stages_.size() == 1;
     }
     for (int a = 0; a < D; ++a) {
       const int c = coord_[std::size_t(a)], p = grid_[std::size_t(a)];
@@ -327,7 +329,7 @@ class Domain final : public Halo {
             pack(y, p, i, a, s.down_shift, down);
           }
       }
-      if (up_[std::size_t(a)] >= 0) {
+      if (!s.first && up_[std::size_t(a)] >= 0) {
         for (std::size_t i = owned_; i < n; ++i)
           if (y.x()(a, Eigen::Index(i)) > upper - halo_) {
             s.to_up.push_back(i);
@@ -335,7 +337,7 @@ class Domain final : public Halo {
           }
       }
       comm_->shift(down_[std::size_t(a)], down, up_[std::size_t(a)], from_up);
-      comm_->shift(up_[std::size_t(a)], up, down_[std::size_t(a)], from_down);
+      if (!s.first) comm_->shift(up_[std::size_t(a)], up, down_[std::size_t(a)], from_down);
       const std::size_t above = from_up.size() / record, below = from_down.size() / record;
       std::vector<std::size_t> all(n);
       std::iota(all.begin(), all.end(), std::size_t{0});
@@ -525,7 +527,8 @@ class Domain final : public Halo {
   // One cut axis's exchange. Its particles sent, by index into the rank's state (own particles,
   // or ghosts of an earlier stage), and where the ghosts it received are.
   struct Stage {
-    int axis;
+    int axis = 0;
+    bool first = false;  // the first stage: no earlier ghosts, so none sent up (every rank skips that message)
     std::vector<std::size_t> to_down;    // own and earlier ghosts near the lower face: the rank below's ghosts from above
     std::vector<std::size_t> to_up;      // earlier ghosts near the upper face: the rank above's ghosts from below
     std::vector<std::size_t> from_up;    // the ghosts received from the rank above, in its order
@@ -540,6 +543,7 @@ class Domain final : public Halo {
   void exchange_forward(const Stage& s, std::size_t record, Pack&& pack_one, Unpack&& unpack_one) {
     const std::size_t a = std::size_t(s.axis);
     for (const bool downwards : {true, false}) {
+      if (!downwards && s.first) break;  // nothing goes up at the first stage, on any rank
       const std::vector<std::size_t>& send = downwards ? s.to_down : s.to_up;
       const std::vector<std::size_t>& into = downwards ? s.from_up : s.from_down;
       const double shift = downwards ? s.down_shift : s.up_shift;
@@ -556,6 +560,7 @@ class Domain final : public Halo {
   void exchange_reverse(const Stage& s, std::size_t record, Take&& take, Add&& add) {
     const std::size_t a = std::size_t(s.axis);
     for (const bool upwards : {true, false}) {
+      if (!upwards && s.first) break;  // nothing came from below at the first stage
       const std::vector<std::size_t>& ghosts = upwards ? s.from_up : s.from_down;
       const std::vector<std::size_t>& sent = upwards ? s.to_down : s.to_up;
       buffer_.resize(ghosts.size() * record);
