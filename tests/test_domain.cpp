@@ -261,7 +261,7 @@ BOOST_AUTO_TEST_CASE(every_pair_once_in_3d) {
 
 // The grid spam-run takes where --grid is not given: the fewest ghosts a rank (the sum over the
 // cut axes of a domain's face), slabs on the highest axis counted half, the fewer axes cut on a
-// tie, only the periodic axes where there are any.
+// tie, only the periodic axes where there are any and they are long enough.
 BOOST_AUTO_TEST_CASE(the_chosen_grid) {
   Box<2> square;
   square.hi = Vec<2>(100.0, 100.0);
@@ -279,6 +279,9 @@ BOOST_AUTO_TEST_CASE(the_chosen_grid) {
   Box<2> channel = square;
   channel.periodic = {true, false};
   BOOST_TEST((Domain<2>::choose_grid(channel, extent, 4, 3.1) == G2{4, 1}));  // the periodic axis alone
+  Box<2> narrow = channel;
+  narrow.hi = Vec<2>(6.0, 100.0);
+  BOOST_TEST((Domain<2>::choose_grid(narrow, narrow.length(), 4, 3.1) == G2{1, 4}));  // too short for two: the open axis
   Box<3> cube;
   cube.hi = Vec<3>::Constant(1058.0);
   cube.periodic = {true, true, true};

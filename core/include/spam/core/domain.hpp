@@ -101,8 +101,8 @@ class Domain final : public Halo {
   }
 
   /// The grid with the fewest ghosts a rank, among those whose domains are at least `halo` wide
-  /// on every cut axis: the periodic axes are cut where there are any, else any axis, the
-  /// length of each its period or the particles' extent. A rank's ghosts lie within the halo of
+  /// on every cut axis: the periodic axes are cut where there are any and a grid of them fits,
+  /// else any axis, the length of each its period or the particles' extent. A rank's ghosts lie within the halo of
   /// its upper faces, so their number goes as the sum over the cut axes of a domain's face
   /// normal to the axis. Slabs on the highest axis count half (their ghosts follow the own
   /// particles in the neighbour list's cell order, and the list is built on its quickest path,
@@ -112,12 +112,20 @@ class Domain final : public Halo {
   static Grid choose_grid(const Box<D>& box, const Vec<D>& extent, int ranks, double halo) {
     bool periodic = false;
     for (int a = 0; a < D; ++a) periodic = periodic || box.periodic[a];
-    Vec<D> length;
-    std::array<bool, D> cut{};
-    for (int a = 0; a < D; ++a) {
-      length[a] = box.periodic[a] ? box.length()[a] : extent[a];
-      cut[std::size_t(a)] = periodic ? box.periodic[a] : true;
+    if (periodic) {
+      try {
+        return choose_grid(box, extent, ranks, halo, box.periodic);
+      } catch (const std::invalid_argument&) {  // the periodic axes too short: any axis
+      }
     }
+    std::array<bool, D> every;
+    every.fill(true);
+    return choose_grid(box, extent, ranks, halo, every);
+  }
+  /// The same on the axes `cut` allows.
+  static Grid choose_grid(const Box<D>& box, const Vec<D>& extent, int ranks, double halo, const std::array<bool, D>& cut) {
+    Vec<D> length;
+    for (int a = 0; a < D; ++a) length[a] = box.periodic[a] ? box.length()[a] : extent[a];
     Grid best{}, g{};
     double best_score = std::numeric_limits<double>::infinity();
     int best_axes = D + 1;

@@ -500,17 +500,25 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
         sim.system.forget_displacement();  // an operation may have moved particles
         method.sync(sim.system, sim.state, sim.time, changed);
       }
-      // (Every stop below is decided on every rank alike, System::any.)
-      if (const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state); sim.system.any(bad >= 0)) {
+      // Every stop below, and the signal and the checkpoint clock further down, is decided on
+      // every rank alike (System::any), in one reduction after the step: the step's checks, then
+      // what the run was told meanwhile.
+      const long bad = finite && !any ? -1 : detail::first_non_finite(sim.state);
+      const auto [local, who] = sim.system.evaluated_signal_rate();
+      const auto v = sim.system.violation(sim.time, sim.state);
+      const bool clock_due = sim.checkpoint_seconds > 0.0 && std::chrono::duration<double>(clock::now() - last_checkpoint).count() >= sim.checkpoint_seconds;
+      const auto [non_finite, too_fast, through_wall, interrupted, checkpoint_due] =
+          sim.system.any(std::array<bool, 5>{bad >= 0, local * dt > sim.limits.max_courant, bool(v), observer.interrupted(), clock_due});
+      if (non_finite) {
         return stop({"non-finite position, velocity or variable", sim.step, id(bad), "reduce the time step, or look for overlapping particles"}, &good);
       }
-      if (const auto [local, who] = sim.system.evaluated_signal_rate(); sim.system.any(local * dt > sim.limits.max_courant)) {
+      if (too_fast) {
         // The evaluation's rate decides; the particle, where it did not say, from the state now.
         const double rate = sim.system.max_over_ranks(local);
         const long where = local < rate ? -1 : who >= 0 || sim.system.domain() ? who : sim.system.signal_rate(sim.time, sim.state).second;
         return stop(*detail::courant_stop(sim, dt, {rate, where}), &good);
       }
-      if (const auto v = sim.system.violation(sim.time, sim.state); sim.system.any(bool(v))) {
+      if (through_wall) {
         return stop({v ? v->second : "a particle went through a wall on another rank", sim.step, v ? id(long(v->first)) : -1,
                      "the particle went through the wall: reduce the time step or stiffen the wall"},
                     &good);
@@ -535,15 +543,14 @@ RunResult run(Simulation<D>& sim, Observer<D>& observer, const std::optional<Res
       }
       const bool framed = (adaptive ? lands && target == frame_at && stage.frame_interval > 0.0 : stage.frame_every && k % stage.frame_every == 0) || last;
       if (framed) output([&] { observer.frame(sim.system, sim.state, sim.step, sim.time); });
-      if (sim.system.any(observer.interrupted())) {
+      if (interrupted) {
         checkpoint(at);
         return stop({"interrupted", sim.step, -1,
                      "the run was asked to stop (SIGINT or SIGTERM); its output up to here is complete, and spam-run --restart OUT goes on"},
                     framed ? nullptr : &sim.state);
       }
       // (Under a decomposition the ranks' clocks agree to take it when any says: System::any.)
-      if ((sim.checkpoint_every && sim.step % sim.checkpoint_every == 0) ||
-          sim.system.any(sim.checkpoint_seconds > 0.0 && std::chrono::duration<double>(clock::now() - last_checkpoint).count() >= sim.checkpoint_seconds)) {
+      if ((sim.checkpoint_every && sim.step % sim.checkpoint_every == 0) || checkpoint_due) {
         output([&] { checkpoint(at); });
         last_checkpoint = clock::now();
       }

@@ -237,6 +237,17 @@ class System {
   std::size_t owned(const State<D>& y) const { return domain_ ? domain_->owned() : y.particles(); }
   /// Whether b holds on any rank (b itself without a domain): a decision every rank must share.
   bool any(bool b) const { return domain_ ? domain_->comm().any(b) : b; }
+  /// The same for several decisions at once, in one reduction (each is a point where the ranks
+  /// wait for each other: on a loaded machine, a wait for a rank the scheduler has set aside).
+  template <std::size_t N>
+  std::array<bool, N> any(std::array<bool, N> b) const {
+    if (!domain_) return b;
+    std::array<double, N> v{};
+    for (std::size_t k = 0; k < N; ++k) v[k] = b[k] ? 1.0 : 0.0;
+    domain_->comm().max(std::span<double>(v));
+    for (std::size_t k = 0; k < N; ++k) b[k] = v[k] > 0.0;
+    return b;
+  }
   /// The largest of v over the ranks.
   double max_over_ranks(double v) const { return domain_ ? domain_->comm().max(v) : v; }
   /// Every rank's values summed, in place (unchanged without a domain).
