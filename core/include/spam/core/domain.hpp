@@ -102,9 +102,9 @@ class Domain final : public Halo {
 
   /// The grid with the fewest ghosts a rank, among those whose domains are at least `halo` wide
   /// on every cut axis: the periodic axes are cut where there are any and a grid of them fits,
-  /// else any axis, the length of each its period or the particles' extent. A rank's ghosts lie within the halo of
-  /// its upper faces, so their number goes as the sum over the cut axes of a domain's face
-  /// normal to the axis. Slabs on the highest axis count half (their ghosts follow the own
+  /// else any axis, the length of each its period or the particles' extent. A rank's ghosts lie
+  /// within the halo of its upper faces, so their number goes as the sum over the cut axes of a
+  /// domain's face normal to the axis. Slabs on the highest axis count half (their ghosts follow the own
   /// particles in the neighbour list's cell order, and the list is built on its quickest path,
   /// NeighbourList::split_at): they are taken where that axis is at least half the longest,
   /// as before there were bricks. On a tie, the fewer axes cut. Throws std::invalid_argument
