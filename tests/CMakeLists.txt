@@ -247,8 +247,7 @@ if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE AND EXISTS /usr/bin/python3)
   add_test(NAME spam_run_mpi
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:spam-run> ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/mpi)
-  # (Release: about 2 minutes. Sanitized, on 2 and 4 ranks: 8 minutes of CPU; 16 minutes of wall
-  # time beside three other busy processes.)
+  # (Release: about 3 minutes. Sanitized, on 4 ranks and the bricks: about 6 minutes of CPU.)
   set_tests_properties(spam_run_mpi PROPERTIES PROCESSORS 2 TIMEOUT 1800)
 else()
   add_test(NAME spam_run_mpi COMMAND ${CMAKE_COMMAND} -E echo "no MPI or no /usr/bin/python3: the decomposition test cannot run")
@@ -307,8 +306,8 @@ get_property(all_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${all_tests} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=PASSIVE")
 set_tests_properties(test_threads PROPERTIES PROCESSORS 2)
 if(SPAM_SANITIZE AND MPI_CXX_FOUND)
-  # Two and four ranks: every exchange path (mpi_test.sh says why) in 60% of the time.
-  set_tests_properties(spam_run_mpi PROPERTIES ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=set:detect_leaks=0;SPAM_MPI_RANKS=set:2 4")
+  # Four ranks, and the brick checks' 2 x 2 grids: every exchange path (mpi_test.sh says why).
+  set_tests_properties(spam_run_mpi PROPERTIES ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=set:detect_leaks=0;SPAM_MPI_RANKS=set:4")
 endif()
 
 # The postproc scripts and the ParaView renders, with the runs they read: label `script`. They

@@ -27,9 +27,10 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_
 export OMPI_MCA_btl=self,vader
 mpi() { local n=$1; shift; "$mpiexec" -np "$n" "$spam" "$@"; }
 # The rank counts each check runs on (SPAM_MPI_RANKS, "1 2 3 4" by default; the rebalancing check
-# below needs 4). The sanitized build takes "2 4": two ranks are each other's neighbours on both
-# sides of a periodic axis, four have distinct ones and rebalance, so every exchange path runs, in
-# 60% of the time.
+# below needs 4). The sanitized build takes "4": four slabs have distinct neighbours and
+# rebalance, and the 2 x 2 grids of the brick checks below have the same rank above and below on
+# both axes, and the fixed two-rank restarts too, so every exchange path runs, in about 40% of
+# the time.
 ranks=${SPAM_MPI_RANKS:-1 2 3 4}
 several=$(for n in $ranks; do [ "$n" -gt 1 ] && echo "$n"; done)
 
