@@ -155,7 +155,7 @@ done
 # its reservoir energy (a thermo column) counted once, not once a rank.
 check lj-nose-hoover "$lj,$lj,$lj" "$src/tests/mpi/lj-nose-hoover.toml"
 # Tethers (a tethered Lennard-Jones crystal): each atom's site travels with it, and an atom that
-# crossed the box's periodic face on the cut axis is measured against its site through the whole
+# crossed the box's periodic face on a cut axis is measured against its site through the whole
 # box's images (not the rank's list box, open along that axis: before, such an atom was pulled
 # across the box, and the energy went from -12852 to +20578 within ten steps).
 check lj-tether "$lj,$lj,$lj" "$src/tests/mpi/lj-tether.toml"

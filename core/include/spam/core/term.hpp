@@ -44,7 +44,7 @@ struct Context {
   /// that can sums its potential energy and virial beside its forces and keeps them under this
   /// stamp (Term::tallied), as LAMMPS's pair styles do on the steps its eflag and vflag ask.
   std::uint64_t tally = 0;
-  /// The whole box. Under a decomposition `box` is the rank's list box, open along the cut axis
+  /// The whole box. Under a decomposition `box` is the rank's list box, open along the cut axes
   /// (its ghosts carry shifted positions); a term that measures a particle against a fixed
   /// point (a tether's site) takes the periodic images of the whole box.
   const Box<D>* whole = nullptr;

@@ -45,7 +45,7 @@ class Tether final : public Term<D> {
     const auto sites = sites_.x();
     for (std::size_t i = 0; i < c.owned_count(); ++i) {
       if (!groups_(c.particles.group[i])) continue;
-      // (The whole box: a particle that crossed a periodic face on the cut axis is near its site.)
+      // (The whole box: a particle that crossed a periodic face on a cut axis is near its site.)
       const Vec<D> d = c.whole_box().minimum_image(Vec<D>(x.col(Eigen::Index(i)) - sites.col(Eigen::Index(i))));
       f(i, d, d.squaredNorm());
     }
