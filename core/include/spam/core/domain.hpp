@@ -326,9 +326,9 @@ class Domain final : public Halo {
       const int a = s.axis;
       const std::size_t n = y.particles(), c = std::size_t(coord_[std::size_t(a)]);
       const double lower = cuts_[std::size_t(a)][c], upper = cuts_[std::size_t(a)][c + 1];
-      const bool first = c == 0, last = int(c) + 1 == grid_[std::size_t(a)];
-      s.down_shift = first && periodic_[std::size_t(a)] ? length_[std::size_t(a)] : 0.0;  // seen from the last domain, above it
-      s.up_shift = last && periodic_[std::size_t(a)] ? -length_[std::size_t(a)] : 0.0;
+      const bool bottom = c == 0, top = int(c) + 1 == grid_[std::size_t(a)];  // this domain's place on the axis
+      s.down_shift = bottom && periodic_[std::size_t(a)] ? length_[std::size_t(a)] : 0.0;  // seen from the top domain, above it
+      s.up_shift = top && periodic_[std::size_t(a)] ? -length_[std::size_t(a)] : 0.0;
       std::vector<double> down, up, from_up, from_down;
       if (down_[std::size_t(a)] >= 0) {
         for (std::size_t i = 0; i < n; ++i)
