@@ -22,6 +22,7 @@
 #include "spam/sph/kernels.hpp"
 #include "spam/sph/lucy.hpp"
 #include "spam/sph/mirrors.hpp"
+#include "spam/sph/pressure.hpp"
 
 using namespace spam;
 
@@ -1646,4 +1647,37 @@ BOOST_AUTO_TEST_CASE(liquids_invert_their_equations_of_state) {
   BOOST_TEST(polynomial.density_at(-1.0) == 0.6);
   const double B = 1.2 * 25.0 / 7.0;
   BOOST_TEST(tait.density_at(-2 * B) == 1.2 * std::pow(1e-6, 1.0 / 7.0));
+}
+
+// The pressure-only loop's CFL estimate (detail::fastest_signal, after every step) takes the sound
+// speeds from the pressures (sound_speed2_at: gamma P / rho, gamma (P + B) / rho) instead of the
+// powers of sound_speed2: for every equation of state, over compression, tension (where the
+// polynomial's c^2 is 0) and random velocities, both paths give max_i c_i + |v_i| within 1e-14
+// of the direct form (a few roundings of 1.1e-16 each; a wrong gamma or B is off by percent).
+BOOST_AUTO_TEST_CASE(the_cfl_estimate_from_the_pressures_is_the_sound_speeds) {
+  using materials::EquationOfState;
+  const std::vector<EquationOfState> models{EquationOfState{materials::Polytrope{0.5, 2.0}}, EquationOfState{materials::Polytrope{1.3, 1.4}},
+                                            EquationOfState{materials::Tait{1.2, 5.0, 7.0}}, EquationOfState{materials::Polynomial{0.9}},
+                                            EquationOfState{materials::IdealGas{5.0 / 3.0}}};
+  std::mt19937 gen(7);
+  std::uniform_real_distribution<double> density(0.5, 1.7), speed(-3.0, 3.0), energy(0.0, 2.0);
+  const std::size_t n = 103;  // not a multiple of 4: the vector path's tail too
+  const bool had_avx2 = simd::avx2();
+  for (const auto& eos : models) {
+    std::vector<double> rho(n), p(n), v(3 * n);
+    double direct = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      rho[i] = density(gen);
+      const double e = energy(gen);
+      p[i] = eos.pressure(rho[i], e) / (rho[i] * rho[i]);
+      for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = speed(gen);
+      direct = std::max(direct, std::sqrt(eos.sound_speed2(rho[i], e)) + Eigen::Map<const Vec<3>>(v.data() + 3 * i).norm());
+    }
+    for (const bool on_vector : {false, true}) {
+      simd::avx2() = on_vector && had_avx2;
+      const double estimate = std::visit([&](const auto& m) { return sph::detail::fastest_signal<3>(m, rho.data(), p.data(), v.data(), 0, n); }, eos.model());
+      BOOST_TEST(std::abs(estimate / direct - 1.0) < 1e-14, "vector path " << on_vector << ": " << estimate << " against " << direct);
+    }
+    simd::avx2() = had_avx2;
+  }
 }

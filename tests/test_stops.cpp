@@ -165,3 +165,27 @@ BOOST_AUTO_TEST_CASE(a_time_step_above_the_cfl_estimate_stops_a_spam_run) {
   Simulation<2> fine = app::build_simulation<2>(app::load_case(file, small).root());
   BOOST_TEST(run(fine, quiet).exit == "completed");
 }
+
+BOOST_AUTO_TEST_CASE(a_spam_run_stops_at_the_first_step_past_the_cfl_estimate) {
+  // The same gas (the pressure-only loop) at dt = 0.2: Courant 0.13 at rest; the expansion
+  // (c + u = 4 - c in the rarefaction of this gamma = 2 gas, u + 2 c conserved) lifts the
+  // fastest signal past 0.25 h / dt some forty steps on. With a thermo row every step the run
+  // checks the state's own signal rate after each; with one row every 150 steps it must stop at
+  // the same step, from the check after every step (the step's last evaluation: its RK4 stage
+  // lies within the step, hence one step either way), not at the row.
+  const auto file = app::case_file(std::string(SPAM_SOURCE_DIR) + "/cases/free-expansion-spam");
+  const auto stop_step = [&](const std::string& thermo) {
+    const std::vector<std::string> o{"particles.columns=16", "particles.rows=16", "box.hi=[16.0, 16.0]", "diagnostics.0.centre=[4.0, 4.0]",
+                                     "integrator.dt=0.2", "stages.0.duration=30", "stages.0.frame_interval=30", "stages.0.thermo_interval=" + thermo};
+    Simulation<2> sim = app::build_simulation<2>(app::load_case(file, o).root());
+    Observer<2> quiet;
+    const RunResult r = run(sim, quiet);
+    BOOST_REQUIRE(r.stop);
+    BOOST_TEST(r.stop->reason.find("CFL") != std::string::npos);
+    BOOST_TEST_MESSAGE("thermo every " << thermo << ": stop at step " << r.stop->step << ": " << r.stop->reason);
+    return double(r.stop->step);
+  };
+  const double every_step = stop_step("0.2"), rare = stop_step("30");
+  BOOST_TEST(every_step > 10.0);  // past the start: the rise is the expansion's
+  BOOST_TEST(std::abs(rare - every_step) <= 1.0);
+}

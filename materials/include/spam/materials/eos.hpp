@@ -6,7 +6,7 @@
 //                with summation density Hamiltonian, Phi = sum_i m e(rho_i) (Eq. 43);
 //   thermal      P = (gamma - 1) rho e, with e carried by the energy equation (Eq. 2c).
 // Each gives the pressure, the squared sound speed (dP/drho at fixed entropy) for the time-step
-// (CFL) estimate, and for the thermal one the temperature kT = (gamma - 1) e (k = m = 1).
+// (CFL) estimate, from rho (and e) or from the pressure at hand, and for the thermal one the temperature kT = (gamma - 1) e (k = m = 1).
 #include <algorithm>
 #include <cmath>
 #include <string_view>
@@ -21,6 +21,8 @@ struct Polytrope {
   double pressure(double rho) const { return K * std::pow(rho, gamma); }
   double energy(double rho) const { return K * std::pow(rho, gamma - 1.0) / (gamma - 1.0); }
   double sound_speed2(double rho) const { return gamma * K * std::pow(rho, gamma - 1.0); }
+  template <class T>
+  T sound_speed2_at(T rho, T P) const { return gamma * P / rho; }
 };
 
 /// P = (rho / rho0)^3 - (rho / rho0)^2 (Eq. 37): zero pressure at rho0, tension (P < 0) below
@@ -34,6 +36,11 @@ struct Polynomial {
   }
   double energy(double rho) const { return rho * rho / (2 * rho0 * rho0 * rho0) - rho / (rho0 * rho0) + 1.0 / (2 * rho0); }
   double sound_speed2(double rho) const { return std::max(0.0, 3 * rho * rho / (rho0 * rho0 * rho0) - 2 * rho / (rho0 * rho0)); }
+  template <class T>
+  T sound_speed2_at(T rho, T) const {
+    const T c2 = 3 * rho * rho / (rho0 * rho0 * rho0) - 2 * rho / (rho0 * rho0);
+    return c2 > T{} ? c2 : T{};
+  }
   /// The density of pressure p on the branch rho >= 2 rho0 / 3 where dP/drho >= 0 (p >= -4/27,
   /// the branch's least pressure, below which it gives 2 rho0 / 3): Newton from a density above
   /// the root, where the convex s^3 - s^2 makes the iteration fall to it monotonically.
@@ -60,6 +67,8 @@ struct Tait {
     return B() / ((gamma - 1.0) * rho0) * (std::pow(rho / rho0, gamma - 1.0) - 1.0) + B() * (1.0 / rho - 1.0 / rho0);
   }
   double sound_speed2(double rho) const { return c0 * c0 * power(rho / rho0, gamma - 1.0); }
+  template <class T>
+  T sound_speed2_at(T rho, T P) const { return gamma * (P + B()) / rho; }
   /// x^n: by repeated squaring where n is a whole number from 1 to 16 (Tait's usual 7 and its 6:
   /// a few multiplications, within a few units in the last place of std::pow, which took a tenth
   /// of a liquid's evaluation), else std::pow.
@@ -84,6 +93,11 @@ struct IdealGas {
   double temperature(double e) const { return (gamma - 1.0) * e; }
   double energy_at(double kT) const { return kT / (gamma - 1.0); }
   double sound_speed2(double e) const { return std::max(0.0, gamma * (gamma - 1.0) * e); }
+  template <class T>
+  T sound_speed2_at(T rho, T P) const {
+    const T c2 = gamma * P / rho;
+    return c2 > T{} ? c2 : T{};
+  }
 };
 
 /// One of the above, chosen in the case file.
@@ -111,6 +125,13 @@ class EquationOfState {
           else return m.sound_speed2(rho);
         },
         m_);
+  }
+  /// The same from the pressure P already computed at rho (and e): gamma P / rho for the power
+  /// laws, gamma (P + B) / rho for Tait's, so that no power is taken again (a run's CFL check
+  /// after every step reads it; each model's form takes a double or four lanes). Equal to
+  /// sound_speed2 to round-off.
+  double sound_speed2_at(double rho, double P) const {
+    return std::visit([&](const auto& m) { return m.sound_speed2_at(rho, P); }, m_);
   }
   /// Barotropic models: the internal energy per unit mass at density rho.
   double energy(double rho) const {

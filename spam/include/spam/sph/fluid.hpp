@@ -168,18 +168,19 @@ class Fluid final : public Term<D>, public Continuum<D> {
     }
     const RateOffsets at = rate_offsets(dydt, thermal_field(), continuity_field(), solid_ ? std::optional(solid_fields_.heat()) : std::nullopt);
     if (pressure_only()) {
-      signal_ = {0.0, -1};
-      if (track_signal_) {  // an adaptive step asks for it
+      // The sound speeds for the run's CFL check after every step (evaluated_signal_rate): for an
+      // adaptive step as in the general loop, else from the pressures at hand (no powers taken).
+      if (track_signal_) {
         parallel_for(n, [&](std::size_t i) { c2_[i] = eos(i).sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
         signal_ = fastest_signal(rho_, c2_, v, false);
+      } else {
+        signal_ = {fastest_signal_at_pressures(v), -1};
       }
       add_pressure_rates(w_, c, y, p_, at, dydt, scratch_);
       add_gravity(c, dydt);
       return;
     }
-    // The general loop is dear enough that its sound speeds, for the run's CFL check after every
-    // step (evaluated_signal_rate), cost little; the pressure-only loop leaves that check to the
-    // thermo rows.
+    // The general loop's sound speeds, for the same check.
     if (!m_.artificial && !m_.density_diffusion)
       parallel_for(n, [&](std::size_t i) { c2_[i] = eos(i).sound_speed2(rho_[i], e.empty() ? 0.0 : e[i]); });
     signal_ = fastest_signal(rho_, c2_, v, false);
@@ -457,8 +458,8 @@ class Fluid final : public Term<D>, public Continuum<D> {
     for (std::size_t i = 0; i < y.particles(); ++i) c2[i] = eos(i).sound_speed2(rho[i], m_.eos.thermal() ? y.field(energy_field_)[i] : 0.0);
     return fastest_signal(rho, c2, y.v(), true);
   }
-  /// The same at the last evaluation of the general loop (0 after the pressure-only loop), without
-  /// the particle (-1): the run asks signal_rate for it when it stops.
+  /// The same at the last evaluation, without the particle (-1): the run asks signal_rate for it
+  /// when it stops.
   std::pair<double, long> evaluated_signal_rate() const override { return signal_; }
   /// For an adaptive step: the kernel range, the last evaluation's signal rate, and the fastest
   /// diffusion, max(nu, D_T) / h^2 at the lowest density, nu the kinematic viscosity of the
@@ -624,6 +625,19 @@ class Fluid final : public Term<D>, public Continuum<D> {
       if (at(i) == best) return {best, long(i)};
     return {best, -1};
   }
+  // The same for the pressure-only loop (one material, no solid) in one pass, the sound speeds
+  // from the pressures at hand (EquationOfState::sound_speed2_at; detail::fastest_signal).
+  template <class V>
+  double fastest_signal_at_pressures(const V& v) const {
+    return std::visit(
+               [&](const auto& m) {
+                 return parallel_max(rho_.size(), [&](std::size_t begin, std::size_t end) {
+                   return detail::fastest_signal<D>(m, rho_.data(), p_.data(), v.data(), begin, end);
+                 });
+               },
+               eos(0).model()) /
+           w_.range();
+  }
   bool tensor_viscosity() const { return m_.viscosity && m_.viscosity_form == ViscosityForm::tensor; }
   // Whether every particle's stress over rho^2 is p / rho^2 times the identity (s_ = p_ I): no
   // tensor viscosity, artificial stress or solid. The general loop's pairs then take scalars.
@@ -661,7 +675,7 @@ class Fluid final : public Term<D>, public Continuum<D> {
   std::size_t density_field_ = 0, energy_field_ = 0;
   // Scratch of the last evaluation.
   mutable std::vector<double> rho_, c2_, p_;
-  mutable std::pair<double, long> signal_{0.0, -1};  // the general loop's fastest signal
+  mutable std::pair<double, long> signal_{0.0, -1};  // the last evaluation's fastest signal
   mutable std::vector<double> cs_;                    // the sound speeds, for the liquid's vector path
   bool track_signal_ = false;                         // the pressure-only loop finds it too
   mutable std::vector<char> tensile_;

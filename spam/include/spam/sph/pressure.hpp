@@ -2,6 +2,9 @@
 // The motion loop of a fluid whose stress is its pressure alone: no walls, viscosity, heat
 // conduction, artificial terms, XSPH or solid (Fluid::pressure_only). It takes the general loop's
 // sums (fluid.hpp) with a scalar stress, and has a vector path (pairs.hpp).
+#include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <span>
 #include <vector>
 
@@ -97,6 +100,45 @@ SPAM_TARGET_AVX2 [[gnu::flatten]] void pressure_avx2(const K& kernel, const Cont
           if (drho) drho[i] += simd::sum(rhoi) + srho;
         });
   }
+}
+
+// max_i sqrt(c_i^2) + |v_i| over the particles [begin, end), c_i^2 from the equation of state
+// `m` at rho_i and p_i = p_over_rho2_i rho_i^2 (sound_speed2_at), v the velocities (D per
+// particle): the pressure-only loop's CFL estimate. Four particles at a time on the vector path
+// (the same values to round-off: fused multiply-adds), one at a time else.
+template <int D, class M>
+double signal_at(const M& m, const double* rho, const double* p_over_rho2, const double* v, std::size_t i) {
+  double v2 = 0.0;
+  for (int k = 0; k < D; ++k) v2 += v[D * i + k] * v[D * i + k];
+  return std::sqrt(m.sound_speed2_at(rho[i], p_over_rho2[i] * rho[i] * rho[i])) + std::sqrt(v2);
+}
+template <int D, class M>
+SPAM_TARGET_AVX2 double fastest_signal_avx2(const M& m, const double* __restrict rho, const double* __restrict p_over_rho2,
+                                            const double* __restrict v, std::size_t begin, std::size_t end) {
+  using simd::Double4;
+  Double4 best{};
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) {
+    Double4 r, q, v2{};
+    std::memcpy(&r, rho + i, sizeof r);
+    std::memcpy(&q, p_over_rho2 + i, sizeof q);
+    for (int k = 0; k < D; ++k) {
+      const Double4 vk{v[D * i + k], v[D * (i + 1) + k], v[D * (i + 2) + k], v[D * (i + 3) + k]};
+      v2 += vk * vk;
+    }
+    const Double4 s = simd::sqrt(m.sound_speed2_at(r, q * r * r)) + simd::sqrt(v2);
+    best = s > best ? s : best;
+  }
+  double b = simd::max_lane(best);
+  for (; i < end; ++i) b = std::max(b, signal_at<D>(m, rho, p_over_rho2, v, i));
+  return b;
+}
+template <int D, class M>
+double fastest_signal(const M& m, const double* rho, const double* p_over_rho2, const double* v, std::size_t begin, std::size_t end) {
+  if (simd::avx2()) return fastest_signal_avx2<D>(m, rho, p_over_rho2, v, begin, end);
+  double b = 0.0;
+  for (std::size_t i = begin; i < end; ++i) b = std::max(b, signal_at<D>(m, rho, p_over_rho2, v, i));
+  return b;
 }
 }  // namespace detail
 
