@@ -6,7 +6,7 @@ self-similar solution sampled at x / t).
 
     postproc/sod.py RUN [-o sod.png] [--window -0.5 0.5] [--max-l1 0.01]
 
-RUN is a spam-run output directory of a 1D ideal-gas case (cases/sod-shock-tube). The left and
+RUN is a spam-run output directory of a 1D ideal-gas case (cases/shock-tube). The left and
 right states are read from the first frame (the particles at the window's ends), so the script
 serves any Riemann problem so set up. For each frame it prints the L1 errors of the
 four fields over the window (default: the region of interest [-0.5, 0.5]), per unit length; with

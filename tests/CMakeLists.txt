@@ -159,7 +159,7 @@ if(SYSTEM_PYTHON)
   add_test(NAME postproc_cavity COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/cavity.py ${bench_dir}/cavity -o ${bench_dir}/cavity.png)
   set_tests_properties(postproc_cavity_run PROPERTIES FIXTURES_SETUP cavity_run)
   set_tests_properties(postproc_cavity PROPERTIES FIXTURES_REQUIRED cavity_run)
-  add_test(NAME postproc_sod_run COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/sod-shock-tube -q --force -o ${bench_dir}/sod)
+  add_test(NAME postproc_sod_run COMMAND spam-run ${PROJECT_SOURCE_DIR}/cases/shock-tube -q --force -o ${bench_dir}/sod)
   add_test(NAME postproc_sod COMMAND ${SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/postproc/sod.py ${bench_dir}/sod --max-l1 0.006 -o ${bench_dir}/sod.png)
   # MD against SPAM field by field (postproc/compare_fields.py): both column cases at full size
   # (about 20 s and 9 s), the comparison with --check (each column in hydrostatic balance at the

@@ -235,7 +235,7 @@ dam_break=(--set stages.0.duration=4.0 --set stages.0.thermo_interval=0.5 --set 
 check spam-dam-break 0,0 "$src/cases/dam-break" "${dam_break[@]}"
 # One dimension, particles of two masses (which migrate with them), the ideal gas's energy
 # equation, artificial viscosity and conductivity.
-check spam-sod 0 "$src/cases/sod-shock-tube" --set stages.0.duration=0.02 --set stages.0.thermo_interval=0.005 --set stages.0.frame_interval=0.02
+check spam-sod 0 "$src/cases/shock-tube" --set stages.0.duration=0.02 --set stages.0.thermo_interval=0.005 --set stages.0.frame_interval=0.02
 # Heated mirrors, the tensor viscosity (the velocity-gradient pass), conduction, the walls' heat
 # flows and the Nusselt number (sums over the ranks).
 check spam-rayleigh-benard 40,0 "$src/cases/rayleigh-benard/small.toml" --set stages.0.duration=10 --set stages.0.thermo_interval=2 --set stages.0.frame_interval=10

@@ -561,7 +561,7 @@ Velocities
 BOOST_AUTO_TEST_CASE(a_run_continues_from_another_runs_last_frame) {
   const auto dir = std::filesystem::temp_directory_path() / fmt::format("spam-sets-frames-{}", ::getpid());
   std::filesystem::remove_all(dir);
-  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/sod-shock-tube/case.toml",
+  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/shock-tube/case.toml",
                                   {"stages.0.duration=0.01", "stages.0.frame_interval=0.01"});
   app::RunOptions o;
   o.out = dir;

@@ -1,4 +1,4 @@
-// cases/sod-shock-tube against the exact solution of its Riemann problem (Toro, "Riemann Solvers
+// cases/shock-tube against the exact solution of its Riemann problem (Toro, "Riemann Solvers
 // and Numerical Methods for Fluid Dynamics", 3rd ed., ch. 4, solved here independently of
 // postproc/sod.py): the waves' positions, each wave's own jump relation on the plateaus beside
 // it, no pressure blip at the contact, the L1 error's fall with resolution, momentum to
@@ -72,7 +72,7 @@ struct Profile {
 // its particles at t = 0.2 sorted by x.
 Profile run_tube(double refine) {
   const double dx = 0.00125 / refine, h = 0.01 / refine, dt = 1e-4 / refine;
-  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/sod-shock-tube/case.toml",
+  const auto doc = app::load_case(std::filesystem::path(SPAM_SOURCE_DIR) / "cases/shock-tube/case.toml",
                                   {fmt::format("particles.0.spacing={}", dx), fmt::format("particles.1.spacing={}", dx),
                                    fmt::format("terms.0.h={}", h), fmt::format("integrator.dt={}", dt)});
   Simulation<1> sim = app::build_simulation<1>(doc.root());
