@@ -12,6 +12,7 @@
 #include "spam/app/case_loader.hpp"
 #include "spam/core/diagnostic.hpp"
 #include "spam/md/chain_profile.hpp"
+#include "spam/md/heat_current.hpp"
 
 using namespace spam;
 
@@ -138,4 +139,54 @@ BOOST_AUTO_TEST_CASE(configurational_ends_hold_their_configurational_temperature
   BOOST_TEST(hot > 0.0);
   BOOST_TEST(-p.heat_flux() == hot, boost::test_tools::tolerance(0.02));
   BOOST_TEST(-cold == hot, boost::test_tools::tolerance(0.02));
+}
+
+// The Green-Kubo side (md/heat_current.hpp, cases/phi4-heat-flow/green-kubo.toml) at reduced size:
+// a ring of 64 at kT = 0.15, 100 time units with the Langevin bath, then 500 free, a sample every
+// step. Its correlation table equals the direct average over every origin, computed here from
+// the thermo column heat_current and the kinetic energy at the same steps: C(k) = sum_n J_n
+// J_{n-k} / (samples - k), kappa(tau) = a / (N T^2) times the trapezoids of C, T = 2 K / N at
+// each sample, averaged. Equal to round-off (1e-10 of the largest |C| and kappa: sums of 5e3
+// products in another order); a lag off by one sample or a missing trapezoid half fails it by
+// percent.
+BOOST_AUTO_TEST_CASE(the_green_kubo_table_is_the_direct_average_over_origins) {
+  const auto path = app::case_file(std::string(SPAM_SOURCE_DIR) + "/cases/phi4-heat-flow/green-kubo.toml");
+  CaseDocument doc = app::load_case(path, {"particles.count=64", "box.hi=[64.5]", "stages.0.duration=100", "stages.0.thermo_interval=0.05",
+                                           "stages.0.frame_interval=100", "stages.1.duration=500", "stages.1.thermo_interval=0.05",
+                                           "stages.1.frame_interval=500", "diagnostics.0.start=100", "diagnostics.0.window=20",
+                                           "diagnostics.0.every=1"});
+  Simulation<1> sim = app::build_simulation<1>(doc.root());
+  struct Rows : Observer<1> {
+    void thermo(const ThermoRow& r) override {
+      if (r.time >= 100.0 - 1e-9) J.push_back(r.extra.at(0)), T.push_back(2.0 * r.kinetic / 64.0);
+    }
+    std::vector<double> J, T;
+  } rows;
+  BOOST_REQUIRE(run(sim, rows).exit == "completed");
+  const auto& gk = dynamic_cast<const md::HeatCurrent<1>&>(*sim.diagnostics.at(0));
+  const auto table = gk.correlation();
+  const std::size_t n = rows.J.size(), lags = 401;  // a window of 20 at dt = 0.05
+  BOOST_REQUIRE(table.size() == lags);
+  BOOST_TEST(gk.results().at(0).second == double(n));
+  const double T = std::accumulate(rows.T.begin(), rows.T.end(), 0.0) / double(n);
+  BOOST_TEST(std::abs(gk.temperature() / T - 1.0) < 1e-12);
+  std::vector<double> C(lags, 0.0);
+  for (std::size_t k = 0; k < lags; ++k) {
+    for (std::size_t i = k; i < n; ++i) C[k] += rows.J[i] * rows.J[i - k];
+    C[k] /= double(n - k);
+  }
+  double integral = 0.0, largest_c = 0.0, largest_kappa = 0.0, worst_c = 0.0, worst_kappa = 0.0;
+  for (std::size_t k = 0; k < lags; ++k) {
+    if (k) integral += 0.5 * (C[k] + C[k - 1]) * 0.05;
+    const double kappa = integral / (64.0 * T * T);
+    BOOST_TEST(std::abs(table[k][0] - 0.05 * double(k)) < 1e-12);
+    worst_c = std::max(worst_c, std::abs(table[k][1] - C[k]));
+    worst_kappa = std::max(worst_kappa, std::abs(table[k][2] - kappa));
+    largest_c = std::max(largest_c, std::abs(C[k]));
+    largest_kappa = std::max(largest_kappa, std::abs(kappa));
+  }
+  BOOST_TEST_MESSAGE("samples " << n << ", T " << T << ", C(0) " << C[0] << ", kappa(20) " << table.back()[2] << "; differences " << worst_c << ", "
+                                << worst_kappa);
+  BOOST_TEST(worst_c < 1e-10 * largest_c);
+  BOOST_TEST(worst_kappa < 1e-10 * largest_kappa);
 }

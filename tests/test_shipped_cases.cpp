@@ -79,9 +79,9 @@ void first_steps(const CaseDocument& doc) {
 BOOST_AUTO_TEST_CASE(every_shipped_case_takes_its_first_steps) {
   const auto files = case_files();
   BOOST_TEST_MESSAGE(files.size() << " case files");
-  // The exact number of case files in cases/ (26 directories, 49 files), so that a file lost
+  // The exact number of case files in cases/ (26 directories, 50 files), so that a file lost
   // from the tree fails here; a case added updates it.
-  BOOST_TEST(files.size() == std::size_t(49));
+  BOOST_TEST(files.size() == std::size_t(50));
   for (const auto& f : files) {
     BOOST_TEST_CONTEXT(f.parent_path().filename().string() + "/" + f.filename().string()) {
       try {

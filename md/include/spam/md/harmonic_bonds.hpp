@@ -91,6 +91,8 @@ class HarmonicBonds final : public Term<D> {
   }
 
   const std::vector<Bond>& bonds() const { return bonds_; }
+  /// The rest length d.
+  double length() const { return d_; }
 
   /// The force the bond (i, j) exerts on j, given r_ij = x_j - x_i (minimum image); i feels minus it.
   Vec<D> force_on_second(const Vec<D>& r) const {

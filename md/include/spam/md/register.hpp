@@ -6,6 +6,8 @@
 #include <span>
 #include <string>
 
+#include <fmt/format.h>
+
 #include "spam/core/term_registry.hpp"
 #include "spam/md/chain_profile.hpp"
 #include "spam/md/close_pairs.hpp"
@@ -14,6 +16,7 @@
 #include "spam/md/expansion_entropy.hpp"
 #include "spam/md/gravity.hpp"
 #include "spam/md/harmonic_bonds.hpp"
+#include "spam/md/heat_current.hpp"
 #include "spam/md/table_potential.hpp"
 #include "spam/md/pair_mixture.hpp"
 #include "spam/md/langevin.hpp"
@@ -229,15 +232,21 @@ void register_operations(OperationRegistry<D>& r) {
 template <int D>
 void register_diagnostics(DiagnosticRegistry<D>& r, const System<D>& system) {
   // Temperature profiles and heat current along a chain (Sec. IV); needs the harmonic_bonds term.
-  r.add("chain_profile", [&system](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
-    const HarmonicBonds<D>* bonds = nullptr;
-    for (const Term<D>* term : system.terms()) {
-      if (!bonds) bonds = dynamic_cast<const HarmonicBonds<D>*>(term);
-    }
-    if (!bonds) t.fail("type", "chain_profile needs a harmonic_bonds term");
-    return std::make_unique<ChainProfile<D>>(*bonds, t.number_or("start", 0.0, Range::non_negative()),
+  const auto bonds_of = [&system](const ConfigTable& t) -> const HarmonicBonds<D>& {
+    for (const Term<D>* term : system.terms())
+      if (const auto* bonds = dynamic_cast<const HarmonicBonds<D>*>(term)) return *bonds;
+    t.fail("type", fmt::format("{} needs a harmonic_bonds term", t.string("type")));
+  };
+  r.add("chain_profile", [bonds_of](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    return std::make_unique<ChainProfile<D>>(bonds_of(t), t.number_or("start", 0.0, Range::non_negative()),
                                              std::uint64_t(t.integer_or("every", 10, Range::at_least(1))),
                                              t.string_or("file", "profile.csv"));
+  });
+  // The heat current along a chain and its Green-Kubo conductivity; needs the harmonic_bonds term.
+  r.add("heat_current", [bonds_of](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    return std::make_unique<HeatCurrent<D>>(bonds_of(t), t.number_or("start", 0.0, Range::non_negative()), t.number("window", Range::positive()),
+                                            std::uint64_t(t.integer_or("every", 10, Range::at_least(1))),
+                                            t.string_or("file", "heat_current.csv"));
   });
   // Height and lateral reach of a column under gravity (D >= 2).
   r.add("column", [](const ConfigTable& t, const Scene<D>& s) -> std::unique_ptr<Diagnostic<D>> {
