@@ -190,3 +190,39 @@ BOOST_AUTO_TEST_CASE(the_green_kubo_table_is_the_direct_average_over_origins) {
   BOOST_TEST(worst_c < 1e-10 * largest_c);
   BOOST_TEST(worst_kappa < 1e-10 * largest_kappa);
 }
+
+// The two estimates of the phi^4 chain's conductivity (the README's table): Green-Kubo on the free
+// ring of 256 at kT near 0.15 (green-kubo.toml, seeds 1 and 2: 40.9 and 32.0, the free runs at
+// kT = 0.147 and 0.144) against chain_profile's -Q / (dT/dx) between reservoirs at 0.1 and 0.2
+// (case.toml at N = 200, 100000 time units: 37.3). Four seeds put the Green-Kubo value at
+// 38.4 +- 2.2 (one seed's spread 4.4, so two seeds' mean +- 3.1, 8%); the nonequilibrium chain's
+// statistical error is about 5% (N = 200 and 400 differ by 7%); kappa's fall with temperature
+// puts the ring's about 4% above the chain's mean 0.15. Together about 10%: the two must agree
+// within 25% (2.5 of it). A bond current with a factor of 2 off would move the nonequilibrium
+// value by 2 and the Green-Kubo one by 4; a T in place of T^2 by 6.7; both fail.
+BOOST_AUTO_TEST_CASE(the_green_kubo_conductivity_meets_the_nonequilibrium_one, *boost::unit_test::label("long")) {
+  const std::string dir = std::string(SPAM_SOURCE_DIR) + "/cases/phi4-heat-flow/";
+  const auto result = [](const Simulation<1>& sim, const std::string& key) {
+    for (const auto& d : sim.diagnostics)
+      for (const auto& [k, v] : d->results())
+        if (k == key) return v;
+    BOOST_FAIL("no result " << key);
+    return 0.0;
+  };
+  double green_kubo = 0.0;
+  for (const int seed : {1, 2}) {
+    Simulation<1> ring = app::build_simulation<1>(app::load_case(app::case_file(dir + "green-kubo.toml"),
+                                                                 {fmt::format("initial.0.seed={}", seed), fmt::format("operations.0.seed={}", seed + 10)})
+                                                      .root());
+    Observer<1> quiet;
+    BOOST_REQUIRE(run(ring, quiet).exit == "completed");
+    BOOST_TEST_MESSAGE("seed " << seed << ": kT " << result(ring, "temperature_gk") << ", kappa " << result(ring, "conductivity_gk"));
+    green_kubo += 0.5 * result(ring, "conductivity_gk");
+  }
+  Simulation<1> chain = app::build_simulation<1>(app::load_case(app::case_file(dir + "case.toml"), {"particles.count=200"}).root());
+  Observer<1> quiet;
+  BOOST_REQUIRE(run(chain, quiet).exit == "completed");
+  const double nonequilibrium = result(chain, "conductivity");
+  BOOST_TEST_MESSAGE("Green-Kubo " << green_kubo << ", nonequilibrium (N = 200) " << nonequilibrium);
+  BOOST_TEST(green_kubo / nonequilibrium == 1.0, boost::test_tools::tolerance(0.25));
+}

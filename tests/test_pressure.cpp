@@ -198,7 +198,8 @@ void check_tallied_row(Simulation<D>& sim, const test::ThermoRows<D>& rows, doub
 // LAMMPS's pair styles do on the steps its eflag and vflag ask for (System::tally_evaluations):
 // each row then reads those sums instead of passing over the pairs twice more. A Lennard-Jones
 // liquid stepped by Verlet with a row every step, on one thread and on two (each with a part of
-// its own), and Eq. 27's 2D lattice on the general loop (a pair term on a named group): the last
+// its own), and Eq. 27's 2D lattice on the hand-written loop and on the general loop (a pair term
+// on a named group): the last
 // row's energy and pressure tensor are the brute-force sums over all pairs of the state it
 // describes, to round-off (1e-12 of the largest term: sums of ~10^4 terms of either sign), and
 // every row after the first read both from the tally (the first, at t = 0, follows no step).
@@ -257,7 +258,13 @@ thermo_interval = 0.004
       check_tallied_row(sim, rows, 2.5, lj_force_over_r, lj_energy);
     }
   }
-  Simulation<2> sim = build<2>(R"(
+  // Eq. 27's lattice on the hand-written loop (every pair: the virial as fdotr, with the rows
+  // that wrap across the periodic faces) on one thread and two, and on the general loop (a named
+  // group).
+  for (const std::string groups : {"", "groups = [\"bulk\"]"})
+    for (const int threads : {1, 2}) {
+      BOOST_TEST_CONTEXT("2D, " << (groups.empty() ? "every pair" : groups) << ", threads " << threads) {
+        Simulation<2> sim = build<2>(R"(
 [particles]
 lattice = "triangular"
 columns = 12
@@ -268,7 +275,7 @@ periodic = [true, true]
 [[terms]]
 type = "pair"
 potential = "hoover"
-groups = ["bulk"]
+)" + groups + R"(
 [[initial]]
 type = "maxwell"
 temperature = 0.3
@@ -282,10 +289,15 @@ name = "run"
 duration = 0.1
 thermo_interval = 0.01
 )");
-  test::ThermoRows<2> rows;
-  BOOST_REQUIRE(run(sim, rows).exit == "completed");
-  check_tallied_row(sim, rows, std::sqrt(2.0), hoover_force_over_r,
-        [](double r2) { return std::pow(2.0 - r2, 8) - 2.0 * std::pow(2.0 - r2, 4); });
+        test::ThermoRows<2> rows;
+        {
+          const Threads on(threads);
+          BOOST_REQUIRE(run(sim, rows).exit == "completed");
+        }
+        check_tallied_row(sim, rows, std::sqrt(2.0), hoover_force_over_r,
+                          [](double r2) { return std::pow(2.0 - r2, 8) - 2.0 * std::pow(2.0 - r2, 4); });
+      }
+    }
 }
 
 // The virial theorem on a harmonic chain: N = 64 particles in a periodic box of length N a,
