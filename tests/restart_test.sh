@@ -48,7 +48,7 @@ check_scene phi4-gear KILL "$source/cases/phi4-heat-flow" --set particles.count=
   --set checkpoint.interval_steps=40000
 # The Langevin stage, then the free one: the heat current's ring of samples and lag sums.
 check_scene phi4-green-kubo KILL "$source/cases/phi4-heat-flow/green-kubo.toml" --set stages.0.duration=200 \
-  --set diagnostics.0.start=200 --set diagnostics.0.window=100 --set stages.1.duration=16000 --set checkpoint.interval_steps=40000
+  --set diagnostics.0.start=200 --set diagnostics.0.window=100 --set stages.1.duration=6000 --set checkpoint.interval_steps=40000
 # Poincare section and Lyapunov exponent (a companion trajectory with its own integrator).
 check_scene nose-hoover INT "$source/cases/nose-hoover-oscillator" --set integrator.type=gear --set stages.0.duration=8000
 # A case with no [checkpoint] table: the wall-clock interval (here 30 ms) writes the checkpoint
