@@ -25,7 +25,7 @@ BOOST_AUTO_TEST_CASE(every_bad_case_is_refused_with_file_line_key_and_expectatio
   std::sort(files.begin(), files.end());
   // The exact set: files numbered 01, 02, ... without a gap or a repeat, so that a file lost or
   // renamed away from the corpus fails here rather than passing unseen.
-  BOOST_TEST(files.size() == 93u);
+  BOOST_TEST(files.size() == 94u);
   for (std::size_t k = 0; k < files.size(); ++k)
     BOOST_TEST(files[k].filename().string().substr(0, 3) == fmt::format("{:02}-", k + 1), files[k].filename());
   for (const fs::path& f : files) {

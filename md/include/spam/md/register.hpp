@@ -244,6 +244,7 @@ void register_diagnostics(DiagnosticRegistry<D>& r, const System<D>& system) {
   });
   // The heat current along a chain and its Green-Kubo conductivity; needs the harmonic_bonds term.
   r.add("heat_current", [bonds_of](const ConfigTable& t, const Scene<D>&) -> std::unique_ptr<Diagnostic<D>> {
+    if (D != 1) t.fail("type", "heat_current is the current along a chain: a case of dimension 1");
     return std::make_unique<HeatCurrent<D>>(bonds_of(t), t.number_or("start", 0.0, Range::non_negative()), t.number("window", Range::positive()),
                                             std::uint64_t(t.integer_or("every", 10, Range::at_least(1))),
                                             t.string_or("file", "heat_current.csv"));
