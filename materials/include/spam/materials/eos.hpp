@@ -6,7 +6,8 @@
 //                with summation density Hamiltonian, Phi = sum_i m e(rho_i) (Eq. 43);
 //   thermal      P = (gamma - 1) rho e, with e carried by the energy equation (Eq. 2c).
 // Each gives the pressure, the squared sound speed (dP/drho at fixed entropy) for the time-step
-// (CFL) estimate, from rho (and e) or from the pressure at hand, and for the thermal one the temperature kT = (gamma - 1) e (k = m = 1).
+// (CFL) estimate, from rho (and e) or from the pressure at hand, and for the thermal one the
+// temperature kT = (gamma - 1) e (k = m = 1).
 #include <algorithm>
 #include <cmath>
 #include <string_view>
