@@ -16,8 +16,10 @@
 //
 // The thermo column heat_current is J at the row; OUT/<file> has tau, C, kappa(tau); run.json
 // has conductivity_gk (kappa at the window's end), temperature_gk and heat_current_samples.
+#include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "spam/core/diagnostic.hpp"
