@@ -43,13 +43,7 @@ class ChainProfile final : public Diagnostic<D> {
       f2_[i] += forces_.col(Eigen::Index(k)).squaredNorm();
       lap_[i] += laplacian_[k];
     }
-    const auto x = y.x();
-    const auto v = y.v();
-    for (std::size_t b = 0; b < bonds_.bonds().size(); ++b) {
-      const auto [i, j] = bonds_.bonds()[b];
-      const Vec<D> r = s.box().minimum_image(Vec<D>(x.col(Eigen::Index(j)) - x.col(Eigen::Index(i))));
-      current_[b] += 0.5 * (v.col(Eigen::Index(i)) + v.col(Eigen::Index(j))).dot(bonds_.force_on_second(r));
-    }
+    for (std::size_t b = 0; b < bonds_.bonds().size(); ++b) current_[b] += bonds_.energy_current(s.box(), y.x(), y.v(), bonds_.bonds()[b]);
     ++samples_;
   }
 

@@ -94,6 +94,14 @@ class HarmonicBonds final : public Term<D> {
   /// The rest length d.
   double length() const { return d_; }
 
+  /// The energy per unit time the bond b = (i, j) passes from i to j, (v_i + v_j)/2 . f_j (Lepri,
+  /// Livi & Politi, Phys. Rep. 377, 1 (2003)): chain_profile's and heat_current's bond current.
+  double energy_current(const Box<D>& box, const ConstColumnsMap<D>& x, const ConstColumnsMap<D>& v, const Bond& b) const {
+    const auto [i, j] = b;
+    const Vec<D> r = box.minimum_image(Vec<D>(x.col(Eigen::Index(j)) - x.col(Eigen::Index(i))));
+    return 0.5 * (v.col(Eigen::Index(i)) + v.col(Eigen::Index(j))).dot(force_on_second(r));
+  }
+
   /// The force the bond (i, j) exerts on j, given r_ij = x_j - x_i (minimum image); i feels minus it.
   Vec<D> force_on_second(const Vec<D>& r) const {
     if constexpr (D == 1) return Vec<D>::Constant(-kappa_ * (r[0] - d_));

@@ -40,13 +40,8 @@ class HeatCurrent final : public Diagnostic<D> {
 
   /// J = sum over the bonds of (v_i + v_j)/2 . f_j.
   double current(const System<D>& s, const State<D>& y) const {
-    const auto x = y.x();
-    const auto v = y.v();
     double J = 0.0;
-    for (const auto& [i, j] : bonds_.bonds()) {
-      const Vec<D> r = s.box().minimum_image(Vec<D>(x.col(Eigen::Index(j)) - x.col(Eigen::Index(i))));
-      J += 0.5 * (v.col(Eigen::Index(i)) + v.col(Eigen::Index(j))).dot(bonds_.force_on_second(r));
-    }
+    for (const auto& b : bonds_.bonds()) J += bonds_.energy_current(s.box(), y.x(), y.v(), b);
     return J;
   }
 
